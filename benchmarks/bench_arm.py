@@ -28,8 +28,8 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from twolink_pin.arm import Arm
-from twolink_pin.example_robots import example_robot_urdf
+from twolink_pin.model.arm import Arm
+from twolink_pin.model.example_robots import example_robot_urdf
 
 
 def _samples(

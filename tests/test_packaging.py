@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from twolink_pin import urdf_template
+from twolink_pin.model import urdf_template
 
 REPO = Path(__file__).resolve().parent.parent
 PROBE = (

@@ -15,9 +15,9 @@ __version__ = "0.1.0"
 #: public name -> module that defines it
 _LAZY: dict[str, str] = {
     # arm model
-    "Arm": "twolink_pin.arm",
-    "bundled_urdf_path": "twolink_pin.resources",
-    "example_robot_urdf": "twolink_pin.example_robots",
+    "Arm": "twolink_pin.model.arm",
+    "bundled_urdf_path": "twolink_pin.model.resources",
+    "example_robot_urdf": "twolink_pin.model.example_robots",
     # exceptions
     "TwoLinkError": "twolink_pin.exceptions",
     "ModelError": "twolink_pin.exceptions",
@@ -26,33 +26,39 @@ _LAZY: dict[str, str] = {
     "SimulationError": "twolink_pin.exceptions",
     "ModelWarning": "twolink_pin.exceptions",
     # simulation (numba loads on the first rollout)
-    "simulate": "twolink_pin.simulation",
-    "SimResult": "twolink_pin.simulation",
-    "PDFeedback": "twolink_pin.simulation",
-    "Noise": "twolink_pin.simulation",
-    "simulate_batch": "twolink_pin.batch",
-    "ArmPlant": "twolink_pin.arm_plant",
-    "Reference": "twolink_pin.references",
-    "ReferenceWarning": "twolink_pin.references",
-    "step_reference": "twolink_pin.references",
-    "quintic_reference": "twolink_pin.references",
-    "array_reference": "twolink_pin.references",
+    "simulate": "twolink_pin.sim.rollout",
+    "SimResult": "twolink_pin.sim.rollout",
+    "PDFeedback": "twolink_pin.sim.rollout",
+    "Noise": "twolink_pin.sim.rollout",
+    "simulate_batch": "twolink_pin.sim.batch",
+    "ArmPlant": "twolink_pin.learning.arm_plant",
+    "Reference": "twolink_pin.sim.references",
+    "ReferenceWarning": "twolink_pin.sim.references",
+    "step_reference": "twolink_pin.sim.references",
+    "quintic_reference": "twolink_pin.sim.references",
+    "array_reference": "twolink_pin.sim.references",
     # meshcat playback (imports meshcat on first use)
     "Replay": "twolink_pin.viewer.playback",
     "LiveViewer": "twolink_pin.viewer.live",
     "to_html": "twolink_pin.viewer.html",
     # nonlinear ILC: LTV linearisation, model-based law, experiments, sweeps
-    "LTVModel": "twolink_pin.ltv",
-    "linearize_trial": "twolink_pin.ltv",
-    "ModelBasedILC": "twolink_pin.model_based",
-    "ltv_norm_optimal_step": "twolink_pin.model_based",
-    "ILCSetup": "twolink_pin.ilc_setup",
-    "LawSpec": "twolink_pin.ilc_setup",
-    "SweepResult": "twolink_pin.sweep",  # the function: from twolink_pin.sweep import sweep
+    "LTVModel": "twolink_pin.learning.ltv",
+    "linearize_trial": "twolink_pin.learning.ltv",
+    "ModelBasedILC": "twolink_pin.learning.model_based",
+    "ltv_norm_optimal_step": "twolink_pin.learning.model_based",
+    "ILCSetup": "twolink_pin.learning.setup",
+    "LawSpec": "twolink_pin.learning.setup",
+    "SweepResult": "twolink_pin.learning.sweeps",
+    "sweep": "twolink_pin.learning.sweeps",
 }
 
-#: submodules reachable as attributes (``twolink_pin.paper.A``)
-_SUBMODULES = {"paper", "closed_form", "urdf_template", "exceptions"}
+#: submodules reachable as attributes (``twolink_pin.paper.A``): name -> module
+_SUBMODULES: dict[str, str] = {
+    "paper": "twolink_pin.paper",
+    "closed_form": "twolink_pin.model.closed_form",
+    "urdf_template": "twolink_pin.model.urdf_template",
+    "exceptions": "twolink_pin.exceptions",
+}
 
 #: written out (not computed) so that linters and IDEs see the public names;
 #: tests/test_imports.py checks that it matches _LAZY and _SUBMODULES
@@ -90,16 +96,13 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "step_reference",
+    "sweep",
     "to_html",
     "urdf_template",
 ]
 
 if TYPE_CHECKING:  # pragma: no cover
-    from twolink_pin import closed_form, exceptions, paper, urdf_template
-    from twolink_pin.arm import Arm
-    from twolink_pin.arm_plant import ArmPlant
-    from twolink_pin.batch import simulate_batch
-    from twolink_pin.example_robots import example_robot_urdf
+    from twolink_pin import exceptions, paper
     from twolink_pin.exceptions import (
         FrameNotFound,
         InputError,
@@ -108,19 +111,24 @@ if TYPE_CHECKING:  # pragma: no cover
         SimulationError,
         TwoLinkError,
     )
-    from twolink_pin.ilc_setup import ILCSetup, LawSpec
-    from twolink_pin.ltv import LTVModel, linearize_trial
-    from twolink_pin.model_based import ModelBasedILC, ltv_norm_optimal_step
-    from twolink_pin.references import (
+    from twolink_pin.learning.arm_plant import ArmPlant
+    from twolink_pin.learning.ltv import LTVModel, linearize_trial
+    from twolink_pin.learning.model_based import ModelBasedILC, ltv_norm_optimal_step
+    from twolink_pin.learning.setup import ILCSetup, LawSpec
+    from twolink_pin.learning.sweeps import SweepResult, sweep
+    from twolink_pin.model import closed_form, urdf_template
+    from twolink_pin.model.arm import Arm
+    from twolink_pin.model.example_robots import example_robot_urdf
+    from twolink_pin.model.resources import bundled_urdf_path
+    from twolink_pin.sim.batch import simulate_batch
+    from twolink_pin.sim.references import (
         Reference,
         ReferenceWarning,
         array_reference,
         quintic_reference,
         step_reference,
     )
-    from twolink_pin.resources import bundled_urdf_path
-    from twolink_pin.simulation import Noise, PDFeedback, SimResult, simulate
-    from twolink_pin.sweep import SweepResult
+    from twolink_pin.sim.rollout import Noise, PDFeedback, SimResult, simulate
     from twolink_pin.viewer.html import to_html
     from twolink_pin.viewer.live import LiveViewer
     from twolink_pin.viewer.playback import Replay
@@ -130,7 +138,7 @@ def __getattr__(name: str) -> Any:
     if name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
     elif name in _SUBMODULES:
-        value = importlib.import_module(f"twolink_pin.{name}")
+        value = importlib.import_module(_SUBMODULES[name])
     else:
         raise AttributeError(f"module 'twolink_pin' has no attribute {name!r}")
     globals()[name] = value

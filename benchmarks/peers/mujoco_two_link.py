@@ -1,6 +1,7 @@
 """The paper's two-link arm in MJCF, the MuJoCo benchmark peer (benchmark-only: needs ``mujoco``).
 
-Same arm as ``twolink_pin.urdf_template``: two hinges about ``-y`` in the x-z plane, uniform rods
+Same arm as ``twolink_pin.model.urdf_template``: two hinges about ``-y`` in the x-z plane,
+uniform rods
 (mass ``m``, centre of mass at ``l/2``, inertia ``m l^2 / 12`` about the two axes normal to the
 rod; the rod's own axis gets a negligible 1e-9 kg m^2, which planar motion never excites), an
 optional point payload at the tip, viscous joint damping, contacts and constraints disabled,

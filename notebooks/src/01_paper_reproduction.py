@@ -44,8 +44,8 @@ print(f"stop rule: max |e| < {paper.TOL} rad")
 # URDF. The table is the one `twolink-ilc paper` prints.
 
 # %%
-from twolink_pin.experiments.experiment import run_paper, to_results
-from twolink_pin.experiments.report import format_table, table_rows
+from twolink_pin.paper.experiment import run_paper, to_results
+from twolink_pin.paper.report import format_table, table_rows
 
 run = run_paper()
 results = to_results(run)
@@ -55,7 +55,7 @@ print("wall time [s]:", {stage: round(seconds, 2) for stage, seconds in run.seco
 # %%
 from IPython.display import Image, display
 
-from twolink_pin.experiments.figures import write_figures
+from twolink_pin.paper.figures import write_figures
 
 for figure in write_figures(run, OUT / "paper"):
     display(Image(filename=str(figure), width=760))

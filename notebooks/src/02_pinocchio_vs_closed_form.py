@@ -4,7 +4,7 @@
 #
 # `twolink_pin.Arm` computes every dynamics term with Pinocchio's algorithms on the URDF
 # (`urdf/two_link.urdf`, or the same template with other parameters). This notebook holds it
-# against the paper's hand-derived eq. 3 (`twolink_pin.closed_form`) at random states, checks
+# against the paper's hand-derived eq. 3 (`twolink_pin.model.closed_form`) at random states, checks
 # two structural properties, compares the analytic linearisation (`computeABADerivatives`)
 # with finite differences, and puts eq. 8 beside Pinocchio's linearisation at the operating
 # point that matches it best.
@@ -102,10 +102,10 @@ print("max |A - A_fd| =", np.abs(A - A_fd).max(), "  max |B - B_fd| =", np.abs(B
 # ## Eq. 8 beside Pinocchio's linearisation
 #
 # Eq. 8 matches best hanging straight down, $\theta = (-\pi/2, 0)$, at rest with the holding
-# torque. `twolink_pin.paper_model_report` computes the comparison of `docs/paper-model.md`.
+# torque. `twolink_pin.paper.model_report` computes the comparison of `docs/paper-model.md`.
 
 # %%
-from twolink_pin.paper_model_report import Q_BEST, compare
+from twolink_pin.paper.model_report import Q_BEST, compare
 
 comparison = compare()
 print("operating point theta =", Q_BEST)

@@ -54,7 +54,7 @@ print("model arm:", model_arm.params)
 # %%
 import time
 
-from twolink_pin.model_based import ModelBasedILC
+from twolink_pin.learning.model_based import ModelBasedILC
 
 start = time.perf_counter()
 model_based = ilc.run(plant, r, ModelBasedILC(model_arm), max_trials=10, tol=1e-9, stop="rms")

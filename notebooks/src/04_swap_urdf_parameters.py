@@ -26,8 +26,8 @@ np.set_printoptions(precision=4, suppress=True, linewidth=110)
 # %%
 import ilc
 from twolink_pin import Arm, ArmPlant, PDFeedback, quintic_reference
-from twolink_pin.example_robots import example_robot_urdf
-from twolink_pin.model_based import ModelBasedILC
+from twolink_pin.learning.model_based import ModelBasedILC
+from twolink_pin.model.example_robots import example_robot_urdf
 
 T, dt = (2.0, 0.01) if FAST else (4.0, 0.01)
 N = round(T / dt)

@@ -47,7 +47,7 @@ class _ProgressLine:
 
 def add_parser(subparsers: Any) -> None:
     """Register the ``paper`` sub-command on an ``argparse`` sub-parser collection."""
-    from twolink_pin.experiments.paper_ilc import DEFAULT_GAIN, DTYPE_MAX_TRIALS
+    from twolink_pin.paper.ilc_laws import DEFAULT_GAIN, DTYPE_MAX_TRIALS
 
     p = subparsers.add_parser(
         "paper",
@@ -105,8 +105,8 @@ def _check_options(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc paper``; returns the exit status."""
-    from twolink_pin.experiments.experiment import run_paper, to_results
-    from twolink_pin.experiments.report import format_table, table_rows, write_json, write_text
+    from twolink_pin.paper.experiment import run_paper, to_results
+    from twolink_pin.paper.report import format_table, table_rows, write_json, write_text
 
     start = time.perf_counter()
     _check_options(args)
@@ -130,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     figures: list[Path] = []
     if not args.no_figures:
         t0 = time.perf_counter()
-        from twolink_pin.experiments.figures import write_figures
+        from twolink_pin.paper.figures import write_figures
 
         figures = write_figures(result, out)
         results["seconds"]["figures"] = time.perf_counter() - t0

@@ -8,7 +8,7 @@ writes ``results/run/results.json``: ``law``, ``status``, ``reason``, ``trials``
 per-trial ``rms_error`` and ``max_error`` lists [rad] (trial 1 first), ``reduction`` (first RMS /
 last RMS: below 1 when the error grew), ``best_rms_error`` and ``best_trial`` (1-based),
 ``reduction_best`` (first / best RMS), the wall times and ``parameters`` (the whole
-:class:`~twolink_pin.ilc_setup.ILCSetup`). Wall times [s]:
+:class:`~twolink_pin.learning.setup.ILCSetup`). Wall times [s]:
 
 - ``wall_time_s``: the whole run, set-up included (not the JSON/HTML writing);
 - ``setup_time_s``: from the start until trial 1 is measured: building the arms, the plant and
@@ -77,7 +77,7 @@ def _pair(text: str) -> tuple[float, float]:
 
 def add_setup_arguments(p: argparse.ArgumentParser) -> None:
     """The options that describe an experiment (plant, reference, feedback, law options)."""
-    from twolink_pin.ilc_setup import PLANTS, REFERENCES
+    from twolink_pin.learning.setup import PLANTS, REFERENCES
 
     g = p.add_argument_group("experiment")
     g.add_argument("--plant", choices=PLANTS, default="nonlinear", help="default: nonlinear")
@@ -112,8 +112,8 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) -> Any:
-    """The :class:`~twolink_pin.ilc_setup.ILCSetup` the options describe, for law ``law``."""
-    from twolink_pin.ilc_setup import ILCSetup, LawSpec
+    """The :class:`~twolink_pin.learning.setup.ILCSetup` the options describe, for law ``law``."""
+    from twolink_pin.learning.setup import ILCSetup, LawSpec
 
     reference = args.reference or ("quintic" if args.plant == "nonlinear" else "step")
     spec = LawSpec(
@@ -130,7 +130,7 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
 
 def add_parser(subparsers: Any) -> None:
     """Register the ``run`` sub-command."""
-    from twolink_pin.ilc_setup import LAWS
+    from twolink_pin.learning.setup import LAWS
 
     p = subparsers.add_parser(
         "run",
@@ -228,7 +228,7 @@ def write_replay(path: Path, setup: Any, result: Any) -> Path:
     """The HTML replay of every trial (absolute joint angles, the reference as a ghost)."""
     import numpy as np
 
-    from twolink_pin.ilc_setup import Q0
+    from twolink_pin.learning.setup import Q0
     from twolink_pin.viewer.html import to_html
 
     offset = np.array(Q0) if setup.plant == "linear" else np.zeros(2)

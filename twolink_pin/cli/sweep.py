@@ -31,7 +31,7 @@ DEFAULT_RANGES = {"m1": (1.0, 1.5), "m2": (1.0, 1.5), "payload": (0.0, 0.3)}
 def add_parser(subparsers: Any) -> None:
     """Register the ``sweep`` sub-command."""
     from twolink_pin.cli.run import add_setup_arguments
-    from twolink_pin.ilc_setup import ARM_KEYS
+    from twolink_pin.learning.setup import ARM_KEYS
 
     p = subparsers.add_parser(
         "sweep",
@@ -61,8 +61,8 @@ def run(args: argparse.Namespace) -> int:
 
     from twolink_pin._io import atomic_write_text
     from twolink_pin.cli.run import check_out_dir, check_setup_arguments, setup_from_args
-    from twolink_pin.ilc_setup import ARM_KEYS, LAWS, LawSpec
-    from twolink_pin.sweep import check_seed, parse_range, sweep
+    from twolink_pin.learning.setup import ARM_KEYS, LAWS, LawSpec
+    from twolink_pin.learning.sweeps import check_seed, parse_range, sweep
 
     names = [n.strip() for n in args.laws.split(",") if n.strip()]
     for name in names:

@@ -1,0 +1,10 @@
+"""Learning on the arm: the arm as an :class:`ilc.Plant`, its LTV model, the model-based law,
+the experiment set-up and sweeps.
+
+- :mod:`~twolink_pin.learning.arm_plant`: :class:`ArmPlant`, the nonlinear arm as an ILC plant.
+- :mod:`~twolink_pin.learning.ltv`: the LTV linearization of a trial (:class:`LTVModel`).
+- :mod:`~twolink_pin.learning.model_based`: :class:`ModelBasedILC` on a model arm.
+- :mod:`~twolink_pin.learning.setup`: :class:`ILCSetup`, one experiment from its parameters.
+- :mod:`~twolink_pin.learning.sweeps`: :func:`sweep` over parameter samples, on any executor.
+- :mod:`~twolink_pin.learning.sweep_report`: the sweep's summary, table and plot.
+"""

@@ -1,0 +1,303 @@
+r"""Linear time-varying (LTV) models of an arm along a trajectory, for model-based ILC.
+
+Along one trial :math:`(q_t, v_t, \tau_t)`, :math:`t = 0 \dots N-1`, the arm's dynamics
+:math:`\dot x = f(x, \tau)`, :math:`x = (q, v)`, are linearised once per sample with Pinocchio's
+``computeABADerivatives`` (joint damping :math:`D` included: the ABA sees
+:math:`\tau - D v`):
+
+.. math::
+
+    A^c_t = \begin{bmatrix} 0 & I \\ \partial\ddot q/\partial q &
+            \partial\ddot q/\partial v - M^{-1} D \end{bmatrix}, \qquad
+    B^c_t = \begin{bmatrix} 0 \\ M^{-1} \end{bmatrix}.
+
+The ILC input is the *feedforward* torque; a PD loop :math:`\tau = u + K_p (r - q) +
+K_d(\dot r - v)` runs inside each trial, so the model is the closed loop. With the feedback
+evaluated inside the integrator (``feedback_mode="continuous"``), the closed-loop matrix is
+:math:`A^c_t - B^c_t K` with :math:`K = [K_p \; K_d]`; with a sampled controller that holds its
+torque over the sample (``"sampled"``) the feedback enters after discretisation.
+
+Discretisation is what the simulation's fixed-step RK4 does to the linear system frozen over a
+sample (input held: ZOH), :math:`h = \Delta t / s` with ``s`` sub-steps:
+
+.. math::
+
+    \Phi_h = \sum_{i=0}^{4} \frac{(h A)^i}{i!}, \qquad
+    \Gamma_h = h \sum_{i=0}^{3} \frac{(h A)^i}{(i+1)!} B, \qquad
+    A_t = \Phi_h^s, \quad B_t = \sum_{j<s} \Phi_h^j \Gamma_h.
+
+The trial's outputs are the joint angles at the sample times, as :class:`ilc.Plant` and
+:class:`~twolink_pin.ArmPlant` define them: :math:`y_t = C x_t`, :math:`C = [I\; 0]`, so input
+:math:`t` first shows in :math:`y_{t+1}` and :math:`y_0` is fixed by the initial state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from twolink_pin._validation import as_matrix, as_scalar
+from twolink_pin.exceptions import InputError
+
+FloatArray = NDArray[np.float64]
+FeedbackMode = Literal["continuous", "sampled"]
+
+
+@dataclass(frozen=True)
+class LTVModel:
+    r"""A discrete LTV model of one trial: :math:`x_{t+1} = A_t x_t + B_t u_t`,
+    :math:`y_t = C x_t`, :math:`x_0 = 0`.
+
+    The model maps input *deviations* (changes of the feedforward) to output deviations.
+
+    Attributes:
+        A: state matrices, shape ``(N, nx, nx)``.
+        B: input matrices, shape ``(N, nx, nu)``.
+        C: output matrix, shape ``(ny, nx)``.
+        dt: sample time [s].
+    """
+
+    A: FloatArray
+    B: FloatArray
+    C: FloatArray
+    dt: float
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples ``N`` of the trial."""
+        return int(self.A.shape[0])
+
+    @property
+    def nx(self) -> int:
+        """State dimension."""
+        return int(self.A.shape[1])
+
+    @property
+    def nu(self) -> int:
+        """Input dimension."""
+        return int(self.B.shape[2])
+
+    @property
+    def ny(self) -> int:
+        """Output dimension."""
+        return int(self.C.shape[0])
+
+    def response(self, du: ArrayLike) -> FloatArray:
+        """The output deviation caused by an input deviation, from :math:`x_0 = 0`.
+
+        Args:
+            du: input deviation, shape ``(N, nu)`` [N m].
+
+        Returns:
+            Output deviation, shape ``(N, ny)`` [rad].
+        """
+        du = as_matrix("du", du, (self.n_samples, self.nu))
+        x = np.zeros(self.nx)
+        states = np.empty((self.n_samples, self.nx))
+        for t in range(self.n_samples):
+            states[t] = x
+            x = self.A[t] @ x + self.B[t] @ du[t]
+        return states @ self.C.T
+
+    def lifted(self) -> FloatArray:
+        r"""The lifted matrix :math:`G` with :math:`\mathrm{vec}(y) = G\, \mathrm{vec}(u)`.
+
+        Rows are ``(t, output)`` pairs and columns ``(t, input)`` pairs, both time-major, so that
+        ``(G @ du.ravel()).reshape(N, ny)`` equals :meth:`response`. Memory is
+        :math:`O(N^2)`: meant for short horizons and tests; long horizons use the Riccati path
+        (:func:`twolink_pin.learning.model_based.ltv_norm_optimal_step`).
+
+        :meth:`ilc.LinearPlant.lifted` builds the same matrix for a time-*invariant* model (it
+        is block Toeplitz there, filled from the Markov parameters); here every block depends on
+        its sample, and :mod:`ilc` cannot take an LTV model (nor import this package), so the
+        two constructions stay separate. A test holds them equal for constant matrices.
+
+        Returns:
+            Shape ``(N * ny, N * nu)``.
+        """
+        n, nx, nu, ny = self.n_samples, self.nx, self.nu, self.ny
+        # Column block j holds the propagated effect of input j; stepping all blocks at once
+        # costs one (nx, nx) @ (nx, N nu) product per sample.
+        prop = np.zeros((nx, n * nu))
+        g = np.zeros((n * ny, n * nu))
+        for t in range(n):
+            g[t * ny : (t + 1) * ny] = self.C @ prop
+            prop = self.A[t] @ prop
+            prop[:, t * nu : (t + 1) * nu] = self.B[t]
+        return g
+
+
+def _gain_vector(name: str, value: ArrayLike, n: int) -> FloatArray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: expected a finite scalar or shape ({n},), got {value!r}", name)
+    return arr
+
+
+def feedback_matrix(kp: ArrayLike, kd: ArrayLike, nv: int) -> FloatArray:
+    r"""The PD state-feedback matrix :math:`K = [\mathrm{diag}(K_p)\;\mathrm{diag}(K_d)]`.
+
+    Args:
+        kp: proportional gains [N m/rad], scalar or shape ``(nv,)``.
+        kd: derivative gains [N m s/rad], scalar or shape ``(nv,)``.
+        nv: number of joints.
+
+    Returns:
+        Shape ``(nv, 2 nv)``.
+    """
+    kp_v = _gain_vector("kp", kp, nv)
+    kd_v = _gain_vector("kd", kd, nv)
+    return np.hstack([np.diag(kp_v), np.diag(kd_v)])
+
+
+def _pin_model(arm: Any) -> tuple[Any, FloatArray]:
+    """``(pin.Model, damping)`` of an :class:`~twolink_pin.Arm` or of a bare ``pin.Model``."""
+    model = getattr(arm, "model", arm)
+    if not hasattr(model, "nv") or not hasattr(model, "createData"):
+        raise InputError(
+            f"arm: expected an Arm or a pinocchio.Model, got {type(arm).__name__}", "arm"
+        )
+    damping = getattr(arm, "damping", None)
+    if damping is None or not hasattr(arm, "model"):
+        damping = model.damping
+    return model, np.asarray(damping, dtype=float).reshape(int(model.nv))
+
+
+def linearize_along(
+    arm: Any, q: ArrayLike, v: ArrayLike, tau: ArrayLike, damping: ArrayLike | None = None
+) -> tuple[FloatArray, FloatArray]:
+    r"""Continuous-time Jacobians :math:`(A^c_t, B^c_t)` of a Pinocchio model at each sample.
+
+    One ``computeABADerivatives`` per sample, writing straight into preallocated stacks.
+
+    Args:
+        arm: an :class:`~twolink_pin.Arm` or a ``pinocchio.Model`` (nq == nv).
+        q: joint angles, shape ``(N, nv)`` [rad].
+        v: joint speeds, shape ``(N, nv)`` [rad/s].
+        tau: applied joint torques, shape ``(N, nv)`` [N m] (before damping).
+        damping: viscous joint damping [N m s/rad], shape ``(nv,)``; default the arm's.
+
+    Returns:
+        ``A`` of shape ``(N, 2 nv, 2 nv)`` and ``B`` of shape ``(N, 2 nv, nv)``.
+    """
+    import pinocchio as pin
+
+    model, arm_damping = _pin_model(arm)
+    nv = int(model.nv)
+    q = as_matrix("q", q, (None, nv))
+    n = q.shape[0]
+    v = as_matrix("v", v, (n, nv))
+    tau = as_matrix("tau", tau, (n, nv))
+    d = arm_damping if damping is None else np.asarray(damping, dtype=float).reshape(nv)
+    data = model.createData()
+    tau_eff = tau - v * d
+    a = np.zeros((n, 2 * nv, 2 * nv))
+    b = np.zeros((n, 2 * nv, nv))
+    a[:, :nv, nv:] = np.eye(nv)
+    da_dq = a[:, nv:, :nv]
+    da_dv = a[:, nv:, nv:]
+    minv = b[:, nv:, :]
+    aba_derivatives = pin.computeABADerivatives
+    for t in range(n):
+        dq, dv, mi = aba_derivatives(model, data, q[t], v[t], tau_eff[t])
+        da_dq[t] = dq
+        da_dv[t] = dv
+        minv[t] = mi
+    if np.any(d):
+        da_dv -= minv * d  # - M^-1 D, D diagonal: scale the columns
+    return a, b
+
+
+def discretize_rk4(
+    a: ArrayLike, b: ArrayLike, dt: float, substeps: int = 1
+) -> tuple[FloatArray, FloatArray]:
+    r"""RK4's one-sample map of the frozen linear systems :math:`\dot x = A^c x + B^c u`.
+
+    Args:
+        a: continuous state matrices, shape ``(N, nx, nx)`` [1/s].
+        b: continuous input matrices, shape ``(N, nx, nu)``.
+        dt: sample time [s]; the input is held over it.
+        substeps: RK4 steps per sample.
+
+    Returns:
+        ``(A_d, B_d)`` of shapes ``(N, nx, nx)`` and ``(N, nx, nu)``.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    dt = as_scalar("dt", dt, low=0.0, strict=True)
+    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
+        raise InputError(f"substeps: expected an integer >= 1, got {substeps!r}", "substeps")
+    h = dt / int(substeps)
+    eye = np.eye(a.shape[1])
+    ha = h * a
+    ha2 = ha @ ha
+    ha3 = ha2 @ ha
+    # Phi = I + hA + (hA)^2/2 + (hA)^3/6 + (hA)^4/24; Gamma = h (I + hA/2 + (hA)^2/6 + (hA)^3/24) B
+    series = eye + ha / 2 + ha2 / 6 + ha3 / 24
+    phi = eye + ha @ series
+    gamma = h * (series @ b)
+    ad, bd = phi, gamma
+    for _ in range(int(substeps) - 1):
+        bd = phi @ bd + gamma
+        ad = phi @ ad
+    return ad, bd
+
+
+def linearize_trial(
+    arm: Any,
+    q: ArrayLike,
+    v: ArrayLike,
+    tau: ArrayLike,
+    dt: float,
+    *,
+    feedback: FloatArray | None = None,
+    feedback_mode: FeedbackMode = "sampled",
+    saturated: NDArray[np.bool_] | None = None,
+    damping: ArrayLike | None = None,
+    substeps: int = 1,
+) -> LTVModel:
+    r"""The closed-loop LTV model of a trial, from feedforward input to joint angles.
+
+    Args:
+        arm: the arm used for learning (an :class:`~twolink_pin.Arm` or a ``pinocchio.Model``),
+            not necessarily the true arm.
+        q: joint angles at the start of each sample, shape ``(N, nv)`` [rad].
+        v: joint speeds at the start of each sample, shape ``(N, nv)`` [rad/s].
+        tau: total applied torque at each sample (feedforward + feedback), ``(N, nv)`` [N m].
+        dt: sample time [s].
+        feedback: PD matrix :math:`K` of shape ``(nv, 2 nv)`` (see :func:`feedback_matrix`), or
+            ``None`` for open loop.
+        feedback_mode: ``"continuous"`` if the PD law is evaluated inside the integrator,
+            ``"sampled"`` (default, as :class:`~twolink_pin.PDFeedback`) if its torque is held over
+            each sample.
+        saturated: ``(N, nv)`` mask of torques clipped at a limit (their derivative is zero).
+        damping: joint damping [N m s/rad], default the arm's.
+        substeps: RK4 steps per sample in the simulation.
+
+    Returns:
+        The :class:`LTVModel` with ``C = [I 0]``.
+    """
+    if feedback_mode not in ("continuous", "sampled"):
+        raise InputError(
+            f"feedback_mode: expected 'continuous' or 'sampled', got {feedback_mode!r}",
+            "feedback_mode",
+        )
+    a, b = linearize_along(arm, q, v, tau, damping)
+    nv = b.shape[2]
+    if saturated is not None:
+        mask = np.asarray(saturated, dtype=bool)
+        b = b * (~mask)[:, None, :]
+    if feedback is not None:
+        feedback = as_matrix("feedback", feedback, (nv, 2 * nv))
+    if feedback is not None and feedback_mode == "continuous":
+        a = a - b @ feedback
+    ad, bd = discretize_rk4(a, b, dt, substeps)
+    if feedback is not None and feedback_mode == "sampled":
+        ad = ad - bd @ feedback
+    c = np.hstack([np.eye(nv), np.zeros((nv, nv))])
+    return LTVModel(A=ad, B=bd, C=c, dt=float(dt))

@@ -1,0 +1,284 @@
+r"""Model-based nonlinear ILC: linearise the *model* arm along the last trial, take a norm-optimal
+step.
+
+After trial :math:`k` with error :math:`e_k` the true arm's measured trajectory
+:math:`(q_t, v_t, \tau_t)` is used to linearise a **separate model arm** (e.g.
+:meth:`Arm.paper() <twolink_pin.Arm.paper>` while the plant has other masses and a payload):
+the closed-loop LTV model :math:`G_k` of :func:`twolink_pin.learning.ltv.linearize_trial` maps
+a change of the feedforward to a change of the joint angles. The next input is the norm-optimal step
+(Amann et al., 1996) on that model:
+
+.. math::
+
+    u_{k+1} = u_k + \arg\min_{\delta u}\;
+        \lVert e_k - G_k \delta u \rVert_Q^2 + \lVert \delta u \rVert_R^2
+      = u_k + (G_k^\top Q G_k + R)^{-1} G_k^\top Q e_k,
+
+a damped Gauss-Newton step on the tracking error. ``method="riccati"`` solves it by the
+backward Riccati recursion of :func:`ilc.riccati.norm_optimal_step` in :math:`O(N)` time and
+memory (the default, any horizon; run by its compiled twin
+:mod:`twolink_pin.learning._riccati_numba`); ``method="lifted"`` forms :math:`G_k` (:math:`O(N^2)`
+memory, for short horizons and tests). Both give the same step to rounding.
+:func:`ltv_norm_optimal_step` is the step alone, on an :class:`~twolink_pin.learning.ltv.LTVModel`
+(named apart from :func:`ilc.norm_optimal_step`, which takes the (A, B, C) matrices, constant
+or per sample, and weights directly).
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ilc.law import LearningLaw, Trial
+from ilc.riccati import norm_optimal_step as riccati_step
+from twolink_pin.exceptions import InputError
+from twolink_pin.learning.ltv import FeedbackMode, LTVModel, feedback_matrix, linearize_trial
+
+FloatArray = NDArray[np.float64]
+Method = Literal["riccati", "lifted"]
+
+#: Longest horizon [samples] for which ``method="lifted"`` is accepted (G is (N ny, N nu)).
+MAX_LIFTED_SAMPLES = 2000
+
+
+def _weight(name: str, value: ArrayLike, n: int) -> FloatArray:
+    """A scalar, a diagonal ``(n,)`` or a full ``(n, n)`` weight as a symmetric matrix."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        mat = float(arr) * np.eye(n)
+    elif arr.shape == (n,):
+        mat = np.diag(arr)
+    elif arr.shape == (n, n):
+        mat = 0.5 * (arr + arr.T)
+    else:
+        raise InputError(
+            f"{name}: expected a scalar, shape ({n},) or ({n}, {n}), got shape {arr.shape}", name
+        )
+    if not np.all(np.isfinite(mat)):
+        raise InputError(f"{name}: expected finite values, got {value!r}", name)
+    return mat
+
+
+def _check_weight(name: str, value: ArrayLike, definite: bool) -> None:
+    """A weight of any size: finite, and positive (semi-)definite, before the sizes are known."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected a number or an array, got {value!r}", name) from None
+    if arr.ndim > 2 or (arr.ndim == 2 and arr.shape[0] != arr.shape[1]):
+        raise InputError(f"{name}: expected a scalar, (n,) or (n, n), got shape {arr.shape}", name)
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: expected finite values, got {value!r}", name)
+    mat = np.diag(np.atleast_1d(arr)) if arr.ndim < 2 else 0.5 * (arr + arr.T)
+    low = float(np.linalg.eigvalsh(mat).min())
+    if low <= 0 if definite else low < 0:
+        kind = "positive definite" if definite else "positive semi-definite"
+        raise InputError(f"{name}: expected {kind}, got {value!r}", name)
+
+
+def ltv_norm_optimal_step(
+    ltv: LTVModel,
+    e: ArrayLike,
+    q_weight: ArrayLike = 1.0,
+    r_weight: ArrayLike = 1e-8,
+    *,
+    mask: ArrayLike | None = None,
+    method: Method = "riccati",
+) -> FloatArray:
+    r"""The input change :math:`\delta u = (G^\top Q G + R)^{-1} G^\top Q e` on an LTV model.
+
+    Args:
+        ltv: the LTV model of the last trial (input change -> output change).
+        e: error of the last trial ``r - y``, shape ``(N, ny)`` [rad].
+        q_weight: error weight :math:`Q` [1/rad^2]: scalar, ``(ny,)`` or ``(ny, ny)``, PSD.
+        r_weight: input-change weight :math:`R` [1/(N m)^2]: scalar, ``(nu,)`` or
+            ``(nu, nu)``, positive definite.
+        mask: ``(N, ny)`` bool, the output samples counted in the cost (default all); samples no
+            input can influence should be left out.
+        method: ``"riccati"`` (O(N)) or ``"lifted"`` (O(N^2) memory, N <= 2000).
+
+    Returns:
+        :math:`\delta u`, shape ``(N, nu)`` [N m].
+
+    Raises:
+        InputError: bad shapes, weights that are not PSD / PD, or an unknown method.
+    """
+    n, ny, nu = ltv.n_samples, ltv.ny, ltv.nu
+    e = np.asarray(e, dtype=float)
+    if e.shape != (n, ny) or not np.all(np.isfinite(e)):
+        raise InputError(f"e: expected finite values of shape ({n}, {ny}), got {e.shape}", "e")
+    q = _weight("q_weight", q_weight, ny)
+    r = _weight("r_weight", r_weight, nu)
+    if np.linalg.eigvalsh(q).min() < 0:
+        raise InputError(f"q_weight: expected positive semi-definite, got {q_weight!r}", "q_weight")
+    if np.linalg.eigvalsh(r).min() <= 0:
+        raise InputError(f"r_weight: expected positive definite, got {r_weight!r}", "r_weight")
+    m = np.ones((n, ny), dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    if m.shape != (n, ny):
+        raise InputError(f"mask: expected shape ({n}, {ny}), got {m.shape}", "mask")
+    if method == "riccati":
+        try:
+            from twolink_pin.learning._riccati_numba import masked_riccati_step
+        except ImportError:  # pragma: no cover - numba is a dependency; NumPy twin otherwise
+            # the masked cost (D_t (e_t - C z_t))^T Q (...), D_t = diag(mask_t): C_t = D_t C
+            c_t = m[:, :, None] * ltv.C[None]
+            return riccati_step(ltv.A, ltv.B, c_t, q, r, e * m)
+        return masked_riccati_step(ltv.A, ltv.B, ltv.C, m, q, r, e)
+    if method == "lifted":
+        qt = m[:, :, None] * q[None] * m[:, None, :]  # Q_t = D_t Q D_t
+        if n > MAX_LIFTED_SAMPLES:
+            raise InputError(
+                f"method: 'lifted' forms a ({n * ny}, {n * nu}) matrix; expected N <= "
+                f"{MAX_LIFTED_SAMPLES}, got N = {n} (use method='riccati')",
+                "method",
+            )
+        g = ltv.lifted()
+        gq = g.T.reshape(n * nu, n, ny)
+        gtq = np.einsum("atj,tjk->atk", gq, qt).reshape(n * nu, n * ny)
+        lhs = gtq @ g + np.kron(np.eye(n), r)
+        return np.linalg.solve(lhs, gtq @ e.reshape(-1)).reshape(n, nu)
+    raise InputError(f"method: expected 'riccati' or 'lifted', got {method!r}", "method")
+
+
+def norm_optimal_step(*args: Any, **kwargs: Any) -> FloatArray:
+    """Deprecated name of :func:`ltv_norm_optimal_step` (kept for old code; warns).
+
+    Renamed because :func:`ilc.norm_optimal_step` is a different function (LTI matrices, no
+    mask).
+    """
+    warnings.warn(
+        "twolink_pin.learning.model_based.norm_optimal_step is deprecated: "
+        "use ltv_norm_optimal_step",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return ltv_norm_optimal_step(*args, **kwargs)
+
+
+class ModelBasedILC(LearningLaw):
+    r"""Norm-optimal ILC on the model arm's LTV linearisation along the last trial.
+
+    The plant must expose the last trial's full trajectory the way
+    :class:`twolink_pin.ArmPlant` does (see :func:`trial_trajectory`).
+
+    Args:
+        model_arm: the arm used for learning (an :class:`~twolink_pin.Arm`; need not be the
+            plant's arm).
+        q_weight: error weight :math:`Q` [1/rad^2] (scalar, ``(ny,)`` or ``(ny, ny)``).
+        r_weight: input-change weight :math:`R` [1/(N m)^2] (scalar, ``(nu,)`` or ``(nu, nu)``);
+            smaller is faster and less robust to model error.
+        method: ``"riccati"`` (O(N), default) or ``"lifted"`` (short horizons).
+        step: factor on the norm-optimal step, in ``(0, 1]`` [-].
+    """
+
+    def __init__(
+        self,
+        model_arm: Any,
+        *,
+        q_weight: ArrayLike = 1.0,
+        r_weight: ArrayLike = 1e-8,
+        method: Method = "riccati",
+        step: float = 1.0,
+    ) -> None:
+        if not hasattr(model_arm, "model"):
+            raise InputError(
+                f"model_arm: expected an Arm (with a .model), got {type(model_arm).__name__}",
+                "model_arm",
+            )
+        if method not in ("riccati", "lifted"):
+            raise InputError(f"method: expected 'riccati' or 'lifted', got {method!r}", "method")
+        if not (isinstance(step, (int, float)) and 0.0 < float(step) <= 1.0):
+            raise InputError(f"step: expected a number in (0, 1], got {step!r}", "step")
+        _check_weight("q_weight", q_weight, definite=False)
+        _check_weight("r_weight", r_weight, definite=True)
+        self.model_arm = model_arm
+        self.q_weight = q_weight
+        self.r_weight = r_weight
+        self.method: Method = method
+        self.step = float(step)
+        self.last_model: LTVModel | None = None
+
+    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+        """Bind to an arm plant; checks that it records its trajectories."""
+        super().setup(plant, reference, mask)
+        if not hasattr(plant, "last_result"):
+            raise InputError(
+                f"plant: the model-based law needs an arm plant that records its last trial "
+                f"(.last_result), got {type(plant).__name__}",
+                "plant",
+            )
+        if getattr(plant, "offset", 0) != 0:
+            raise InputError(
+                f"plant: the model-based law needs outputs y_j = q(t_j) (offset 0), got offset "
+                f"{plant.offset}",
+                "plant",
+            )
+        if int(plant.n_inputs) != int(self.model_arm.model.nv):
+            raise InputError(
+                f"model_arm: expected {plant.n_inputs} joints (the plant's inputs), got "
+                f"{self.model_arm.model.nv}",
+                "model_arm",
+            )
+
+    def linearize(self, u: np.ndarray, trial: Trial) -> LTVModel:
+        """The model arm's closed-loop LTV model along the trial just run."""
+        return trial_ltv(self.model_arm, trial.plant)
+
+    def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
+        """``u + step * du``, ``du`` the norm-optimal step on the model along ``trial``."""
+        self._require_setup()
+        ltv = self.linearize(u, trial)
+        self.last_model = ltv
+        du = ltv_norm_optimal_step(
+            ltv, e, self.q_weight, self.r_weight, mask=self.mask, method=self.method
+        )
+        return np.asarray(u, dtype=float) + self.step * du
+
+
+def trial_ltv(model_arm: Any, plant: Any) -> LTVModel:
+    r"""The model arm's closed-loop LTV model along the last trial the arm plant ran.
+
+    The linearisation point of sample :math:`t` is the *measured* state of the true arm and the
+    torque it was given (``plant.last_result``: ``q_meas``, ``v_meas``, ``tau``); the feedback, its
+    mode, the torque limits (clipped samples get no input effect) and the RK4 sub-steps are the
+    plant's, so the model is what the simulation does to a change of the feedforward.
+
+    Args:
+        model_arm: the arm used for learning.
+        plant: an :class:`~twolink_pin.ArmPlant` that has run at least one trial.
+
+    Returns:
+        The :class:`~twolink_pin.learning.ltv.LTVModel` over the plant's horizon.
+
+    Raises:
+        InputError: the plant has not run a trial yet.
+    """
+    result = getattr(plant, "last_result", None)
+    if result is None:
+        raise InputError("plant: no trial recorded yet (last_result is None)", "plant")
+    if getattr(plant, "offset", 0) != 0:
+        raise InputError(
+            f"plant: the model-based law needs outputs y_j = q(t_j) (offset 0), got offset "
+            f"{plant.offset}",
+            "plant",
+        )
+    n, nv = int(plant.n_samples), int(model_arm.model.nv)
+    q, v, tau = result.q_meas[:n], result.v_meas[:n], result.tau[:n]
+    feedback = getattr(plant, "feedback", None)
+    k_fb: FloatArray | None = None
+    mode: FeedbackMode = "continuous"
+    if feedback is not None:
+        kp, kd = feedback.gains(nv)
+        k_fb, mode = feedback_matrix(kp, kd, nv), feedback.mode
+    saturated = None
+    limit = getattr(plant, "torque_limit", None)
+    if limit is not None:
+        lim = np.broadcast_to(np.asarray(limit, dtype=float), (nv,))
+        saturated = np.abs(tau) >= lim * (1.0 - 1e-12)
+    return linearize_trial(
+        model_arm, q, v, tau, float(plant.dt), feedback=k_fb, feedback_mode=mode,
+        saturated=saturated, substeps=int(getattr(plant, "substeps", 1)),
+    )  # fmt: skip

@@ -1,0 +1,365 @@
+"""Robustness sweeps: one ILC set-up over many true arms, against one model arm.
+
+:func:`sweep` draws ``samples`` true arms uniformly from parameter ranges (Monte Carlo, seeded:
+the same arms for every law, so laws are compared on the same draws), runs every law on every
+arm, and reports per law the fraction of runs that converged, the trials they took to reach the
+tolerance and the final RMS error (:class:`SweepResult`: a table, JSON, a plot).
+
+Runs go through any :class:`concurrent.futures.Executor`: by default a process pool over the
+local cores (forked on Linux, so a plain script works; see :func:`sweep`); a Dask cluster's
+``client.get_executor()`` works the same and gives the same numbers. A run that raises is
+reported as ``status="failed"`` with its law, parameters and error while the others complete;
+each finished run can be appended to a JSON-lines ``journal`` as it arrives, so nothing computed
+is lost if the sweep itself is stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from concurrent.futures import Executor, Future, as_completed
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from twolink_pin._io import atomic_write_text
+from twolink_pin.exceptions import InputError
+from twolink_pin.learning.setup import ARM_KEYS, ILCSetup, LawSpec
+from twolink_pin.learning.sweep_report import plot_sweep, summarize, table
+
+
+def check_ranges(ranges: Mapping[str, Sequence[float]]) -> dict[str, tuple[float, float]]:
+    """Validated ``{name: (low, high)}``; ``low == high`` holds a parameter fixed.
+
+    Raises:
+        InputError: an unknown parameter, a non-finite bound, or ``low > high``.
+    """
+    out: dict[str, tuple[float, float]] = {}
+    for name, bounds in ranges.items():
+        if name not in ARM_KEYS:
+            raise InputError(
+                f"ranges: unknown arm parameter {name!r}; expected some of {', '.join(ARM_KEYS)}",
+                "ranges",
+            )
+        if isinstance(bounds, (int, float)):
+            bounds = (bounds, bounds)
+        if len(bounds) != 2 or not all(math.isfinite(float(b)) for b in bounds):
+            raise InputError(f"ranges[{name!r}]: expected finite (min, max), got {bounds!r}", name)
+        low, high = float(bounds[0]), float(bounds[1])
+        if low > high:
+            raise InputError(
+                f"ranges[{name!r}]: expected min <= max, got min {low:g} > max {high:g}", name
+            )
+        out[name] = (low, high)
+    return out
+
+
+def parse_range(text: str, name: str = "range") -> tuple[float, float]:
+    """``"1.0:1.5"`` -> ``(1.0, 1.5)``; ``"1.2"`` -> ``(1.2, 1.2)``.
+
+    Raises:
+        InputError: not ``MIN:MAX`` numbers, or ``MIN > MAX``.
+    """
+    parts = text.split(":")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise InputError(f"--{name}: expected MIN:MAX numbers, got {text!r}", name) from None
+    if len(values) not in (1, 2):
+        raise InputError(f"--{name}: expected MIN:MAX numbers, got {text!r}", name)
+    low, high = values[0], values[-1]
+    if low > high:
+        raise InputError(f"--{name}: expected MIN <= MAX, got {text!r} ({low:g} > {high:g})", name)
+    return low, high
+
+
+def check_seed(seed: Any, name: str = "seed") -> None:
+    """Raise :class:`InputError` naming ``name`` unless ``seed`` is ``None`` or an int >= 0."""
+    if seed is None:
+        return
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"{name}: expected an integer >= 0 or None, got {seed!r}", name)
+
+
+def sample_arms(
+    ranges: Mapping[str, Sequence[float]], samples: int, seed: int | None = 0
+) -> list[dict[str, float]]:
+    """``samples`` parameter sets drawn uniformly from ``ranges`` (names in sorted order).
+
+    Args:
+        ranges: ``{name: (low, high)}`` of :meth:`Arm.from_params <twolink_pin.Arm.from_params>`
+            keys.
+        samples: number of arms, >= 1.
+        seed: seed of ``numpy.random.default_rng``.
+
+    Returns:
+        One ``{name: value}`` per arm.
+    """
+    checked = check_ranges(ranges)
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise InputError(f"samples: expected an integer >= 1, got {samples!r}", "samples")
+    check_seed(seed)
+    rng = np.random.default_rng(seed)
+    columns = {k: rng.uniform(*checked[k], size=samples) for k in sorted(checked)}
+    return [{k: float(col[i]) for k, col in columns.items()} for i in range(samples)]
+
+
+@dataclass
+class Outcome:
+    """One run of a sweep.
+
+    Attributes:
+        law: the law's name.
+        index: the arm's index in the draw.
+        params: the true arm's parameters.
+        status: ``"converged"``, ``"max_trials"``, ``"diverged"`` or ``"failed"`` (raised).
+        rms_error: RMS error per trial [rad].
+        max_error: max error per trial [rad].
+        trials_to_tol: trials until the RMS error was below the tolerance, or ``None``.
+        error: the exception of a failed run.
+        wall_time_s: the run's wall time [s].
+    """
+
+    law: str
+    index: int
+    params: dict[str, float]
+    status: str
+    rms_error: list[float] = field(default_factory=list)
+    max_error: list[float] = field(default_factory=list)
+    trials_to_tol: int | None = None
+    error: str | None = None
+    wall_time_s: float = 0.0
+
+    @property
+    def final_rms(self) -> float | None:
+        """RMS error of the last trial [rad], ``None`` for a failed run."""
+        return self.rms_error[-1] if self.rms_error else None
+
+
+def run_one(setup: ILCSetup, index: int) -> Outcome:
+    """Run ``setup`` (its true arm and law) and summarise it; the task a sweep distributes."""
+    start = time.perf_counter()
+    result = setup.run()
+    rms = [float(x) for x in result.rms_error]
+    below = [k for k, r in enumerate(rms) if r < setup.tol]
+    return Outcome(
+        law=setup.law.name, index=index, params=dict(setup.true_params), status=result.status,
+        rms_error=rms, max_error=[float(x) for x in result.max_error],
+        trials_to_tol=below[0] + 1 if below else None, wall_time_s=time.perf_counter() - start,
+    )  # fmt: skip
+
+
+@dataclass
+class SweepResult:
+    """Every run of a sweep, and its per-law summary.
+
+    Attributes:
+        setup: the base set-up (model arm, plant, reference, horizon...).
+        laws: the law specifications, by name.
+        ranges: the parameter ranges.
+        samples: arms drawn.
+        seed: the draw's seed.
+        outcomes: one :class:`Outcome` per (law, arm), sorted by law then arm.
+    """
+
+    setup: ILCSetup
+    laws: dict[str, LawSpec]
+    ranges: dict[str, tuple[float, float]]
+    samples: int
+    seed: int | None
+    outcomes: list[Outcome]
+
+    def summary(self) -> dict[str, dict[str, Any]]:
+        """Per law: runs, failures, fraction converged, trials to tolerance, final RMS."""
+        return summarize(self.outcomes, list(self.laws))
+
+    def failures(self) -> list[Outcome]:
+        """The runs that raised, with their parameters and errors."""
+        return [o for o in self.outcomes if o.status == "failed"]
+
+    def table(self) -> str:
+        """The summary as a fixed-width text table."""
+        return table(self.summary(), self.setup.tol)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Everything, JSON-ready."""
+        base = self.setup.to_dict()
+        base.pop("law")
+        return {
+            "setup": base,
+            "laws": {name: asdict(spec) for name, spec in self.laws.items()},
+            "ranges": {k: list(v) for k, v in self.ranges.items()},
+            "samples": self.samples,
+            "seed": self.seed,
+            "summary": self.summary(),
+            "outcomes": [asdict(o) for o in self.outcomes],
+        }
+
+    def to_json(self, path: str | os.PathLike[str]) -> Path:
+        """Write :meth:`to_dict` to ``path``."""
+        return atomic_write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
+
+    def plot(self, path: str | os.PathLike[str]) -> Path:
+        """RMS error against trial of every run, one panel per law (a PNG)."""
+        return plot_sweep(self.outcomes, list(self.laws), self.setup.tol, Path(path))
+
+
+#: what a script must do when the default pool cannot fork (see :func:`_default_executor`)
+_MAIN_GUARD_HINT = (
+    "sweep: the default process pool starts its workers by re-importing the main script, so a "
+    'script that calls sweep() must do it under `if __name__ == "__main__":` (or pass '
+    "executor=..., e.g. a ThreadPoolExecutor or a Dask client.get_executor())"
+)
+
+
+def _fork_is_safe() -> bool:
+    """Whether the default pool may ``fork``: on Linux, with no other thread running (forking a
+    multi-threaded process can deadlock the children; macOS has no safe ``fork``)."""
+    import multiprocessing
+    import sys
+    import threading
+
+    return (
+        sys.platform.startswith("linux")
+        and "fork" in multiprocessing.get_all_start_methods()
+        and threading.active_count() == 1
+    )
+
+
+def _default_executor() -> Executor:
+    """A process pool over the local cores.
+
+    On Linux, when this process runs no other thread, the workers are forked (and started at
+    once, before any progress-bar thread): they inherit the loaded modules and the compiled
+    kernels, and a plain script without a ``__main__`` guard works. Otherwise the workers start
+    by ``forkserver`` (or ``spawn``), which re-imports the main script in each: without a guard
+    the script's body would run again there, and :func:`sweep` raises a clear error instead.
+    """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    workers = os.cpu_count() or 1
+    if _fork_is_safe():
+        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
+        pool.submit(os.getpid).result()  # with fork, every worker starts on the first task
+        return pool
+    methods = multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context)
+
+
+def _check_not_bootstrapping() -> None:
+    """Raise if this process is a pool worker still importing the main script (no guard)."""
+    import multiprocessing
+
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        raise RuntimeError(_MAIN_GUARD_HINT + " (called again while a worker imports the script)")
+
+
+def _bootstrap_failure(outcomes: Sequence[Outcome]) -> bool:
+    """Whether every run failed because the pool's workers could not start."""
+    markers = ("bootstrapping phase", "BrokenProcessPool", "terminated abruptly")
+    return bool(outcomes) and all(
+        o.status == "failed" and any(m in (o.error or "") for m in markers) for o in outcomes
+    )
+
+
+def _specs(laws: Iterable[str | LawSpec]) -> dict[str, LawSpec]:
+    specs: dict[str, LawSpec] = {}
+    for law in laws:
+        spec = law if isinstance(law, LawSpec) else LawSpec(str(law))
+        specs[spec.name] = spec
+    if not specs:
+        raise InputError("laws: expected at least one law, got none", "laws")
+    return specs
+
+
+def sweep(
+    setup: ILCSetup,
+    ranges: Mapping[str, Sequence[float]],
+    *,
+    laws: Iterable[str | LawSpec] = ("model-based", "pd"),
+    samples: int = 32,
+    seed: int | None = 0,
+    executor: Executor | None = None,
+    progress: bool = True,
+    journal: str | os.PathLike[str] | None = None,
+) -> SweepResult:
+    """Run every law of ``laws`` on ``samples`` true arms drawn from ``ranges``.
+
+    Args:
+        setup: the base set-up; its ``true_params`` are updated by each draw, its model arm,
+            plant, reference, feedback, trials and tolerance are kept.
+        ranges: ``{name: (min, max)}`` of ``Arm.from_params`` keys, e.g.
+            ``{"m1": (1.0, 1.5), "payload": (0.0, 0.3)}``.
+        laws: law names or :class:`~twolink_pin.learning.setup.LawSpec` objects.
+        samples: arms drawn, >= 1.
+        seed: seed of the draw.
+        executor: any ``concurrent.futures.Executor`` (e.g. a Dask ``client.get_executor()``);
+            default a process pool over the local cores, shut down afterwards. On Linux it
+            forks (a plain script works); elsewhere, or when this process runs other threads,
+            its workers re-import the main script, so call :func:`sweep` under
+            ``if __name__ == "__main__":`` (without it a :class:`RuntimeError` says so).
+        progress: show a tqdm progress bar.
+        journal: JSON-lines file each finished run is appended to as it arrives.
+
+    Returns:
+        The :class:`SweepResult`.
+
+    Raises:
+        InputError: bad ranges (unknown name, min > max), samples, seed or laws.
+        RuntimeError: the default pool's workers could not start (a script without a
+            ``__main__`` guard on a platform where the pool cannot fork).
+    """
+    from tqdm.auto import tqdm
+
+    checked = check_ranges(ranges)
+    specs = _specs(laws)
+    arms = sample_arms(checked, samples, seed)
+    tasks = [(spec, i, p) for spec in specs.values() for i, p in enumerate(arms)]
+    own = executor is None
+    if own:
+        _check_not_bootstrapping()
+    pool = _default_executor() if executor is None else executor
+    outcomes: list[Outcome] = []
+    pending: dict[Future[Outcome], tuple[LawSpec, int, dict[str, float]]] = {}
+    sink = open(journal, "a", encoding="utf-8") if journal is not None else None  # noqa: SIM115
+    try:
+        with tqdm(total=len(tasks), desc="sweep", unit="run", disable=not progress) as bar:
+
+            def record(outcome: Outcome) -> None:
+                outcomes.append(outcome)
+                if sink is not None:
+                    sink.write(json.dumps(asdict(outcome)) + "\n")
+                    sink.flush()
+                bar.update(1)
+
+            for spec, i, params in tasks:
+                try:
+                    future = pool.submit(run_one, replace(setup, law=spec).with_true(params), i)
+                except Exception as exc:  # e.g. a broken pool: report the run, go on
+                    record(Outcome(spec.name, i, dict(params), "failed", error=repr(exc)))
+                    continue
+                pending[future] = (spec, i, params)
+            for future in as_completed(pending):
+                spec, i, params = pending[future]
+                try:
+                    outcome = future.result()
+                except Exception as exc:  # a failed run is reported, the others go on
+                    outcome = Outcome(spec.name, i, dict(params), "failed", error=repr(exc))
+                record(outcome)
+    finally:
+        if sink is not None:
+            sink.close()
+        if own:
+            pool.shutdown(wait=True, cancel_futures=True)
+    if own and _bootstrap_failure(outcomes):
+        raise RuntimeError(f"{_MAIN_GUARD_HINT}; first error: {outcomes[0].error}")
+    order = {name: k for k, name in enumerate(specs)}
+    outcomes.sort(key=lambda o: (order[o.law], o.index))
+    return SweepResult(setup, specs, checked, samples, seed, outcomes)

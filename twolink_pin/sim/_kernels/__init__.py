@@ -1,0 +1,1 @@
+"""Rollout kernels (private): the packed model, compiled dynamics and RK4, the Pinocchio RK4."""
