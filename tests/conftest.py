@@ -13,6 +13,8 @@ import matplotlib
 import pytest
 from threadpoolctl import threadpool_limits
 
+from twolink_pin import Arm
+
 matplotlib.use("Agg")  # no test opens a window
 
 
@@ -20,3 +22,10 @@ matplotlib.use("Agg")  # no test opens a window
 def _single_threaded_blas() -> Iterator[None]:
     with threadpool_limits(limits=1, user_api="blas"):
         yield
+
+
+@pytest.fixture(scope="session")
+def arm() -> Arm:
+    """The bundled paper arm (``urdf/two_link.urdf``); modules that need another arm define
+    their own fixture under a name of its own."""
+    return Arm.paper()

@@ -63,8 +63,9 @@ def test_notebooks_are_built_from_their_sources() -> None:
 def test_notebook_runs_to_completion(
     path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    nbformat = pytest.importorskip("nbformat")
-    nbclient = pytest.importorskip("nbclient")
+    import nbclient
+    import nbformat
+
     out = tmp_path / "out"
     monkeypatch.setenv("TWOLINK_FAST", "1")
     monkeypatch.setenv("MPLBACKEND", "Agg")

@@ -17,9 +17,10 @@ from twolink_pin import (
     quintic_reference,
     simulate,
 )
+from twolink_pin.paper.plants import PINOCCHIO_Q
 
 N, DT = 400, 2e-3
-HANG = np.array([-np.pi / 2, 0.0])
+HANG = np.array(PINOCCHIO_Q)  # hanging down: the paper's operating point
 
 
 @pytest.fixture(scope="module")

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 
-import pytest
+import distributed  # test extra: required, never skipped
 
 from twolink_pin.learning.setup import ILCSetup
 from twolink_pin.learning.sweeps import sweep
-
-distributed = pytest.importorskip("distributed")
 
 
 def test_dask_executor_gives_identical_results() -> None:

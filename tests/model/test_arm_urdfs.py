@@ -15,10 +15,7 @@ from twolink_pin.model.example_robots import (
     available,
     example_robot_urdf,
     package_dirs,
-    robots_dir,
 )
-
-pytestmark = pytest.mark.skipif(robots_dir() is None, reason="example-robot-data not installed")
 
 
 def _frictional_joints(name: str) -> set[str]:

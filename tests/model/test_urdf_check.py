@@ -284,11 +284,9 @@ def _mutate(text: str, rng: np.random.Generator) -> str:
 
 def test_mutated_urdfs_fail_in_python_never_in_pinocchio() -> None:
     """Random edits of valid URDFs: either a model or our ModelError, never the C++ parser's."""
-    from twolink_pin.model.example_robots import example_robot_urdf, robots_dir
+    from twolink_pin.model.example_robots import example_robot_urdf
 
-    bases = [GOOD]
-    if robots_dir() is not None:
-        bases.append(example_robot_urdf("double_pendulum_continuous").read_text(encoding="utf-8"))
+    bases = [GOOD, example_robot_urdf("double_pendulum_continuous").read_text(encoding="utf-8")]
     rng = np.random.default_rng(1234)
     outcomes = {"loaded": 0, "rejected": 0}
     for trial in range(300):

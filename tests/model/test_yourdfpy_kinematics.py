@@ -16,11 +16,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 import pytest
+import yourdfpy  # test extra: a required dependency of the suite, never skipped
 
 from twolink_pin.model.arm import Arm
-from twolink_pin.model.example_robots import FIXED_BASE_ARMS, example_robot_urdf, robots_dir
-
-yourdfpy = pytest.importorskip("yourdfpy")
+from twolink_pin.model.example_robots import FIXED_BASE_ARMS, example_robot_urdf
 
 #: example-robot-data arms checked (serial chains, a 7-DoF arm with locked fingers, continuous)
 EXAMPLES = ["ur5_robot", "z1", "panda", "xarm7", "kinova", "double_pendulum_continuous"]
@@ -103,7 +102,6 @@ def test_arm_with_a_joint_locked_away_from_zero_matches_yourdfpy() -> None:
     assert _compare(arm, path, seed=3, locked_at={"joint2": 0.5}) == N_CONFIGS * 4
 
 
-@pytest.mark.skipif(robots_dir() is None, reason="example-robot-data not installed")
 @pytest.mark.filterwarnings("ignore::twolink_pin.exceptions.ModelWarning")  # z1/xarm7 friction
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_example_robot_matches_yourdfpy(name: str) -> None:

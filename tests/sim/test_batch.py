@@ -15,10 +15,11 @@ from twolink_pin import (
     simulate,
     simulate_batch,
 )
+from twolink_pin.paper.plants import PINOCCHIO_Q
 from twolink_pin.sim.batch import trial_seeds
 
 N, DT = 200, 2e-3
-HANG = np.array([-np.pi / 2, 0.0])
+HANG = np.array(PINOCCHIO_Q)  # hanging down: the paper's operating point
 
 
 @pytest.fixture(scope="module")
@@ -133,10 +134,8 @@ def test_bad_batches_are_named(
 
 
 def test_arms_of_different_structure_are_refused(arms: list[Arm]) -> None:
-    from twolink_pin.model.example_robots import example_robot_urdf, robots_dir
+    from twolink_pin.model.example_robots import example_robot_urdf
 
-    if robots_dir() is None:
-        pytest.skip("example-robot-data not installed")
     ur5 = Arm.from_urdf(example_robot_urdf("ur5_robot"))
     with pytest.raises(InputError, match=r"arms\[1\]: expected the structure of arms\[0\] \(nq=2"):
         simulate_batch([arms[0], ur5], np.zeros((2, 10, 2)), DT)

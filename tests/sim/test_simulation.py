@@ -15,8 +15,9 @@ from twolink_pin import (
     quintic_reference,
     simulate,
 )
+from twolink_pin.paper.plants import PINOCCHIO_Q
 
-HANG = np.array([-np.pi / 2, 0.0])
+HANG = np.array(PINOCCHIO_Q)  # hanging down: the paper's operating point
 
 
 @pytest.fixture(scope="module")

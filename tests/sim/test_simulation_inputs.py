@@ -20,14 +20,10 @@ from twolink_pin import (
     simulate,
     simulate_batch,
 )
+from twolink_pin.paper.plants import PINOCCHIO_Q
 
 N, DT = 20, 1e-3
-HANG = np.array([-np.pi / 2, 0.0])
-
-
-@pytest.fixture(scope="module")
-def arm() -> Arm:
-    return Arm.paper()
+HANG = np.array(PINOCCHIO_Q)  # hanging down: the paper's operating point
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import pytest
 
 import twolink_pin
 from twolink_pin import Arm, InputError
-from twolink_pin.model.example_robots import example_robot_urdf, robots_dir
+from twolink_pin.model.example_robots import example_robot_urdf
 from twolink_pin.sim._kernels.packed_model import pack_model, unsupported_reason
 
 EXAMPLES = ["double_pendulum_simple", "ur5_robot", "z1", "xarm7", "so101", "panda"]
@@ -23,11 +23,8 @@ def _models() -> list[tuple[str, pin.Model]]:
         ("payload_damping", Arm.from_params(m1=1.3, m2=0.7, payload=0.2, damping=(0.1, 0.3)).model),
         ("long_links", Arm.from_params(l1=0.8, l2=0.1, g=3.7).model),
     ]
-    if robots_dir() is not None:
-        for (
-            name
-        ) in EXAMPLES:  # plain Pinocchio: panda keeps its prismatic fingers (a branching tree)
-            models.append((name, pin.buildModelFromUrdf(str(example_robot_urdf(name)))))
+    for name in EXAMPLES:  # plain Pinocchio: panda keeps its prismatic fingers (a branching tree)
+        models.append((name, pin.buildModelFromUrdf(str(example_robot_urdf(name)))))
     return models
 
 
@@ -58,8 +55,6 @@ def test_kernel_equals_pinocchio_aba(name: str, model: pin.Model) -> None:
 
 
 def test_panda_is_a_branching_tree_with_prismatic_joints() -> None:
-    if robots_dir() is None:
-        pytest.skip("example-robot-data not installed")
     model = dict(MODELS)["panda"]
     packed = pack_model(model, np.zeros(model.nv))
     assert packed is not None
@@ -69,8 +64,6 @@ def test_panda_is_a_branching_tree_with_prismatic_joints() -> None:
 
 
 def test_unsupported_models_fall_back_to_pinocchio() -> None:
-    if robots_dir() is None:
-        pytest.skip("example-robot-data not installed")
     path = str(example_robot_urdf("double_pendulum_continuous"))
     continuous = pin.buildModelFromUrdf(path)  # JointModelRUBX: nq = 4, nv = 2
     free = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
@@ -99,8 +92,6 @@ def test_importing_the_package_does_not_import_numba() -> None:
 
 def test_pinocchio_path_tracks_on_the_lie_group() -> None:
     """PD feedback on a model with nq != nv (cos/sin joints): errors by ``pin.difference``."""
-    if robots_dir() is None:
-        pytest.skip("example-robot-data not installed")
     from twolink_pin import PDFeedback, Reference
 
     model = pin.buildModelFromUrdf(str(example_robot_urdf("double_pendulum_continuous")))

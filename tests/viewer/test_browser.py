@@ -38,6 +38,9 @@ def _chromium() -> str | None:
 
 
 CHROMIUM = _chromium()
+if CHROMIUM is None and os.environ.get("CI"):
+    # CI installs Chromium (.ci/run): a missing one there is a failure, never a silent skip
+    raise RuntimeError("CI is set but no Chromium was found: .ci/run should have installed it")
 requires_chromium = pytest.mark.skipif(
     CHROMIUM is None,
     reason=f"no Chromium found (looked for {', '.join(_NAMES)} on PATH and $TWOLINK_CHROMIUM); "

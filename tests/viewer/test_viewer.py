@@ -25,11 +25,6 @@ def _rgb_hex(rgba: str) -> int:
 
 
 @pytest.fixture(scope="module")
-def arm() -> Arm:
-    return Arm.paper()
-
-
-@pytest.fixture(scope="module")
 def scene(arm: Arm) -> ArmScene:
     return ArmScene.from_arm(arm)
 

@@ -33,11 +33,6 @@ def _payload(text: str) -> tuple[list[dict], dict]:
     return [umsgpack.unpackb(base64.b64decode(s)) for s in scene], replay
 
 
-@pytest.fixture(scope="module")
-def arm() -> Arm:
-    return Arm.paper()
-
-
 def test_html_is_one_self_contained_file(arm: Arm, tmp_path: Path) -> None:
     trials = _trials()
     out = to_html(tmp_path / "sub" / "replay.html", arm, trials, 0.02, reference=trials[0])
@@ -86,7 +81,6 @@ def test_page_bad_input() -> None:
 
 
 def test_inline_iframe_escapes_the_page(arm: Arm) -> None:
-    pytest.importorskip("IPython")
     html = Replay(arm, _trials(k=1)[0], 0.02).inline(height=300)._repr_html_()
     start = html.index('<iframe srcdoc="') + len('<iframe srcdoc="')
     assert html[start:].startswith("<!DOCTYPE html>")
