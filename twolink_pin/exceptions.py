@@ -69,3 +69,51 @@ class SimulationError(TwoLinkError, RuntimeError):
 class ModelWarning(TwoLinkError, UserWarning):
     """A robot description that loads, but holds something the model ignores (e.g. a joint's
     Coulomb friction, which the dynamics do not include)."""
+
+
+class TrialLogError(InputError):
+    """A measured trial log that cannot be used (missing or extra joints, NaN, time that does
+    not increase, a gap, a jump of more than pi, too short for the grid, a malformed file).
+
+    Attributes:
+        argument: name of the offending argument (e.g. ``"path"`` or ``"trial"``).
+        column: the offending column (``"t"``, ``"q:<joint>"``, ``"v:<joint>"``,
+            ``"tau:<joint>"``), when there is one.
+        sample: 0-based index of the offending sample in the log, when there is one.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        argument: str | None = None,
+        column: str | None = None,
+        sample: int | None = None,
+    ) -> None:
+        super().__init__(message, argument)
+        self.column = column
+        self.sample = sample
+
+
+class SessionStoreError(TwoLinkError, RuntimeError):
+    """A session directory that cannot be created, opened or written as asked.
+
+    Attributes:
+        directory: the session directory.
+    """
+
+    def __init__(self, message: str, directory: str | None = None) -> None:
+        super().__init__(message)
+        self.directory = directory
+
+
+class SessionLockedError(SessionStoreError):
+    """A session directory that another process holds open for writing.
+
+    Attributes:
+        directory: the session directory.
+        pid: process id of the holder, when it could be read from the lock file.
+    """
+
+    def __init__(self, message: str, directory: str | None = None, pid: int | None = None) -> None:
+        super().__init__(message, directory)
+        self.pid = pid

@@ -1,0 +1,94 @@
+"""An exclusive, non-blocking lock on a directory, held through a lock file.
+
+The lock is :func:`fcntl.flock` on ``<directory>/.lock`` (``msvcrt.locking`` on Windows). The
+kernel drops it when the holder closes the file or dies, so a killed process never leaves a
+stale lock; the process id written into the file only serves the message a second process
+gets.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from pathlib import Path
+
+from twolink_pin.exceptions import SessionLockedError
+
+__all__ = ["LOCK_NAME", "DirectoryLock"]
+
+#: the lock file's name inside the locked directory
+LOCK_NAME = ".lock"
+
+
+def _try_lock(fd: int) -> bool:
+    """Take the lock on ``fd`` without waiting; false if another process holds it."""
+    if sys.platform == "win32":  # pragma: no cover - not run on the Linux CI
+        import msvcrt
+
+        try:
+            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+        except OSError:
+            return False
+        return True
+    import fcntl
+
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return False
+    return True
+
+
+def _holder(fd: int) -> int | None:
+    """The process id the holder wrote into the lock file, if it can be read."""
+    try:
+        os.lseek(fd, 0, os.SEEK_SET)
+        text = os.read(fd, 64).decode("ascii", "replace").strip()
+    except OSError:  # pragma: no cover - a lock file that cannot be read
+        return None
+    return int(text) if text.isdigit() else None
+
+
+class DirectoryLock:
+    """An exclusive lock on a directory, taken at construction.
+
+    Args:
+        directory: the directory to lock; it must exist.
+        what: how to name the directory in the message (e.g. ``"session directory"``).
+
+    Raises:
+        SessionLockedError: another process (or another open of it in this process) holds
+            the lock; the message names the directory and the holder's process id.
+        OSError: the lock file cannot be created.
+    """
+
+    def __init__(self, directory: Path, what: str = "directory") -> None:
+        self.path = directory / LOCK_NAME
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+        if not _try_lock(fd):
+            pid = _holder(fd)
+            os.close(fd)
+            who = f"process {pid}" if pid is not None else "another process"
+            raise SessionLockedError(
+                f"{what} {str(directory)!r} is locked by {who}, which has it open for writing "
+                "(recording a trial); wait until it is done, or stop it, then try again",
+                str(directory),
+                pid,
+            )
+        os.ftruncate(fd, 0)
+        os.lseek(fd, 0, os.SEEK_SET)
+        os.write(fd, f"{os.getpid()}\n".encode("ascii"))
+        self._fd: int | None = fd
+
+    @property
+    def held(self) -> bool:
+        """Whether this object still holds the lock."""
+        return self._fd is not None
+
+    def release(self) -> None:
+        """Release the lock (closing the lock file); a second call does nothing."""
+        if self._fd is not None:
+            fd, self._fd = self._fd, None
+            with contextlib.suppress(OSError):
+                os.close(fd)

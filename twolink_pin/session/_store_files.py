@@ -1,0 +1,202 @@
+"""The pieces of a session directory: names, one trial's record and writer, safe removal.
+
+:mod:`twolink_pin.session.store` builds the store on these; see its docstring for the layout
+and the crash guarantees.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import re
+import secrets
+import shutil
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from twolink_pin._io import atomic_write_bytes
+from twolink_pin.exceptions import InputError, SessionStoreError
+
+__all__ = [
+    "CONFIG",
+    "FORMAT",
+    "MANIFEST",
+    "VERSION",
+    "TrialRecord",
+    "TrialWriter",
+    "fsync_dir",
+    "is_leftover",
+    "is_trial_dir",
+    "load_manifest",
+    "remove_entry",
+    "seal",
+    "to_json",
+    "trial_dirname",
+]
+
+#: ``manifest.json``'s "format" value and version
+FORMAT, VERSION = "twolink-ilc-session", 1
+#: the configuration and manifest file names
+CONFIG, MANIFEST = "config.json", "manifest.json"
+_TRIAL = re.compile(r"trial_(\d{4,})")
+_LEFTOVER = re.compile(r"\.(staging|trash)-.*|\..*\.tmp")
+
+
+def is_trial_dir(name: str) -> bool:
+    """Whether ``name`` has the form of a trial directory (``trial_0007``)."""
+    return _TRIAL.fullmatch(name) is not None
+
+
+def is_leftover(name: str) -> bool:
+    """Whether ``name`` is what an interrupted write leaves: a staging or trash directory,
+    or a temporary file of an atomic write (``.<name>.<random>.tmp``)."""
+    return _LEFTOVER.fullmatch(name) is not None
+
+
+def trial_dirname(index: int) -> str:
+    """The directory name of trial ``index`` (``trial_0007``)."""
+    return f"trial_{index:04d}"
+
+
+def fsync_dir(path: Path) -> None:
+    with contextlib.suppress(OSError):  # not possible on every platform / file system
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def to_json(name: str, value: Any) -> bytes:
+    try:
+        return (json.dumps(value, indent=2, sort_keys=True, allow_nan=False) + "\n").encode()
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name}: expected JSON-serializable data, got {exc}", name) from None
+
+
+def remove_entry(path: Path, directory: Path) -> None:
+    """Delete a leftover file or directory (renamed aside first, so that a kill mid-way
+    leaves only a ``.trash-*`` entry)."""
+    if path.is_dir() and not path.is_symlink():
+        trash = directory / f".trash-{secrets.token_hex(6)}"
+        os.rename(path, trash)
+        shutil.rmtree(trash, ignore_errors=True)
+    else:
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    """One committed trial.
+
+    Attributes:
+        index: the trial number (0 is the initial state written by ``create``).
+        path: its directory.
+        files: file name -> SHA-256 (hex) of its content.
+        meta: the small JSON-able dict committed with it.
+    """
+
+    index: int
+    path: Path
+    files: Mapping[str, str]
+    meta: Mapping[str, Any] = field(default_factory=dict)
+
+    def file(self, name: str) -> Path:
+        """The path of one of its files."""
+        if name not in self.files:
+            raise InputError(
+                f"name: trial {self.index} has no file {name!r}; it has {sorted(self.files)}",
+                "name",
+            )
+        return self.path / name
+
+
+class TrialWriter:
+    """Collects one trial's files; see :meth:`SessionStore.begin_trial`.
+
+    Attributes:
+        index: the number the trial gets.
+        path: the staging directory: write the trial's files here (flat, no sub-directories,
+            names not starting with ``.``), with :meth:`write_bytes` or any writer given
+            :meth:`file`.
+        meta: a JSON-able dict committed with the trial (fill it in before the block ends).
+        record: the committed :class:`TrialRecord`, once the block has ended without error.
+    """
+
+    def __init__(self, index: int, path: Path, meta: Mapping[str, Any] | None) -> None:
+        self.index, self.path = index, path
+        self.meta: dict[str, Any] = dict(meta or {})
+        self.record: TrialRecord | None = None
+
+    def file(self, name: str) -> Path:
+        """The path at which to write file ``name`` of this trial."""
+        if not isinstance(name, str) or not name or name.startswith(".") or Path(name).name != name:
+            raise InputError(
+                f"name: expected a plain file name not starting with '.', got {name!r}", "name"
+            )
+        return self.path / name
+
+    def write_bytes(self, name: str, data: bytes) -> Path:
+        """Write file ``name`` of this trial."""
+        return atomic_write_bytes(self.file(name), data)
+
+    def write_text(self, name: str, text: str) -> Path:
+        """Write file ``name`` of this trial as UTF-8 text."""
+        return self.write_bytes(name, text.encode("utf-8"))
+
+
+def seal(staging: Path) -> dict[str, str]:
+    """Checksum and fsync every file of a staging directory; drop stray temporaries."""
+    files: dict[str, str] = {}
+    for entry in sorted(staging.iterdir()):
+        if is_leftover(entry.name):
+            remove_entry(entry, staging)
+            continue
+        if not entry.is_file() or entry.is_symlink() or entry.name.startswith("."):
+            raise InputError(
+                f"files: a trial holds plain files only, got {entry.name!r} in {staging}",
+                "files",
+            )
+        with open(entry, "rb") as fh:
+            files[entry.name] = hashlib.sha256(fh.read()).hexdigest()
+            os.fsync(fh.fileno())
+    fsync_dir(staging)
+    return files
+
+
+def load_manifest(directory: Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The manifest and the configuration of a session directory, checked.
+
+    Args:
+        directory: the session directory.
+
+    Returns:
+        ``(manifest, config)``.
+
+    Raises:
+        SessionStoreError: a file is unreadable or not JSON, the manifest is of another format
+            or version, or the configuration does not match the manifest's checksum.
+    """
+    where = str(directory)
+    try:
+        manifest = json.loads((directory / MANIFEST).read_bytes())
+        config_bytes = (directory / CONFIG).read_bytes()
+        config = json.loads(config_bytes)
+    except (OSError, ValueError) as exc:
+        raise SessionStoreError(f"{where}: cannot read the session: {exc}", where) from None
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise SessionStoreError(f"{where}: {MANIFEST} is not a {FORMAT} manifest", where)
+    if manifest.get("version") != VERSION:
+        raise SessionStoreError(
+            f"{where}: manifest version {manifest.get('version')!r}, this library reads "
+            f"version {VERSION}",
+            where,
+        )
+    if hashlib.sha256(config_bytes).hexdigest() != manifest.get("config_sha256"):
+        raise SessionStoreError(f"{where}: {CONFIG} does not match its checksum", where)
+    return manifest, config

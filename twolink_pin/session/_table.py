@@ -1,0 +1,242 @@
+"""Named-column tables on disk: the CSV and ``.npz`` plumbing under the trial and feedforward files.
+
+A CSV table is one header line of column names followed by one line of numbers per sample;
+lines that are blank or start with ``#`` are skipped. Numbers are written with Python's
+shortest round-trip ``repr``, so a value read back is bit-for-bit the value written. Columns
+named ``<kind>:<joint>`` (``q:elbow``) are grouped by :func:`joint_columns`.
+
+Every write is atomic (:mod:`twolink_pin._io`: a temporary file in the destination's
+directory, fsynced, then :func:`os.replace`); a failed write leaves no temporary behind.
+Read errors raise :class:`~twolink_pin.exceptions.TrialLogError` naming the file, the line or
+column, and what was expected.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import zipfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from twolink_pin._io import atomic_write_bytes, atomic_write_text
+from twolink_pin.exceptions import InputError, TrialLogError
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["joint_columns", "read_csv_table", "read_npz", "write_csv_table", "write_npz"]
+
+
+def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:
+    """The header and the numbers of a CSV table.
+
+    Args:
+        path: the CSV file.
+
+    Returns:
+        ``(header, data)``: the stripped column names, and a float array of shape
+        ``(K, len(header))`` (``K`` may be 0).
+
+    Raises:
+        TrialLogError: unreadable file, no header, an empty or repeated column name, a line with
+            the wrong number of fields, or a field that is not a number.
+    """
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TrialLogError(f"path: cannot read {str(path)!r}: {exc}", "path") from None
+    lines = [
+        (number, line)
+        for number, line in enumerate(text.splitlines(), start=1)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+    if not lines:
+        raise TrialLogError(f"{path}: expected a header line of column names, got none", "path")
+    rows = list(csv.reader(line for _, line in lines))
+    header = [name.strip() for name in rows[0]]
+    for i, name in enumerate(header):
+        if not name:
+            raise TrialLogError(f"{path}: column {i + 1} of the header has no name", "path")
+        if name in header[:i]:
+            raise TrialLogError(f"{path}: column {name!r} appears twice", "path", column=name)
+    body = rows[1:]
+    for sample, row in enumerate(body):
+        if len(row) != len(header):
+            raise TrialLogError(
+                f"{path}: line {lines[sample + 1][0]} (sample {sample}) has {len(row)} fields, "
+                f"expected {len(header)} as in the header",
+                "path",
+                sample=sample,
+            )
+    try:
+        data = np.array(body, dtype=np.float64).reshape(len(body), len(header))
+    except ValueError:
+        for sample, row in enumerate(body):
+            for name, field in zip(header, row, strict=True):
+                try:
+                    float(field)
+                except ValueError:
+                    raise TrialLogError(
+                        f"{path}: {name}: expected a number at sample {sample} "
+                        f"(line {lines[sample + 1][0]}), got {field.strip()[:40]!r}",
+                        "path",
+                        column=name,
+                        sample=sample,
+                    ) from None
+        raise  # pragma: no cover - numpy refused what float() accepts
+    return header, data
+
+
+def write_csv_table(path: str | os.PathLike[str], header: Sequence[str], data: FloatArray) -> Path:
+    """Write a CSV table atomically.
+
+    Args:
+        path: destination file; its directory must exist.
+        header: the column names.
+        data: float array of shape ``(K, len(header))``.
+
+    Returns:
+        The destination as a :class:`~pathlib.Path`.
+    """
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerow(header)
+    for row in np.asarray(data, dtype=np.float64).tolist():
+        out.write(",".join(map(repr, row)))
+        out.write("\n")
+    return atomic_write_text(path, out.getvalue())
+
+
+def read_npz(path: Path, allowed: Sequence[str]) -> dict[str, NDArray[Any]]:
+    """The arrays of an ``.npz`` file (no pickles).
+
+    Args:
+        path: the ``.npz`` file.
+        allowed: the keys it may hold.
+
+    Returns:
+        A dict key -> array.
+
+    Raises:
+        TrialLogError: unreadable file, or a key outside ``allowed``.
+    """
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {key: npz[key] for key in npz.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise TrialLogError(f"path: cannot read {str(path)!r} as .npz: {exc}", "path") from None
+    extra = [key for key in arrays if key not in allowed]
+    if extra:
+        raise TrialLogError(
+            f"{path}: unexpected arrays {', '.join(extra)}; expected only {', '.join(allowed)}",
+            "path",
+            column=extra[0],
+        )
+    return arrays
+
+
+def write_npz(path: str | os.PathLike[str], arrays: Mapping[str, NDArray[Any]]) -> Path:
+    """Write arrays to an ``.npz`` file atomically (uncompressed, no pickles).
+
+    Args:
+        path: destination file; its directory must exist. No ``.npz`` suffix is appended.
+        arrays: key -> array.
+
+    Returns:
+        The destination as a :class:`~pathlib.Path`.
+    """
+    buffer = io.BytesIO()
+    np.savez(buffer, allow_pickle=False, **arrays)
+    return atomic_write_bytes(path, buffer.getvalue())
+
+
+def joint_columns(
+    path: Path, header: Sequence[str], kinds: Sequence[str], joint_names: Sequence[str] | None
+) -> tuple[tuple[str, ...], dict[str, list[int] | None]]:
+    """Group ``<kind>:<joint>`` columns by kind, in the order of ``joint_names``.
+
+    The joints are those of the first kind (e.g. ``q``); every other kind must have a column
+    for each of them or for none.
+
+    Args:
+        path: the file, for messages.
+        header: the column names, other than ``t``.
+        kinds: the column kinds (prefixes), the first one required.
+        joint_names: the joints expected, in the order wanted; ``None`` takes the file's.
+
+    Returns:
+        ``(joint_names, columns)``: the joints, and for each kind the column indices into
+        ``header`` in joint order (``None`` for a kind with no column).
+
+    Raises:
+        TrialLogError: a column of another form, or missing or extra joints.
+    """
+    by_kind: dict[str, dict[str, int]] = {kind: {} for kind in kinds}
+    for i, name in enumerate(header):
+        kind, sep, joint = name.partition(":")
+        if not sep or kind not in by_kind or not joint:
+            wanted = ", ".join(f"{k}:<joint>" for k in kinds)
+            raise TrialLogError(
+                f"{path}: unexpected column {name!r}; expected t, {wanted}", "path", column=name
+            )
+        by_kind[kind][joint] = i
+    first = kinds[0]
+    names = tuple(by_kind[first]) if joint_names is None else tuple(joint_names)
+    check_joints(str(path), first, list(by_kind[first]), names, "path")
+    columns: dict[str, list[int] | None] = {first: [by_kind[first][j] for j in names]}
+    for kind in kinds[1:]:
+        found = by_kind[kind]
+        if not found:
+            columns[kind] = None
+            continue
+        missing = [j for j in names if j not in found]
+        if missing:
+            raise TrialLogError(
+                f"{path}: {kind}:{missing[0]}: columns {kind}:<joint> are missing for joints "
+                f"{', '.join(missing)}; give {kind} for every joint or for none",
+                "path",
+                column=f"{kind}:{missing[0]}",
+            )
+        check_joints(str(path), kind, list(found), names, "path")
+        columns[kind] = [found[j] for j in names]
+    return names, columns
+
+
+def check_joints(
+    where: str, kind: str, found: Sequence[str], expected: Sequence[str], argument: str
+) -> None:
+    """Refuse joints missing from ``found`` or not in ``expected``.
+
+    Args:
+        where: the file or record, for messages.
+        kind: the column kind (``q``), for messages.
+        found: the joints the log has.
+        expected: the joints of the robot.
+        argument: the argument to blame.
+
+    Raises:
+        TrialLogError: listing the missing joints, the extra joints, or both.
+        InputError: ``expected`` names a joint twice.
+    """
+    if len(set(expected)) != len(expected):
+        raise InputError(
+            f"joint_names: expected distinct names, got {list(expected)}", "joint_names"
+        )
+    missing = [j for j in expected if j not in found]
+    extra = [j for j in found if j not in expected]
+    parts = []
+    if missing:
+        parts.append(f"missing joints {', '.join(missing)}")
+    if extra:
+        parts.append(f"extra joints {', '.join(extra)} (not joints of the robot)")
+    if parts:
+        column = f"{kind}:{(missing or extra)[0]}"
+        raise TrialLogError(
+            f"{where}: {'; '.join(parts)}; the robot's joints are {', '.join(expected)}",
+            argument,
+            column=column,
+        )
