@@ -32,10 +32,10 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
-from twolink_pin._validation import as_scalar
+from twolink_pin._validation import as_scalar, as_vector
 from twolink_pin.exceptions import InputError, TrialLogError
 from twolink_pin.session.trial_io import MeasuredTrial
 
@@ -88,6 +88,7 @@ def validate_trial(
     joint_names: Sequence[str] | None = None,
     *,
     max_gap: float = 5.0,
+    q_limits: tuple[ArrayLike, ArrayLike] | None = None,
 ) -> MeasuredTrial:
     """Check a measured trial's joints and values.
 
@@ -96,6 +97,8 @@ def validate_trial(
         joint_names: the robot's joints; ``None`` accepts the log's.
         max_gap: the largest step between consecutive timestamps, in median sample periods
             (a 3-sample dropout is a step of 4).
+        q_limits: ``(lower, upper)`` joint angles [rad], each ``(n,)`` in ``joint_names``
+            order (e.g. the URDF's limits, widened by a tolerance); ``None`` checks none.
 
     Returns:
         The trial, its columns in ``joint_names`` order.
@@ -103,7 +106,8 @@ def validate_trial(
     Raises:
         TrialLogError: missing or extra joints (listed); a non-finite value (column and
             sample); time that does not increase (sample); a gap longer than ``max_gap``
-            periods (samples and times); a jump of ``|q|`` by more than pi (column and samples).
+            periods (samples and times); a jump of ``|q|`` by more than pi (column and samples);
+            an angle outside ``q_limits`` (column and sample).
     """
     if not isinstance(trial, MeasuredTrial):
         raise InputError(f"trial: expected a MeasuredTrial, got {type(trial).__name__}", "trial")
@@ -157,7 +161,25 @@ def validate_trial(
             column=column,
             sample=k + 1,
         )
+    if q_limits is not None:
+        _check_limits(trial, q_limits)
     return trial
+
+
+def _check_limits(trial: MeasuredTrial, q_limits: tuple[ArrayLike, ArrayLike]) -> None:
+    lower, upper = (as_vector(f"q_limits[{i}]", b, trial.n_joints) for i, b in enumerate(q_limits))
+    outside = (trial.q < lower) | (trial.q > upper)
+    if outside.any():
+        k, j = (int(i) for i in np.argwhere(outside)[0])
+        column = f"q:{trial.joint_names[j]}"
+        raise TrialLogError(
+            f"{_where(trial)}{column}: {trial.q[k, j]:.6g} rad at sample {k} is outside the "
+            f"joint's limits [{lower[j]:.6g}, {upper[j]:.6g}] rad: are the angles in degrees? "
+            "expected radians",
+            "trial",
+            column=column,
+            sample=k,
+        )
 
 
 def smooth_derivative(
@@ -217,6 +239,7 @@ def align_trial(
     t0: float | None = None,
     method: Method = "cubic",
     max_gap: float = 5.0,
+    q_limits: tuple[ArrayLike, ArrayLike] | None = None,
     velocity_points: int = 11,
 ) -> AlignedTrial:
     """Validate a measured trial and put it on the grid ``t_k = t0 + k dt``, ``k = 0..N-1``.
@@ -229,6 +252,7 @@ def align_trial(
         t0: the log time of grid sample 0 [s]; ``None`` takes the log's first timestamp.
         method: interpolation on the raw times: ``"cubic"`` spline, ``"pchip"`` or ``"linear"``.
         max_gap: the largest timestamp step accepted, in median sample periods.
+        q_limits: ``(lower, upper)`` joint angles [rad] the log must stay within, or ``None``.
         velocity_points: samples in each local fit when ``v`` is derived from ``q``.
 
     Returns:
@@ -245,7 +269,7 @@ def align_trial(
         raise InputError(f"N: expected a positive integer, got {N!r}", "N")
     if method not in ("cubic", "pchip", "linear"):
         raise InputError(f"method: expected 'cubic', 'pchip' or 'linear', got {method!r}", "method")
-    trial = validate_trial(trial, joint_names, max_gap=max_gap)
+    trial = validate_trial(trial, joint_names, max_gap=max_gap, q_limits=q_limits)
     where, t, n_samples = _where(trial), trial.t, trial.n_samples
     need = (int(N) - 1) * dt
     if n_samples < MIN_SAMPLES:

@@ -152,7 +152,7 @@ def _read(
     if names is None:
         raise TrialLogError(f"{where}: the topic holds no messages", "path", column="t")
     ns = np.array(stamps if any(stamps) else received, dtype=np.int64)
-    t = (ns - ns[0]).astype(np.float64) * 1e-9
+    t = (ns - ns[0]).astype(np.float64) / 1e9  # correctly rounded from exact integers
     signals: dict[str, Any] = {"q": np.array(rows["q"]).reshape(len(t), len(names))}
     for kind in ("v", "tau"):
         present = [r is not None for r in rows[kind]]
