@@ -84,6 +84,9 @@ def test_failed_trial_commits_nothing_and_leaves_nothing(tmp_path: Path) -> None
         nested = pytest.raises(SessionStoreError, match=r"begin_trial blocks do not nest")
         with nested, store.begin_trial(), store.begin_trial():
             pass
+        busy = pytest.raises(SessionStoreError, match=r"a trial is being written; cannot roll back")
+        with busy, store.begin_trial():
+            store.rollback(0)
         assert store.last == 0 and _names(store.directory) == before
 
 
@@ -133,6 +136,11 @@ def test_damaged_files_are_detected(tmp_path: Path) -> None:
     store = SessionStore.open(d, writable=False)
     with pytest.raises(SessionStoreError, match=r"a\.bin: does not match its checksum"):
         store.verify()
+    manifest = json.loads((d / "manifest.json").read_text(encoding="utf-8"))
+    (d / "manifest.json").write_text(json.dumps({**manifest, "trials": manifest["trials"][1:]}))
+    with pytest.raises(SessionStoreError, match=r"manifest\.json is damaged \(its trial list\)"):
+        SessionStore.open(d, writable=False)
+    (d / "manifest.json").write_text(json.dumps(manifest))
     (d / "config.json").write_text(json.dumps({**CONFIG, "dt": 0.001}), encoding="utf-8")
     with pytest.raises(SessionStoreError, match=r"config\.json does not match its checksum"):
         SessionStore.open(d, writable=False)

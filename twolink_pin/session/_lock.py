@@ -64,6 +64,7 @@ class DirectoryLock:
     """
 
     def __init__(self, directory: Path, what: str = "directory") -> None:
+        self._fd: int | None = None
         self.path = directory / LOCK_NAME
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
         if not _try_lock(fd):
@@ -79,12 +80,15 @@ class DirectoryLock:
         os.ftruncate(fd, 0)
         os.lseek(fd, 0, os.SEEK_SET)
         os.write(fd, f"{os.getpid()}\n".encode("ascii"))
-        self._fd: int | None = fd
+        self._fd = fd
 
     @property
     def held(self) -> bool:
         """Whether this object still holds the lock."""
         return self._fd is not None
+
+    def __del__(self) -> None:  # a store dropped without close() still frees the lock
+        self.release()
 
     def release(self) -> None:
         """Release the lock (closing the lock file); a second call does nothing."""

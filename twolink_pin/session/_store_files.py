@@ -199,4 +199,15 @@ def load_manifest(directory: Path) -> tuple[dict[str, Any], dict[str, Any]]:
         )
     if hashlib.sha256(config_bytes).hexdigest() != manifest.get("config_sha256"):
         raise SessionStoreError(f"{where}: {CONFIG} does not match its checksum", where)
+    trials = manifest.get("trials")
+    ok = isinstance(trials, list) and all(
+        isinstance(e, dict)
+        and e.get("index") == k
+        and e.get("dir") == trial_dirname(k)
+        and isinstance(e.get("files"), dict)
+        and isinstance(e.get("meta"), dict)
+        for k, e in enumerate(trials)
+    )
+    if not ok or not trials:
+        raise SessionStoreError(f"{where}: {MANIFEST} is damaged (its trial list)", where)
     return manifest, config

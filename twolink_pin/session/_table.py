@@ -29,7 +29,32 @@ from twolink_pin.exceptions import InputError, TrialLogError
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["joint_columns", "read_csv_table", "read_npz", "write_csv_table", "write_npz"]
+__all__ = [
+    "as_path",
+    "check_joints",
+    "file_format",
+    "joint_columns",
+    "read_csv_table",
+    "read_npz",
+    "write_csv_table",
+    "write_npz",
+]
+
+
+def as_path(path: str | os.PathLike[str]) -> Path:
+    """``path`` as a :class:`~pathlib.Path`, or an :class:`InputError` for a non-path."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputError(f"path: expected a file path, got {path!r}", "path")
+    return Path(path)
+
+
+def file_format(path: Path, format: str | None) -> str:
+    """The file format: ``format`` if given, else from the suffix of ``path``."""
+    fmt = path.suffix.lower().lstrip(".") if format is None else format
+    if fmt not in ("csv", "npz"):
+        what = f"the suffix of {str(path)!r}" if format is None else repr(format)
+        raise InputError(f"format: expected 'csv' or 'npz', got {what}", "format")
+    return fmt
 
 
 def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:

@@ -27,14 +27,15 @@ from numpy.typing import ArrayLike, NDArray
 from twolink_pin._validation import as_matrix, check_finite
 from twolink_pin.exceptions import InputError, TrialLogError
 from twolink_pin.session._table import (
+    as_path,
     check_joints,
+    file_format,
     joint_columns,
     read_csv_table,
     read_npz,
     write_csv_table,
     write_npz,
 )
-from twolink_pin.session.trial_io import _as_path, _format
 
 FloatArray = NDArray[np.float64]
 
@@ -123,8 +124,8 @@ def write_feedforward(
         InputError: no format given and the suffix is neither ``.csv`` nor ``.npz``.
         OSError: the directory is missing or not writable (nothing is left behind).
     """
-    p = _as_path(path)
-    if _format(p, format) == "npz":
+    p = as_path(path)
+    if file_format(p, format) == "npz":
         arrays: dict[str, NDArray[Any]] = {name: getattr(ff, name) for name in ("t", *_KINDS)}
         arrays["joint_names"] = np.array(ff.joint_names, dtype=np.str_)
         return write_npz(p, arrays)
@@ -150,7 +151,7 @@ def read_feedforward(
             ones, or misses joints or has extra ones (listed).
         InputError: non-finite values or times that do not increase.
     """
-    p = _as_path(path)
+    p = as_path(path)
     try:
         return _read(p, joint_names)
     except TrialLogError:
@@ -160,7 +161,7 @@ def read_feedforward(
 
 
 def _read(p: Path, joint_names: Sequence[str] | None) -> Feedforward:
-    if _format(p, None) == "npz":
+    if file_format(p, None) == "npz":
         arrays = read_npz(p, ("t", *_KINDS, "joint_names"))
         for key in ("t", *_KINDS, "joint_names"):
             if key not in arrays:

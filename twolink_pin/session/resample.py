@@ -37,7 +37,7 @@ from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from twolink_pin._validation import as_scalar, as_vector
 from twolink_pin.exceptions import InputError, TrialLogError
-from twolink_pin.session.trial_io import MeasuredTrial
+from twolink_pin.session.measured import MeasuredTrial
 
 FloatArray = NDArray[np.float64]
 
@@ -126,6 +126,8 @@ def validate_trial(
                 column=column,
                 sample=k,
             )
+    if q_limits is not None:
+        _check_limits(trial, q_limits)
     if t.size < 2:
         return trial
     steps = np.diff(t)
@@ -161,8 +163,6 @@ def validate_trial(
             column=column,
             sample=k + 1,
         )
-    if q_limits is not None:
-        _check_limits(trial, q_limits)
     return trial
 
 

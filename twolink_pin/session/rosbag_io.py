@@ -24,12 +24,14 @@ import numpy as np
 
 from twolink_pin.exceptions import TrialLogError
 from twolink_pin.session._table import check_joints
-from twolink_pin.session.trial_io import BAG_SUFFIXES, MeasuredTrial
+from twolink_pin.session.measured import MeasuredTrial
 
-__all__ = ["JOINT_STATE", "read_trial_bag"]
+__all__ = ["BAG_SUFFIXES", "JOINT_STATE", "read_trial_bag"]
 
 #: the message type read
 JOINT_STATE = "sensor_msgs/msg/JointState"
+#: suffixes read as ROS 2 bags (a bag is a directory holding one of these and metadata.yaml)
+BAG_SUFFIXES = (".db3", ".mcap")
 
 
 def _rosbags() -> Any:

@@ -281,12 +281,14 @@ class SessionStore:
 
     # -- writing ---------------------------------------------------------------------------
 
-    def _require_writable(self) -> None:
+    def _require_writable(self, busy: str = "") -> None:
+        where = str(self.directory)
         if not self.writable:
             raise SessionStoreError(
-                f"{self.directory}: opened read-only (or closed); open it with writable=True",
-                str(self.directory),
+                f"{where}: opened read-only (or closed); open it with writable=True", where
             )
+        if busy and self._busy:
+            raise SessionStoreError(f"{where}: a trial is being written; {busy}", where)
 
     @contextlib.contextmanager
     def begin_trial(self, meta: Mapping[str, Any] | None = None) -> Iterator[TrialWriter]:
@@ -309,13 +311,7 @@ class SessionStore:
             SessionStoreError: the store is not open for writing.
             InputError: a staged entry that is not a plain file, or meta that is not JSON.
         """
-        self._require_writable()
-        if self._busy:
-            raise SessionStoreError(
-                f"{self.directory}: a trial is already being written (begin_trial blocks do "
-                "not nest)",
-                str(self.directory),
-            )
+        self._require_writable("begin_trial blocks do not nest")
         self._busy = True
         try:
             with self._stage(self.last + 1, meta) as writer:
@@ -387,7 +383,7 @@ class SessionStore:
             SessionStoreError: the store is not open for writing.
             InputError: ``index`` out of range.
         """
-        self._require_writable()
+        self._require_writable("cannot roll back now")
         self._check_index(index)
         if index == self.last:
             return
