@@ -10,12 +10,12 @@ from typing import Any
 import numpy as np
 import pytest
 
+# test extra: a required dependency of the suite, never skipped
+from rosbags.rosbag2 import Writer
+from rosbags.typesys import Stores, get_typestore
+
 from twolink_pin.exceptions import TrialLogError
 from twolink_pin.session.trial_io import read_trial
-
-rosbags = pytest.importorskip("rosbags")
-from rosbags.rosbag2 import Writer  # noqa: E402
-from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 TS = get_typestore(Stores.ROS2_HUMBLE)
 URDF = ("shoulder", "elbow", "wrist")
