@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 from twolink_pin._validation import FloatArray, as_scalar, as_vector, check_finite
 from twolink_pin.exceptions import FrameNotFound, ModelError
 from twolink_pin.model import urdf_template
+from twolink_pin.model.arm_edits import ArmEdits
 from twolink_pin.model.closed_form import Params
 from twolink_pin.model.resources import VisualGeometry, bundled_urdf_path
 from twolink_pin.model.urdf_load import LockedJoints, build_model, read_urdf_source
@@ -50,10 +51,11 @@ class _Source:
     params: Params | None
 
 
-class Arm:
+class Arm(ArmEdits):
     """A fixed-base arm of revolute joints on Pinocchio.
 
-    Build it with :meth:`paper`, :meth:`from_params` or :meth:`from_urdf`.
+    Build it with :meth:`paper`, :meth:`from_params` or :meth:`from_urdf`; change it with the
+    edits of :class:`~twolink_pin.model.arm_edits.ArmEdits` (``with_payload``, ``with_link``, ...).
 
     Attributes:
         model: the ``pin.Model`` (gravity set to ``[0, 0, -g]``; ``model.damping`` holds D).
@@ -228,7 +230,7 @@ class Arm:
 
     @property
     def urdf_text(self) -> str:
-        """The URDF text the arm was built from (as given)."""
+        """The URDF text the arm was built from: as given, or as edited by ``with_*``."""
         return self._source.text
 
     @property
