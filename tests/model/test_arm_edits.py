@@ -126,6 +126,14 @@ def test_payload_is_a_visible_link_with_unique_names() -> None:
     sphere = vis1.geometryObjects[vis1.ngeoms - 1]
     assert type(sphere.geometry).__name__ == "Sphere" and sphere.geometry.radius > 0.01
     assert sphere.meshColor[0] > 0.8 and sphere.meshColor[1] < 0.2  # magenta, not the links'
+    q = np.array([0.4, -0.7])
+    gdata = vis2.createData()
+    pin.forwardKinematics(two.model, two.data, q)
+    pin.updateGeometryPlacements(two.model, two.data, vis2, gdata)
+    for k, frame in ((vis2.ngeoms - 2, "payload"), (vis2.ngeoms - 1, "payload_2")):
+        np.testing.assert_allclose(
+            gdata.oMg[k].translation, two.frame_position(q, frame), atol=1e-15
+        )  # the sphere is drawn where the payload is
     reloaded = Arm.from_urdf(two.urdf_text)  # the text alone gives the same arm
     _assert_same_dynamics(two, reloaded)
 
@@ -314,7 +322,9 @@ def test_bad_edits_name_what_is_wrong() -> None:
         arm.with_link("forearm", scale=2.0)
     with pytest.raises(ModelError, match=r"link 'link1': mass must be >= 0 \[kg\], got -2"):
         arm.with_link("link1", mass=-2.0)
-    with pytest.raises(ModelError, match=r"scale: expected a value >= 0, got -1"):
+    with pytest.raises(ModelError, match=r"link 'link1': mass: expected a finite number"):
+        arm.with_link("link1", mass=float("nan"))
+    with pytest.raises(ModelError, match=r"link 'link1': scale: expected a value >= 0, got -1"):
         arm.with_link("link1", scale=-1.0)
     with pytest.raises(ModelError, match=r"give scale, or mass and inertia, not both"):
         arm.with_link("link1", scale=2.0, mass=1.0)

@@ -114,12 +114,14 @@ def with_link(
     if mass is None and com is None and inertia is None and scale is None:
         raise ModelError(f"with_link({link!r}): give mass, com, inertia or scale", link)
     old = edits.read_inertial(links[link])
-    new_mass = old.mass if mass is None else as_scalar("mass", mass, error=ModelError)
-    new_com = old.com if com is None else edits.as_array("com", com, link, (3,))
-    tensor = old.inertia if inertia is None else edits.as_inertia("inertia", inertia, link)
-    if scale is not None:
-        factor = as_scalar("scale", scale, low=0.0, error=ModelError)
-        new_mass, tensor = factor * new_mass, factor * tensor
+    try:
+        new_mass = old.mass if mass is None else as_scalar("mass", mass, error=ModelError)
+        new_com = old.com if com is None else edits.as_array("com", com, link, (3,))
+        tensor = old.inertia if inertia is None else edits.as_inertia("inertia", inertia, link)
+        factor = 1.0 if scale is None else as_scalar("scale", scale, low=0.0, error=ModelError)
+    except ModelError as exc:
+        raise ModelError(f"link {link!r}: {exc}", link) from None
+    new_mass, tensor = factor * new_mass, factor * tensor
     value = edits.Inertial(new_mass, new_com, tensor)
     edits.check_physical(link, value)
     edits.write_inertial(links[link], value)
