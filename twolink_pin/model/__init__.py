@@ -7,4 +7,8 @@
 - :mod:`~twolink_pin.model.resources`: where the bundled URDFs are; the visual model.
 - :mod:`~twolink_pin.model.example_robots`: arms of example-robot-data by name.
 - :mod:`~twolink_pin.model.closed_form`: eq. 3 of the paper in closed form.
+- :mod:`~twolink_pin.model.arm_edits`: the arm's parameter edits (``with_payload``, ...).
+- :mod:`~twolink_pin.model.urdf_edits`: edits of URDF text (inertials, payload links, damping).
+- :mod:`~twolink_pin.model.dynamic_parameters`: the bodies' ``(nv, 10)`` inertial parameters.
+- :mod:`~twolink_pin.model.parameter_diff`: the parameters in which two arms differ.
 """
