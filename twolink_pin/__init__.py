@@ -24,7 +24,11 @@ _LAZY: dict[str, str] = {
     "InputError": "twolink_pin.exceptions",
     "FrameNotFound": "twolink_pin.exceptions",
     "SimulationError": "twolink_pin.exceptions",
+    "ViewerError": "twolink_pin.exceptions",
+    "TwoLinkWarning": "twolink_pin.exceptions",
     "ModelWarning": "twolink_pin.exceptions",
+    "VisualGeometryWarning": "twolink_pin.exceptions",
+    "ReferenceWarning": "twolink_pin.exceptions",
     # simulation (numba loads on the first rollout)
     "simulate": "twolink_pin.sim.rollout",
     "SimResult": "twolink_pin.sim.rollout",
@@ -33,7 +37,6 @@ _LAZY: dict[str, str] = {
     "simulate_batch": "twolink_pin.sim.batch",
     "ArmPlant": "twolink_pin.learning.arm_plant",
     "Reference": "twolink_pin.sim.references",
-    "ReferenceWarning": "twolink_pin.sim.references",
     "step_reference": "twolink_pin.sim.references",
     "quintic_reference": "twolink_pin.sim.references",
     "array_reference": "twolink_pin.sim.references",
@@ -83,6 +86,9 @@ __all__ = [
     "SimulationError",
     "SweepResult",
     "TwoLinkError",
+    "TwoLinkWarning",
+    "ViewerError",
+    "VisualGeometryWarning",
     "__version__",
     "array_reference",
     "bundled_urdf_path",
@@ -108,8 +114,12 @@ if TYPE_CHECKING:  # pragma: no cover
         InputError,
         ModelError,
         ModelWarning,
+        ReferenceWarning,
         SimulationError,
         TwoLinkError,
+        TwoLinkWarning,
+        ViewerError,
+        VisualGeometryWarning,
     )
     from twolink_pin.learning.arm_plant import ArmPlant
     from twolink_pin.learning.ltv import LTVModel, linearize_trial
@@ -123,7 +133,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.sim.batch import simulate_batch
     from twolink_pin.sim.references import (
         Reference,
-        ReferenceWarning,
         array_reference,
         quintic_reference,
         step_reference,

@@ -1,31 +1,44 @@
-"""Shared argument checks: shapes, dtypes and finiteness of arrays and scalars.
+"""Shared argument checks: one toolkit for every public function of :mod:`twolink_pin`.
 
-Every public function of :mod:`twolink_pin` that takes arrays runs them through these helpers,
-so that bad input raises the same kind of error everywhere: an :class:`~twolink_pin.exceptions.
-InputError` (a :class:`ValueError`) whose message names the argument, the expected shape and
+Bad input raises the same kind of error everywhere: an :class:`~twolink_pin.exceptions.
+InputError` (a :class:`ValueError`) whose message names the argument, what was expected and
 what was given, e.g. ``q: expected shape (2,), got shape (3,)`` or
-``v: expected finite values of shape (2,), got [nan, 0.1] (non-finite at index 0)``.
+``v: expected finite values of shape (2,), got [nan, 0.1] (non-finite at index 0)``, and whose
+:attr:`~twolink_pin.exceptions.InputError.argument` is the argument's name.
 
-The signatures are stable; other modules import them:
+Every helper takes the argument's name first, then its value; the signatures are stable and
+other modules import them:
 
 - :func:`as_vector` ``(name, x, n)``: a float 1-D array of shape ``(n,)``.
 - :func:`as_matrix` ``(name, x, shape)``: a float 2-D array; ``None`` in ``shape`` is "any".
 - :func:`check_finite` ``(name, arr)``: raises if ``arr`` has NaN or inf.
 - :func:`as_scalar` ``(name, x, ...)``: a finite float, optionally bounded below.
+- :func:`as_int` ``(name, x, minimum=...)``: an integer (not a bool), optionally ``>= minimum``.
+- :func:`as_index` ``(name, x, n)``: an index into ``n`` items, negative counting from the end.
+- :func:`as_choice` ``(name, x, choices)``: one of a few options (the message lists them).
+- :func:`as_seed` ``(name, x)``: a random seed, an integer >= 0 or ``None`` (with
+  ``streams=True`` also a ``numpy.random.SeedSequence`` or ``Generator``).
+- :func:`as_weight` ``(name, x, n=None, definite=...)``: a quadratic-cost weight as a
+  symmetric positive (semi-)definite matrix.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from twolink_pin.exceptions import InputError
+from twolink_pin.exceptions import InputError, ModelError
 
 FloatArray = NDArray[np.float64]
 
 _NUMERIC_KINDS = frozenset("iuf")
+
+_T = TypeVar("_T")
+#: a noise seed as :func:`numpy.random.default_rng` takes it
+Seed = int | np.random.SeedSequence | np.random.Generator | None
 
 
 def _describe(x: Any) -> str:
@@ -133,16 +146,16 @@ def as_scalar(
     *,
     low: float | None = None,
     strict: bool = False,
-    error: type[ValueError] = InputError,
+    error: type[InputError] | type[ModelError] = InputError,
 ) -> float:
     """``x`` as a finite float, optionally bounded below.
 
     Args:
-        name: the argument's name, used in error messages.
+        name: the argument's name, used in error messages and as the error's ``argument``.
         x: a real number.
         low: lower bound, or ``None`` for none.
         strict: if true, ``x`` must be greater than ``low``; otherwise at least ``low``.
-        error: the exception class to raise (e.g. ``ModelError`` for model parameters).
+        error: the exception class to raise (``ModelError`` for model parameters).
 
     Returns:
         ``float(x)``.
@@ -151,13 +164,166 @@ def as_scalar(
         error: ``x`` not a real number, not finite, or below the bound.
     """
     if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
-        raise error(f"{name}: expected a real number, got {_short(x)}")
+        raise error(f"{name}: expected a real number, got {_short(x)}", argument=name)
     value = float(x)
     if not np.isfinite(value):
-        raise error(f"{name}: expected a finite number, got {value}")
+        raise error(f"{name}: expected a finite number, got {value}", argument=name)
     if low is not None:
         if strict and not value > low:
-            raise error(f"{name}: expected a value > {low:g}, got {value:g}")
+            raise error(f"{name}: expected a value > {low:g}, got {value:g}", argument=name)
         if not strict and not value >= low:
-            raise error(f"{name}: expected a value >= {low:g}, got {value:g}")
+            raise error(f"{name}: expected a value >= {low:g}, got {value:g}", argument=name)
     return value
+
+
+def _is_int(x: Any) -> bool:
+    return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
+
+
+def as_int(name: str, x: Any, *, minimum: int | None = None) -> int:
+    """``x`` as an ``int``: a Python or NumPy integer (not a bool, not a float), ``>= minimum``.
+
+    Args:
+        name: the argument's name, used in the message and as the error's ``argument``.
+        x: the value to check.
+        minimum: smallest accepted value, or ``None`` for no bound.
+
+    Returns:
+        ``int(x)``.
+
+    Raises:
+        InputError: ``x`` is not an integer, or is below ``minimum``, e.g.
+            ``substeps: expected an integer >= 1, got 0``.
+    """
+    if not _is_int(x) or (minimum is not None and x < minimum):
+        bound = "" if minimum is None else f" >= {minimum}"
+        raise InputError(f"{name}: expected an integer{bound}, got {x!r}", name)
+    return int(x)
+
+
+def as_index(name: str, x: Any, n: int) -> int:
+    """``x`` as an index into ``n`` items: an integer in ``[-n, n)``, negative from the end.
+
+    Args:
+        name: the argument's name, used in the message and as the error's ``argument``.
+        x: the index.
+        n: the number of items, >= 1.
+
+    Returns:
+        The index in ``[0, n)``.
+
+    Raises:
+        InputError: ``x`` not an integer (``expected an integer index``) or out of range
+            (``expected an index in [-n, n - 1]``).
+    """
+    if not _is_int(x):
+        raise InputError(f"{name}: expected an integer index, got {x!r}", name)
+    if not -n <= x < n:
+        raise InputError(f"{name}: expected an index in [{-n}, {n - 1}], got {x}", name)
+    return int(x) % n
+
+
+def _options(choices: Sequence[Any]) -> str:
+    """``'a', 'b' or 'c'``."""
+    names = [repr(c) for c in choices]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
+
+
+def as_choice(name: str, x: Any, choices: Sequence[_T]) -> _T:
+    """``x`` if it is one of ``choices``; else an error that lists them all.
+
+    Args:
+        name: the argument's name, used in the message and as the error's ``argument``.
+        x: the value to check.
+        choices: the valid options (strings, as a rule).
+
+    Returns:
+        The matching option.
+
+    Raises:
+        InputError: e.g. ``method: expected 'riccati' or 'lifted', got 'dense'``.
+    """
+    for choice in choices:
+        if isinstance(x, type(choice)) and x == choice:
+            return choice
+    raise InputError(f"{name}: expected {_options(choices)}, got {x!r}", name)
+
+
+def as_seed(name: str, x: Any, *, streams: bool = False) -> Seed:
+    """``x`` as a random seed: ``None`` or an integer >= 0 (a recordable, replayable seed).
+
+    With ``streams=True`` a ready ``numpy.random.SeedSequence`` or ``numpy.random.Generator``
+    is accepted as well (what a rollout's noise may be drawn from; it cannot be written to a
+    results file, so a sweep, which records its seed, takes integers only).
+
+    Args:
+        name: the argument's name, used in the message and as the error's ``argument``.
+        x: the seed.
+        streams: also accept ``SeedSequence`` and ``Generator`` objects (returned as given).
+
+    Returns:
+        ``None``, ``int(x)``, or the given stream.
+
+    Raises:
+        InputError: anything else, e.g. ``seed: expected an integer >= 0 or None, got -1``.
+    """
+    if x is None:
+        return None
+    if streams and isinstance(x, (np.random.SeedSequence, np.random.Generator)):
+        return x
+    if not _is_int(x) or x < 0:
+        expected = (
+            "an integer >= 0, None, a SeedSequence or a Generator"
+            if streams
+            else ("an integer >= 0 or None")
+        )
+        raise InputError(f"{name}: expected {expected}, got {x!r}", name)
+    return int(x)
+
+
+def as_weight(name: str, x: ArrayLike, n: int | None = None, *, definite: bool) -> FloatArray:
+    r"""``x`` as the symmetric weight matrix :math:`W` of a quadratic cost :math:`z^\top W z`.
+
+    A scalar means :math:`x I`, a vector a diagonal, a square matrix its symmetric part
+    :math:`(X + X^\top)/2`.
+
+    Args:
+        name: the argument's name, used in the message and as the error's ``argument``.
+        x: a scalar, a ``(n,)`` diagonal or an ``(n, n)`` matrix.
+        n: the size the weight must have; ``None`` when it is not known yet (checked then
+            as far as it can be: a scalar, a vector or a square matrix).
+        definite: require positive definite (else positive semi-definite).
+
+    Returns:
+        The ``(n, n)`` matrix (with ``n=None``: ``(1, 1)`` for a scalar, else its own size).
+
+    Raises:
+        InputError: not numbers, a wrong shape, non-finite values, or not positive
+            (semi-)definite, e.g. ``r_weight: expected positive definite, got 0.0``.
+    """
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected a number or an array, got {x!r}", name) from None
+    if n is None:
+        if arr.ndim > 2 or (arr.ndim == 2 and arr.shape[0] != arr.shape[1]):
+            raise InputError(
+                f"{name}: expected a scalar, (n,) or (n, n), got shape {arr.shape}", name
+            )
+    elif arr.shape not in ((), (n,), (n, n)):
+        raise InputError(
+            f"{name}: expected a scalar, shape ({n},) or ({n}, {n}), got shape {arr.shape}", name
+        )
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: expected finite values, got {x!r}", name)
+    if arr.ndim == 2:
+        mat = 0.5 * (arr + arr.T)
+    elif arr.ndim == 1:
+        mat = np.diag(arr)
+    else:
+        mat = float(arr) * np.eye(1 if n is None else n)
+    low = float(np.linalg.eigvalsh(mat).min()) if mat.size else 0.0
+    if low <= 0 if definite else low < 0:
+        kind = "positive definite" if definite else "positive semi-definite"
+        raise InputError(f"{name}: expected {kind}, got {x!r}", name)
+    return mat

@@ -1,7 +1,13 @@
-"""Exceptions raised by :mod:`twolink_pin`.
+"""Exceptions and warnings of :mod:`twolink_pin`, all in one place.
 
 Every error the package raises on purpose derives from :class:`TwoLinkError`; errors about
-bad values also derive from :class:`ValueError`, so ``except ValueError`` keeps working.
+bad values also derive from :class:`ValueError`, so ``except ValueError`` keeps working. Every
+error has an :attr:`~TwoLinkError.argument`: the name of the argument (or, for a
+:class:`ModelError`, the link or joint) it is about, ``None`` when it names none.
+
+Every warning derives from :class:`TwoLinkWarning` (a :class:`UserWarning`), so
+``warnings.simplefilter("ignore", TwoLinkWarning)`` silences the package and
+``-W error::twolink_pin.exceptions.TwoLinkWarning`` turns its warnings into errors.
 """
 
 from __future__ import annotations
@@ -10,23 +16,38 @@ from collections.abc import Sequence
 
 
 class TwoLinkError(Exception):
-    """Base class of every exception raised by :mod:`twolink_pin`."""
+    """Base class of every exception (and warning) raised by :mod:`twolink_pin`.
+
+    Attributes:
+        argument: name of the offending argument, link or joint; ``None`` when there is none.
+    """
+
+    argument: str | None = None
 
 
 class ModelError(TwoLinkError, ValueError):
     """A robot description (URDF or parameters) that cannot give a valid rigid-body model.
 
-    Attributes:
+    Args:
+        message: what is wrong, naming the element or argument.
         element: name of the offending link or joint, when there is one.
+        argument: name of the offending argument (e.g. ``"damping"``); default ``element``.
+
+    Attributes:
+        element: name of the offending link or joint, or ``None``.
+        argument: ``argument`` if given, else ``element``.
     """
 
-    def __init__(self, message: str, element: str | None = None) -> None:
+    def __init__(
+        self, message: str, element: str | None = None, *, argument: str | None = None
+    ) -> None:
         super().__init__(message)
         self.element = element
+        self.argument = element if argument is None else argument
 
 
 class InputError(TwoLinkError, ValueError):
-    """An argument of the wrong shape, or with non-finite values.
+    """An argument of the wrong shape, type or range, or with non-finite values.
 
     Attributes:
         argument: name of the offending argument.
@@ -43,11 +64,13 @@ class FrameNotFound(TwoLinkError, KeyError):
     Attributes:
         frame: the name asked for.
         valid: the frame names the model does have.
+        argument: the argument that held the name (``"frame"`` by default).
     """
 
-    def __init__(self, frame: str, valid: Sequence[str]) -> None:
+    def __init__(self, frame: str, valid: Sequence[str], *, argument: str = "frame") -> None:
         self.frame = frame
         self.valid = list(valid)
+        self.argument = argument
         super().__init__(f"frame {frame!r} not found; valid frames: {', '.join(self.valid)}")
 
     def __str__(self) -> str:  # KeyError would quote the whole message
@@ -59,13 +82,41 @@ class SimulationError(TwoLinkError, RuntimeError):
 
     Attributes:
         step: index of the sample at which it was detected.
+        argument: the argument the failure points at (e.g. ``"max_speed"``), if any.
     """
 
-    def __init__(self, message: str, step: int | None = None) -> None:
+    def __init__(
+        self, message: str, step: int | None = None, *, argument: str | None = None
+    ) -> None:
         super().__init__(message)
         self.step = step
+        self.argument = argument
 
 
-class ModelWarning(TwoLinkError, UserWarning):
+class ViewerError(TwoLinkError, RuntimeError):
+    """The live meshcat server did not start, or stopped answering."""
+
+
+class TwoLinkWarning(TwoLinkError, UserWarning):
+    """Base class of every warning issued by :mod:`twolink_pin`.
+
+    A :class:`UserWarning`; it also derives from :class:`TwoLinkError`, so a warning turned
+    into an error (``-W error``) is caught by ``except TwoLinkError`` like the package's errors.
+    """
+
+
+class ModelWarning(TwoLinkWarning):
     """A robot description that loads, but holds something the model ignores (e.g. a joint's
     Coulomb friction, which the dynamics do not include)."""
+
+
+class VisualGeometryWarning(TwoLinkWarning):
+    """An arm's visual geometry (meshes, shapes) could not be loaded; its dynamics are fine.
+
+    Issued once, when :attr:`Arm.visual_model <twolink_pin.Arm.visual_model>` is first asked
+    for; :attr:`Arm.visual_model_error <twolink_pin.Arm.visual_model_error>` keeps the reason.
+    """
+
+
+class ReferenceWarning(TwoLinkWarning):
+    """A reference that starts away from the initial state."""

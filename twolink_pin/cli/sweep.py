@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from twolink_pin._validation import as_int, as_seed
 from twolink_pin.exceptions import InputError
 
 DEFAULT_OUT = Path("results") / "sweep"
@@ -62,21 +63,24 @@ def run(args: argparse.Namespace) -> int:
     from twolink_pin._io import atomic_write_text
     from twolink_pin.cli.run import check_out_dir, check_setup_arguments, setup_from_args
     from twolink_pin.learning.setup import ARM_KEYS, LAWS, LawSpec
-    from twolink_pin.learning.sweeps import check_seed, parse_range, sweep
+    from twolink_pin.learning.sweeps import parse_range, sweep
 
     names = [n.strip() for n in args.laws.split(",") if n.strip()]
     for name in names:
         if name not in LAWS:
-            raise InputError(f"--laws: expected names from {', '.join(LAWS)}, got {name!r}")
+            raise InputError(
+                f"--laws: expected names from {', '.join(LAWS)}, got {name!r}", "--laws"
+            )
     ranges = {k: parse_range(getattr(args, k), k) for k in ARM_KEYS if getattr(args, k)}
     ranges = ranges or dict(DEFAULT_RANGES)
     if not names:
-        raise InputError(f"--laws: expected names from {', '.join(LAWS)}, got {args.laws!r}")
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers: expected an integer >= 1, got {args.workers}")
-    if args.samples < 1:
-        raise InputError(f"--samples: expected an integer >= 1, got {args.samples}", "--samples")
-    check_seed(args.seed, "--seed")
+        raise InputError(
+            f"--laws: expected names from {', '.join(LAWS)}, got {args.laws!r}", "--laws"
+        )
+    if args.workers is not None:
+        as_int("--workers", args.workers, minimum=1)
+    as_int("--samples", args.samples, minimum=1)
+    as_seed("--seed", args.seed)
     check_setup_arguments(args, names)
     base = setup_from_args(args, names[0], {})
     laws = [LawSpec(**{**vars(base.law), "name": name}) for name in names]

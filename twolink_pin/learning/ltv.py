@@ -34,16 +34,16 @@ The trial's outputs are the joint angles at the sample times, as :class:`ilc.Pla
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from twolink_pin._validation import as_matrix, as_scalar
+from twolink_pin._validation import as_choice, as_int, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError
+from twolink_pin.model.arm_like import ArmOrModel, arm_parts
+from twolink_pin.sim.records import FeedbackMode
 
 FloatArray = NDArray[np.float64]
-FeedbackMode = Literal["continuous", "sampled"]
 
 
 @dataclass(frozen=True)
@@ -155,21 +155,8 @@ def feedback_matrix(kp: ArrayLike, kd: ArrayLike, nv: int) -> FloatArray:
     return np.hstack([np.diag(kp_v), np.diag(kd_v)])
 
 
-def _pin_model(arm: Any) -> tuple[Any, FloatArray]:
-    """``(pin.Model, damping)`` of an :class:`~twolink_pin.Arm` or of a bare ``pin.Model``."""
-    model = getattr(arm, "model", arm)
-    if not hasattr(model, "nv") or not hasattr(model, "createData"):
-        raise InputError(
-            f"arm: expected an Arm or a pinocchio.Model, got {type(arm).__name__}", "arm"
-        )
-    damping = getattr(arm, "damping", None)
-    if damping is None or not hasattr(arm, "model"):
-        damping = model.damping
-    return model, np.asarray(damping, dtype=float).reshape(int(model.nv))
-
-
 def linearize_along(
-    arm: Any, q: ArrayLike, v: ArrayLike, tau: ArrayLike, damping: ArrayLike | None = None
+    arm: ArmOrModel, q: ArrayLike, v: ArrayLike, tau: ArrayLike, damping: ArrayLike | None = None
 ) -> tuple[FloatArray, FloatArray]:
     r"""Continuous-time Jacobians :math:`(A^c_t, B^c_t)` of a Pinocchio model at each sample.
 
@@ -187,7 +174,7 @@ def linearize_along(
     """
     import pinocchio as pin
 
-    model, arm_damping = _pin_model(arm)
+    model, arm_damping = arm_parts(arm)
     nv = int(model.nv)
     q = as_matrix("q", q, (None, nv))
     n = q.shape[0]
@@ -230,9 +217,8 @@ def discretize_rk4(
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     dt = as_scalar("dt", dt, low=0.0, strict=True)
-    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise InputError(f"substeps: expected an integer >= 1, got {substeps!r}", "substeps")
-    h = dt / int(substeps)
+    substeps = as_int("substeps", substeps, minimum=1)
+    h = dt / substeps
     eye = np.eye(a.shape[1])
     ha = h * a
     ha2 = ha @ ha
@@ -242,14 +228,14 @@ def discretize_rk4(
     phi = eye + ha @ series
     gamma = h * (series @ b)
     ad, bd = phi, gamma
-    for _ in range(int(substeps) - 1):
+    for _ in range(substeps - 1):
         bd = phi @ bd + gamma
         ad = phi @ ad
     return ad, bd
 
 
 def linearize_trial(
-    arm: Any,
+    arm: ArmOrModel,
     q: ArrayLike,
     v: ArrayLike,
     tau: ArrayLike,
@@ -282,11 +268,7 @@ def linearize_trial(
     Returns:
         The :class:`LTVModel` with ``C = [I 0]``.
     """
-    if feedback_mode not in ("continuous", "sampled"):
-        raise InputError(
-            f"feedback_mode: expected 'continuous' or 'sampled', got {feedback_mode!r}",
-            "feedback_mode",
-        )
+    as_choice("feedback_mode", feedback_mode, ("continuous", "sampled"))
     a, b = linearize_along(arm, q, v, tau, damping)
     nv = b.shape[2]
     if saturated is not None:

@@ -27,56 +27,30 @@ or per sample, and weights directly).
 from __future__ import annotations
 
 import warnings
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ilc.law import LearningLaw, Trial
+from ilc.plant import Plant
 from ilc.riccati import norm_optimal_step as riccati_step
+from twolink_pin._validation import as_choice, as_weight
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.ltv import FeedbackMode, LTVModel, feedback_matrix, linearize_trial
+from twolink_pin.learning.ltv import LTVModel, feedback_matrix, linearize_trial
+from twolink_pin.model.arm_like import ArmLike
+from twolink_pin.sim.records import FeedbackMode
+
+if TYPE_CHECKING:  # pragma: no cover
+    from twolink_pin.learning.arm_plant import ArmPlant
 
 FloatArray = NDArray[np.float64]
-Method = Literal["riccati", "lifted"]
+#: how the norm-optimal step is solved: backward Riccati recursion, or the lifted matrix
+StepMethod = Literal["riccati", "lifted"]
+STEP_METHODS: tuple[StepMethod, ...] = ("riccati", "lifted")
 
 #: Longest horizon [samples] for which ``method="lifted"`` is accepted (G is (N ny, N nu)).
 MAX_LIFTED_SAMPLES = 2000
-
-
-def _weight(name: str, value: ArrayLike, n: int) -> FloatArray:
-    """A scalar, a diagonal ``(n,)`` or a full ``(n, n)`` weight as a symmetric matrix."""
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        mat = float(arr) * np.eye(n)
-    elif arr.shape == (n,):
-        mat = np.diag(arr)
-    elif arr.shape == (n, n):
-        mat = 0.5 * (arr + arr.T)
-    else:
-        raise InputError(
-            f"{name}: expected a scalar, shape ({n},) or ({n}, {n}), got shape {arr.shape}", name
-        )
-    if not np.all(np.isfinite(mat)):
-        raise InputError(f"{name}: expected finite values, got {value!r}", name)
-    return mat
-
-
-def _check_weight(name: str, value: ArrayLike, definite: bool) -> None:
-    """A weight of any size: finite, and positive (semi-)definite, before the sizes are known."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number or an array, got {value!r}", name) from None
-    if arr.ndim > 2 or (arr.ndim == 2 and arr.shape[0] != arr.shape[1]):
-        raise InputError(f"{name}: expected a scalar, (n,) or (n, n), got shape {arr.shape}", name)
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"{name}: expected finite values, got {value!r}", name)
-    mat = np.diag(np.atleast_1d(arr)) if arr.ndim < 2 else 0.5 * (arr + arr.T)
-    low = float(np.linalg.eigvalsh(mat).min())
-    if low <= 0 if definite else low < 0:
-        kind = "positive definite" if definite else "positive semi-definite"
-        raise InputError(f"{name}: expected {kind}, got {value!r}", name)
 
 
 def ltv_norm_optimal_step(
@@ -86,7 +60,7 @@ def ltv_norm_optimal_step(
     r_weight: ArrayLike = 1e-8,
     *,
     mask: ArrayLike | None = None,
-    method: Method = "riccati",
+    method: StepMethod = "riccati",
 ) -> FloatArray:
     r"""The input change :math:`\delta u = (G^\top Q G + R)^{-1} G^\top Q e` on an LTV model.
 
@@ -110,15 +84,12 @@ def ltv_norm_optimal_step(
     e = np.asarray(e, dtype=float)
     if e.shape != (n, ny) or not np.all(np.isfinite(e)):
         raise InputError(f"e: expected finite values of shape ({n}, {ny}), got {e.shape}", "e")
-    q = _weight("q_weight", q_weight, ny)
-    r = _weight("r_weight", r_weight, nu)
-    if np.linalg.eigvalsh(q).min() < 0:
-        raise InputError(f"q_weight: expected positive semi-definite, got {q_weight!r}", "q_weight")
-    if np.linalg.eigvalsh(r).min() <= 0:
-        raise InputError(f"r_weight: expected positive definite, got {r_weight!r}", "r_weight")
+    q = as_weight("q_weight", q_weight, ny, definite=False)
+    r = as_weight("r_weight", r_weight, nu, definite=True)
     m = np.ones((n, ny), dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
     if m.shape != (n, ny):
         raise InputError(f"mask: expected shape ({n}, {ny}), got {m.shape}", "mask")
+    as_choice("method", method, STEP_METHODS)
     if method == "riccati":
         try:
             from twolink_pin.learning._riccati_numba import masked_riccati_step
@@ -127,20 +98,18 @@ def ltv_norm_optimal_step(
             c_t = m[:, :, None] * ltv.C[None]
             return riccati_step(ltv.A, ltv.B, c_t, q, r, e * m)
         return masked_riccati_step(ltv.A, ltv.B, ltv.C, m, q, r, e)
-    if method == "lifted":
-        qt = m[:, :, None] * q[None] * m[:, None, :]  # Q_t = D_t Q D_t
-        if n > MAX_LIFTED_SAMPLES:
-            raise InputError(
-                f"method: 'lifted' forms a ({n * ny}, {n * nu}) matrix; expected N <= "
-                f"{MAX_LIFTED_SAMPLES}, got N = {n} (use method='riccati')",
-                "method",
-            )
-        g = ltv.lifted()
-        gq = g.T.reshape(n * nu, n, ny)
-        gtq = np.einsum("atj,tjk->atk", gq, qt).reshape(n * nu, n * ny)
-        lhs = gtq @ g + np.kron(np.eye(n), r)
-        return np.linalg.solve(lhs, gtq @ e.reshape(-1)).reshape(n, nu)
-    raise InputError(f"method: expected 'riccati' or 'lifted', got {method!r}", "method")
+    qt = m[:, :, None] * q[None] * m[:, None, :]  # Q_t = D_t Q D_t
+    if n > MAX_LIFTED_SAMPLES:
+        raise InputError(
+            f"method: 'lifted' forms a ({n * ny}, {n * nu}) matrix; expected N <= "
+            f"{MAX_LIFTED_SAMPLES}, got N = {n} (use method='riccati')",
+            "method",
+        )
+    g = ltv.lifted()
+    gq = g.T.reshape(n * nu, n, ny)
+    gtq = np.einsum("atj,tjk->atk", gq, qt).reshape(n * nu, n * ny)
+    lhs = gtq @ g + np.kron(np.eye(n), r)
+    return np.linalg.solve(lhs, gtq @ e.reshape(-1)).reshape(n, nu)
 
 
 def norm_optimal_step(*args: Any, **kwargs: Any) -> FloatArray:
@@ -176,11 +145,11 @@ class ModelBasedILC(LearningLaw):
 
     def __init__(
         self,
-        model_arm: Any,
+        model_arm: ArmLike,
         *,
         q_weight: ArrayLike = 1.0,
         r_weight: ArrayLike = 1e-8,
-        method: Method = "riccati",
+        method: StepMethod = "riccati",
         step: float = 1.0,
     ) -> None:
         if not hasattr(model_arm, "model"):
@@ -188,20 +157,19 @@ class ModelBasedILC(LearningLaw):
                 f"model_arm: expected an Arm (with a .model), got {type(model_arm).__name__}",
                 "model_arm",
             )
-        if method not in ("riccati", "lifted"):
-            raise InputError(f"method: expected 'riccati' or 'lifted', got {method!r}", "method")
+        as_choice("method", method, STEP_METHODS)
         if not (isinstance(step, (int, float)) and 0.0 < float(step) <= 1.0):
             raise InputError(f"step: expected a number in (0, 1], got {step!r}", "step")
-        _check_weight("q_weight", q_weight, definite=False)
-        _check_weight("r_weight", r_weight, definite=True)
+        as_weight("q_weight", q_weight, definite=False)
+        as_weight("r_weight", r_weight, definite=True)
         self.model_arm = model_arm
         self.q_weight = q_weight
         self.r_weight = r_weight
-        self.method: Method = method
+        self.method: StepMethod = method
         self.step = float(step)
         self.last_model: LTVModel | None = None
 
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to an arm plant; checks that it records its trajectories."""
         super().setup(plant, reference, mask)
         if not hasattr(plant, "last_result"):
@@ -210,10 +178,11 @@ class ModelBasedILC(LearningLaw):
                 f"(.last_result), got {type(plant).__name__}",
                 "plant",
             )
-        if getattr(plant, "offset", 0) != 0:
+        offset = getattr(plant, "offset", 0)
+        if offset != 0:
             raise InputError(
                 f"plant: the model-based law needs outputs y_j = q(t_j) (offset 0), got offset "
-                f"{plant.offset}",
+                f"{offset}",
                 "plant",
             )
         if int(plant.n_inputs) != int(self.model_arm.model.nv):
@@ -238,7 +207,7 @@ class ModelBasedILC(LearningLaw):
         return np.asarray(u, dtype=float) + self.step * du
 
 
-def trial_ltv(model_arm: Any, plant: Any) -> LTVModel:
+def trial_ltv(model_arm: ArmLike, plant: ArmPlant) -> LTVModel:
     r"""The model arm's closed-loop LTV model along the last trial the arm plant ran.
 
     The linearisation point of sample :math:`t` is the *measured* state of the true arm and the

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from twolink_pin._io import atomic_write_text
+from twolink_pin._validation import as_int, as_seed
 from twolink_pin.exceptions import InputError
 from twolink_pin.learning.setup import ARM_KEYS, ILCSetup, LawSpec
 from twolink_pin.learning.sweep_report import plot_sweep, summarize, table
@@ -78,14 +79,6 @@ def parse_range(text: str, name: str = "range") -> tuple[float, float]:
     return low, high
 
 
-def check_seed(seed: Any, name: str = "seed") -> None:
-    """Raise :class:`InputError` naming ``name`` unless ``seed`` is ``None`` or an int >= 0."""
-    if seed is None:
-        return
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InputError(f"{name}: expected an integer >= 0 or None, got {seed!r}", name)
-
-
 def sample_arms(
     ranges: Mapping[str, Sequence[float]], samples: int, seed: int | None = 0
 ) -> list[dict[str, float]]:
@@ -101,10 +94,8 @@ def sample_arms(
         One ``{name: value}`` per arm.
     """
     checked = check_ranges(ranges)
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise InputError(f"samples: expected an integer >= 1, got {samples!r}", "samples")
-    check_seed(seed)
-    rng = np.random.default_rng(seed)
+    samples = as_int("samples", samples, minimum=1)
+    rng = np.random.default_rng(as_seed("seed", seed))
     columns = {k: rng.uniform(*checked[k], size=samples) for k in sorted(checked)}
     return [{k: float(col[i]) for k, col in columns.items()} for i in range(samples)]
 

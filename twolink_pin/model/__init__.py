@@ -7,4 +7,5 @@
 - :mod:`~twolink_pin.model.resources`: where the bundled URDFs are; the visual model.
 - :mod:`~twolink_pin.model.example_robots`: arms of example-robot-data by name.
 - :mod:`~twolink_pin.model.closed_form`: eq. 3 of the paper in closed form.
+- :mod:`~twolink_pin.model.arm_like`: what rollouts need of an arm (:class:`ArmLike`).
 """

@@ -14,7 +14,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from twolink_pin.exceptions import ModelError
+from twolink_pin.exceptions import ModelError, VisualGeometryWarning
 
 #: The paper's arm, generated from :mod:`twolink_pin.model.urdf_template`.
 PAPER_URDF = "two_link.urdf"
@@ -186,7 +186,7 @@ class VisualGeometry:
         problem = visual_problem(text)
         if problem is not None:
             self.error = f"visual geometry not loaded: {problem}"
-            warnings.warn(self.error, stacklevel=3)
+            warnings.warn(self.error, VisualGeometryWarning, stacklevel=3)
             return None
         try:
             geom = pin.buildGeomFromUrdfString(
@@ -196,6 +196,6 @@ class VisualGeometry:
                 _, geom = pin.buildReducedModel(self.full_model, geom, self.locked_ids, self.q_ref)
         except Exception as exc:  # the C++ loaders raise ValueError, RuntimeError, ...
             self.error = f"visual geometry not loaded: {exc} (package_dirs: {dirs})"
-            warnings.warn(self.error, stacklevel=3)
+            warnings.warn(self.error, VisualGeometryWarning, stacklevel=3)
             return None
         return geom

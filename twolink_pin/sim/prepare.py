@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike
 
 from twolink_pin._validation import FloatArray, as_scalar, check_finite
 from twolink_pin.exceptions import InputError
+from twolink_pin.model.arm_like import arm_parts
 from twolink_pin.sim._kernels.packed_model import PackedModel, pack_model, unsupported_reason
 from twolink_pin.sim.records import Noise, PDFeedback, SimResult
 
@@ -45,21 +46,6 @@ class Problem:
     q0: FloatArray  # (B, nq)
     v0: FloatArray  # (B, nv)
     max_speed: float
-
-
-def arm_parts(arm: Any, name: str = "arm") -> tuple[Any, FloatArray]:
-    """``(pin.Model, damping (nv,))`` of an Arm-like object or a bare ``pin.Model``."""
-    if isinstance(arm, pin.Model):
-        return arm, np.array(arm.damping, dtype=float)
-    model = getattr(arm, "model", None)
-    if not isinstance(model, pin.Model):
-        raise InputError(
-            f"{name}: expected an Arm or a pinocchio.Model, got {type(arm).__name__}", name
-        )
-    damping = np.asarray(getattr(arm, "damping", model.damping), dtype=float)
-    if damping.shape != (model.nv,):
-        raise InputError(f"{name}.damping: expected shape ({model.nv},), got {damping.shape}", name)
-    return model, damping
 
 
 def _kernel_array(x: Any) -> FloatArray:

@@ -10,7 +10,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from twolink_pin._validation import FloatArray, check_finite
+from twolink_pin._validation import FloatArray, as_seed, check_finite
 from twolink_pin.exceptions import InputError
 
 FeedbackMode = Literal["sampled", "continuous"]
@@ -24,20 +24,10 @@ MAX_SPEED = 1e3
 def check_seed(seed: Any, name: str = "seed") -> None:
     """Raise :class:`InputError` naming ``name`` unless numpy accepts ``seed`` as a noise seed.
 
-    Accepted: ``None``, an integer >= 0 (or a sequence of them), a ``SeedSequence`` or a
-    ``Generator``.
+    Accepted: ``None``, an integer >= 0, a ``SeedSequence`` or a ``Generator``
+    (:func:`~twolink_pin._validation.as_seed` with ``streams=True``).
     """
-    if seed is None or isinstance(seed, (np.random.Generator, np.random.SeedSequence)):
-        return
-    try:
-        if isinstance(seed, bool):
-            raise TypeError
-        np.random.SeedSequence(seed)
-    except (TypeError, ValueError):
-        raise InputError(
-            f"{name}: expected an integer >= 0, None, a SeedSequence or a Generator, got {seed!r}",
-            name,
-        ) from None
+    as_seed(name, seed, streams=True)
 
 
 def check_on_divergence(value: str, allowed: tuple[str, ...]) -> None:

@@ -45,11 +45,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from twolink_pin._validation import FloatArray, as_matrix, as_scalar, as_vector
-from twolink_pin.exceptions import InputError
-
-
-class ReferenceWarning(UserWarning):
-    """A reference that starts away from the initial state."""
+from twolink_pin.exceptions import InputError, ReferenceWarning
 
 
 @dataclass(frozen=True, eq=False)

@@ -26,15 +26,16 @@ _LAZY: dict[str, str] = {
     "ArmScene": "twolink_pin.viewer.scene",
     "LiveViewer": "twolink_pin.viewer.live",
     "Replay": "twolink_pin.viewer.playback",
-    "ViewerError": "twolink_pin.viewer.live",
+    "ViewerError": "twolink_pin.exceptions",
     "to_html": "twolink_pin.viewer.html",
 }
 
 __all__ = ["ArmScene", "LiveViewer", "Replay", "ViewerError", "to_html"]
 
 if TYPE_CHECKING:  # pragma: no cover
+    from twolink_pin.exceptions import ViewerError
     from twolink_pin.viewer.html import to_html
-    from twolink_pin.viewer.live import LiveViewer, ViewerError
+    from twolink_pin.viewer.live import LiveViewer
     from twolink_pin.viewer.playback import Replay
     from twolink_pin.viewer.scene import ArmScene
 

@@ -21,7 +21,7 @@ import weakref
 from typing import Any
 
 from twolink_pin._validation import as_scalar
-from twolink_pin.exceptions import TwoLinkError
+from twolink_pin.exceptions import ViewerError
 from twolink_pin.viewer.server import HOST
 
 #: meshcat command, as built by ``meshcat.commands.*.lower()``
@@ -31,10 +31,6 @@ Command = dict[str, Any]
 def server_command() -> list[str]:
     """The command that starts the loopback meshcat server (this interpreter, ``-m``)."""
     return [sys.executable, "-m", "twolink_pin.viewer.server"]
-
-
-class ViewerError(TwoLinkError, RuntimeError):
-    """The live meshcat server did not start, or stopped answering."""
 
 
 def _stop(proc: subprocess.Popen[bytes]) -> None:

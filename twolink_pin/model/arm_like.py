@@ -1,0 +1,69 @@
+"""What the simulation and the linearisation need of an arm: :class:`ArmLike`, :func:`arm_parts`.
+
+:func:`~twolink_pin.simulate`, :class:`~twolink_pin.ArmPlant` and
+:func:`~twolink_pin.learning.ltv.linearize_trial` need only the Pinocchio model and the joint
+damping :math:`D` of :math:`M\\ddot q + C + G = \\tau - D\\dot q`, so they take any
+:class:`ArmLike` (an :class:`~twolink_pin.Arm`, or an object with ``.model`` and ``.damping``)
+or a bare ``pinocchio.Model`` (its ``damping`` field is then :math:`D`). :func:`arm_parts` is
+the one place that tells them apart.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import numpy as np
+
+from twolink_pin._validation import FloatArray
+from twolink_pin.exceptions import InputError
+
+
+class ArmLike(Protocol):
+    """An arm as the dynamics see it: a Pinocchio model and its joint damping.
+
+    :class:`~twolink_pin.Arm` is one; so is any object with these two attributes.
+    """
+
+    @property
+    def model(self) -> Any:
+        """The ``pinocchio.Model``."""
+        ...
+
+    @property
+    def damping(self) -> Any:
+        """Viscous joint damping [N m s/rad], shape ``(nv,)``."""
+        ...
+
+
+#: what the rollouts and the linearisation accept: an :class:`ArmLike` or a ``pinocchio.Model``
+#: (``pinocchio`` has no type information, so the model side is ``Any`` to a type checker)
+ArmOrModel = ArmLike | Any
+
+
+def arm_parts(arm: ArmOrModel, name: str = "arm") -> tuple[Any, FloatArray]:
+    """``(pinocchio.Model, damping (nv,))`` of an :class:`ArmLike` or a bare ``pinocchio.Model``.
+
+    Args:
+        arm: an :class:`~twolink_pin.Arm` (or any :class:`ArmLike`) or a ``pinocchio.Model``
+            (its ``damping`` field is the damping).
+        name: the argument's name, for the error message.
+
+    Returns:
+        The model and a float copy of the damping [N m s/rad].
+
+    Raises:
+        InputError: ``arm`` is neither, or its damping has the wrong shape.
+    """
+    import pinocchio as pin
+
+    if isinstance(arm, pin.Model):
+        return arm, np.array(arm.damping, dtype=float)
+    model = getattr(arm, "model", None)
+    if not isinstance(model, pin.Model):
+        raise InputError(
+            f"{name}: expected an Arm or a pinocchio.Model, got {type(arm).__name__}", name
+        )
+    damping = np.asarray(getattr(arm, "damping", model.damping), dtype=float)
+    if damping.shape != (model.nv,):
+        raise InputError(f"{name}.damping: expected shape ({model.nv},), got {damping.shape}", name)
+    return model, damping
