@@ -93,14 +93,12 @@ def _check_options(args: argparse.Namespace) -> None:
     """
     import math
 
+    from twolink_pin._validation import as_int
     from twolink_pin.exceptions import InputError
 
     if not (math.isfinite(args.gain) and args.gain > 0):
-        raise InputError(f"--gain: expected a finite number > 0, got {args.gain:g}", "gain")
-    if args.max_trials < 1:
-        raise InputError(
-            f"--max-trials: expected an integer >= 1, got {args.max_trials}", "max_trials"
-        )
+        raise InputError(f"--gain: expected a finite number > 0, got {args.gain:g}", "--gain")
+    as_int("--max-trials", args.max_trials, minimum=1)
 
 
 def run(args: argparse.Namespace) -> int:

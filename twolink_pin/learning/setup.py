@@ -19,11 +19,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from twolink_pin._validation import as_choice, as_int
 from twolink_pin.exceptions import InputError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import ilc
+    from twolink_pin.model.arm import Arm
+    from twolink_pin.sim.references import Reference
 
 #: Initial configuration [rad]: at rest, hanging down.
 Q0 = (-math.pi / 2, 0.0)
@@ -67,10 +73,7 @@ class LawSpec:
     r_weight: float | None = None
 
     def __post_init__(self) -> None:
-        if self.name not in LAWS:
-            raise InputError(
-                f"law: expected one of {', '.join(LAWS)}, got {self.name!r}", "law"
-            )  # fmt: skip
+        as_choice("law", self.name, LAWS)
         if not self.q_cutoff >= 0:
             raise InputError(f"q_cutoff: expected >= 0 [Hz], got {self.q_cutoff!r}", "q_cutoff")
         for name in ("gain", "kp", "kd", "r_weight"):
@@ -80,7 +83,7 @@ class LawSpec:
                 bound = "> 0" if name == "r_weight" else ">= 0"
                 raise InputError(f"{name}: expected a finite number {bound}, got {value!r}", name)
 
-    def build(self, setup: ILCSetup, model_arm: Any) -> Any:
+    def build(self, setup: ILCSetup, model_arm: Arm) -> ilc.LearningLaw:
         """The :class:`ilc.LearningLaw` for ``setup``, learning with ``model_arm``."""
         import ilc
 
@@ -159,12 +162,8 @@ class ILCSetup:
     u0: str = "zero"
 
     def __post_init__(self) -> None:
-        if self.plant not in PLANTS:
-            raise InputError(f"plant: expected one of {PLANTS}, got {self.plant!r}", "plant")
-        if self.reference not in REFERENCES:
-            raise InputError(
-                f"reference: expected one of {REFERENCES}, got {self.reference!r}", "reference"
-            )
+        as_choice("plant", self.plant, PLANTS)
+        as_choice("reference", self.reference, REFERENCES)
         _arm_params("true_params", self.true_params)
         _arm_params("model_params", self.model_params)
         if not (self.dt > 0 and self.horizon >= 2 * self.dt):
@@ -178,8 +177,7 @@ class ILCSetup:
                 f"the {self.plant} plant",
                 "u0",
             )
-        if isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 1:
-            raise InputError(f"trials: expected an integer >= 1, got {self.trials!r}", "trials")
+        object.__setattr__(self, "trials", as_int("trials", self.trials, minimum=1))
         if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
             raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
 
@@ -199,7 +197,7 @@ class ILCSetup:
         out["n_samples"] = self.n_samples
         return out
 
-    def arms(self) -> tuple[Any, Any]:
+    def arms(self) -> tuple[Arm, Arm]:
         """``(true_arm, model_arm)``."""
         from twolink_pin.model.arm import Arm
 
@@ -209,7 +207,7 @@ class ILCSetup:
         model = Arm.from_params(**model_kw) if model_kw else Arm.paper()
         return true, model
 
-    def make_reference(self) -> Any:
+    def make_reference(self) -> Reference:
         """The :class:`~twolink_pin.Reference` (``N + 1`` samples) from :data:`Q0`."""
         from twolink_pin.sim.references import quintic_reference, step_reference
 
@@ -223,7 +221,7 @@ class ILCSetup:
 
         return feedback_matrix(self.kp, self.kd, 2) if self.feedback else np.zeros((2, 4))
 
-    def linear_model(self, arm: Any) -> Any:
+    def linear_model(self, arm: Arm) -> ilc.LinearPlant:
         """``arm`` linearised at rest at :data:`Q0`, PD loop closed: an :class:`ilc.LinearPlant`
         from the feedforward to the joint-angle deviation."""
         import ilc
@@ -233,7 +231,7 @@ class ILCSetup:
         c = np.hstack([np.eye(2), np.zeros((2, 2))])
         return ilc.LinearPlant(a_cl, b, c, self.dt, self.n_samples)
 
-    def check_feedback(self, arm: Any, samples: int = 9) -> float:
+    def check_feedback(self, arm: Arm, samples: int = 9) -> float:
         r"""Check that the sampled PD loop is stable on ``arm`` along the reference.
 
         The loop holds :math:`\tau_k = K_p (r_k - q_k) + K_d (\dot r_k - v_k)` over each sample,
@@ -295,7 +293,7 @@ class ILCSetup:
             )
         return worst
 
-    def inverse_dynamics(self, arm: Any) -> np.ndarray:
+    def inverse_dynamics(self, arm: Arm) -> np.ndarray:
         r"""Torques ``(N, 2)`` [N m] that make ``arm`` follow the reference exactly:
         :math:`\tau_j = M(r_j)\ddot r_j + C(r_j, \dot r_j)\dot r_j + G(r_j) + D \dot r_j`."""
         import pinocchio as pin
@@ -306,7 +304,7 @@ class ILCSetup:
         tau = np.array([pin.rnea(arm.model, data, ref.q[j], ref.v[j], ref.a[j]) for j in range(n)])
         return tau + ref.v[:n] * arm.damping
 
-    def build(self) -> tuple[Any, np.ndarray, Any]:
+    def build(self) -> tuple[ilc.Plant, np.ndarray, Arm]:
         """``(plant, reference (N, 2), model_arm)``: what :func:`ilc.run` needs, and the model."""
         from twolink_pin.learning.arm_plant import ArmPlant
         from twolink_pin.sim.records import PDFeedback
@@ -323,7 +321,7 @@ class ILCSetup:
         plant = ArmPlant(true, self.dt, self.n_samples, q0=Q0, feedback=feedback, reference=ref)
         return plant, plant.output_reference, model
 
-    def run(self, callback: Callable[..., None] | None = None) -> Any:
+    def run(self, callback: Callable[..., None] | None = None) -> ilc.ILCResult:
         """Build and run: the :class:`ilc.ILCResult` (``extra["plant"]`` holds the plant)."""
         import ilc
 
@@ -341,7 +339,7 @@ class ILCSetup:
 class _ShiftedPlant:
     """An LTI closed loop whose reference enters as a fixed extra input: ``y = G (u + w)``."""
 
-    def __init__(self, linear: Any, w: np.ndarray) -> None:
+    def __init__(self, linear: ilc.LinearPlant, w: np.ndarray) -> None:
         self.linear, self.w = linear, w
         self.n_samples, self.n_inputs = linear.n_samples, linear.n_inputs
         self.n_outputs, self.dt = linear.n_outputs, linear.dt

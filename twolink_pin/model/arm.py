@@ -121,7 +121,7 @@ class Arm:
         payload_ = as_scalar("payload", payload, low=0.0, error=ModelError)
         g_ = as_scalar("g", g, low=0.0, error=ModelError)
         if isinstance(damping, (str, bytes)) or len(np.shape(damping)) != 1 or len(damping) != 2:
-            raise ModelError(f"damping: expected 2 numbers, got {damping!r}")
+            raise ModelError(f"damping: expected 2 numbers, got {damping!r}", argument="damping")
         damp = tuple(
             as_scalar(f"damping[{i}]", d, low=0.0, error=ModelError) for i, d in enumerate(damping)
         )
@@ -172,7 +172,7 @@ class Arm:
         else:
             damp = as_vector("damping", damping, int(model.nv)).copy()
             if np.any(damp < 0):
-                raise ModelError(f"damping: expected values >= 0, got {damp}")
+                raise ModelError(f"damping: expected values >= 0, got {damp}", argument="damping")
         dirs = [str(p) for p in package_dirs]
         if path is not None:
             dirs += [str(parent) for parent in list(path.parents)[:4]]

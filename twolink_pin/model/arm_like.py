@@ -1,11 +1,13 @@
-"""What the simulation and the linearisation need of an arm: :class:`ArmLike`, :func:`arm_parts`.
+"""What the simulation, the linearisation and the viewer need of an arm: the protocols
+:class:`ArmLike` and :class:`VisualArmLike`, and :func:`arm_parts`.
 
 :func:`~twolink_pin.simulate`, :class:`~twolink_pin.ArmPlant` and
 :func:`~twolink_pin.learning.ltv.linearize_trial` need only the Pinocchio model and the joint
 damping :math:`D` of :math:`M\\ddot q + C + G = \\tau - D\\dot q`, so they take any
 :class:`ArmLike` (an :class:`~twolink_pin.Arm`, or an object with ``.model`` and ``.damping``)
 or a bare ``pinocchio.Model`` (its ``damping`` field is then :math:`D`). :func:`arm_parts` is
-the one place that tells them apart.
+the one place that tells them apart. The viewer (:class:`~twolink_pin.viewer.Replay`) needs
+the visual geometry instead: a :class:`VisualArmLike`.
 """
 
 from __future__ import annotations
@@ -32,6 +34,24 @@ class ArmLike(Protocol):
     @property
     def damping(self) -> Any:
         """Viscous joint damping [N m s/rad], shape ``(nv,)``."""
+        ...
+
+
+class VisualArmLike(Protocol):
+    """An arm as the viewer sees it: a Pinocchio model and its visual geometry.
+
+    :class:`~twolink_pin.Arm` is one (``visual_model`` is ``None`` when its meshes could not be
+    loaded; the viewer then raises, quoting ``visual_model_error`` when the arm has one).
+    """
+
+    @property
+    def model(self) -> Any:
+        """The ``pinocchio.Model``."""
+        ...
+
+    @property
+    def visual_model(self) -> Any:
+        """The visual ``pinocchio.GeometryModel``, or ``None``."""
         ...
 
 

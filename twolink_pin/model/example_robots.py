@@ -108,6 +108,7 @@ def example_robot_urdf(name: str) -> Path:
             "example-robot-data is not installed (pip install example-robot-data), or set "
             "EXAMPLE_ROBOT_DATA_DIR to its robots directory",
             name,
+            argument="name",
         )
     key = name.removesuffix(".urdf")
     index = _index()
@@ -115,5 +116,6 @@ def example_robot_urdf(name: str) -> Path:
         raise ModelError(
             f"no example-robot-data URDF named {name!r}; valid names: {', '.join(available())}",
             name,
+            argument="name",
         )
     return index[key]

@@ -49,7 +49,7 @@ def bundled_urdf_path(name: str = PAPER_URDF) -> Path:
         if path.is_file():
             return path
     looked = ", ".join(str(p) for p in candidates)
-    raise ModelError(f"bundled URDF {name!r} not found; looked in: {looked}", name)
+    raise ModelError(f"bundled URDF {name!r} not found; looked in: {looked}", name, argument="name")
 
 
 #: Geometry elements and their required numeric attributes (name -> count of numbers).

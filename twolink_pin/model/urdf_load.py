@@ -42,16 +42,24 @@ def read_urdf_source(source: str | PathLike[str]) -> tuple[str, Path | None]:
     if isinstance(source, str) and source.lstrip().startswith("<"):
         return source, None
     if not isinstance(source, (str, PathLike)):
-        raise ModelError(f"source: expected a URDF path or XML string, got {type(source)!r}")
+        raise ModelError(
+            f"source: expected a URDF path or XML string, got {type(source)!r}", argument="source"
+        )
     if isinstance(source, str) and not source.strip():
-        raise ModelError(f"source: expected a URDF path or XML string, got {source!r}")
+        raise ModelError(
+            f"source: expected a URDF path or XML string, got {source!r}", argument="source"
+        )
     path = Path(source)
     if path.is_dir():
         raise ModelError(
-            f"source: expected a URDF file, got the directory {str(source)!r}", str(path)
+            f"source: expected a URDF file, got the directory {str(source)!r}",
+            str(path),
+            argument="source",
         )
     if not path.is_file():
-        raise ModelError(f"source: URDF file not found: {str(path)!r}", str(path))
+        raise ModelError(
+            f"source: URDF file not found: {str(path)!r}", str(path), argument="source"
+        )
     return path.read_text(encoding="utf-8"), path.resolve()
 
 
@@ -69,12 +77,16 @@ def locked_joint_names(locked_joints: LockedJoints) -> list[str]:
     if not isinstance(locked_joints, (Sequence, Mapping, set, frozenset)):
         raise ModelError(
             "locked_joints: expected joint names or a {name: position} mapping, got "
-            f"{type(locked_joints).__name__} {locked_joints!r}"
+            f"{type(locked_joints).__name__} {locked_joints!r}",
+            argument="locked_joints",
         )
     names = list(locked_joints)
     bad = [n for n in names if not isinstance(n, str)]
     if bad:
-        raise ModelError(f"locked_joints: expected joint names (strings), got {bad[0]!r}")
+        raise ModelError(
+            f"locked_joints: expected joint names (strings), got {bad[0]!r}",
+            argument="locked_joints",
+        )
     return names
 
 

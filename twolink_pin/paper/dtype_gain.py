@@ -9,15 +9,18 @@ the grid without that blow-up.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from twolink_pin.paper import constants as paper
 from twolink_pin.paper.ilc_laws import GAIN_GRID, reference_and_first_input
 from twolink_pin.paper.plants import eq8_plant, single_threaded_blas
 
+if TYPE_CHECKING:  # pragma: no cover
+    import ilc
+
 
 def gain_table(
-    plant: Any | None = None, gains: tuple[float, ...] = GAIN_GRID, max_trials: int = 20000
+    plant: ilc.Plant | None = None, gains: tuple[float, ...] = GAIN_GRID, max_trials: int = 20000
 ) -> list[dict[str, Any]]:
     """The Arimoto D-type's analysis and its run over a grid of learning factors.
 
@@ -39,7 +42,7 @@ def gain_table(
         return _gain_rows(eq8_plant() if plant is None else plant, gains, max_trials)
 
 
-def _gain_rows(plant: Any, gains: tuple[float, ...], max_trials: int) -> list[dict[str, Any]]:
+def _gain_rows(plant: ilc.Plant, gains: tuple[float, ...], max_trials: int) -> list[dict[str, Any]]:
     import ilc
 
     r, u0 = reference_and_first_input()

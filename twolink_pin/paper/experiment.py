@@ -77,17 +77,12 @@ def run_paper(
     Raises:
         InputError: a gain that is not a positive finite number, or a trial cap below 1.
     """
-    from twolink_pin._validation import as_scalar
-    from twolink_pin.exceptions import InputError
+    from twolink_pin._validation import as_int, as_scalar
 
     gain = as_scalar("gain", gain, low=0.0, strict=True)
-    if int(dtype_max_trials) != dtype_max_trials or dtype_max_trials < 1:
-        raise InputError(
-            f"dtype_max_trials: expected an integer >= 1, got {dtype_max_trials!r}",
-            "dtype_max_trials",
-        )
+    dtype_max_trials = as_int("dtype_max_trials", dtype_max_trials, minimum=1)
     with single_threaded_blas():
-        return _run(gain, int(dtype_max_trials), pinocchio, progress)
+        return _run(gain, dtype_max_trials, pinocchio, progress)
 
 
 def _run(

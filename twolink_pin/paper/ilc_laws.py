@@ -29,12 +29,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from twolink_pin.paper import constants as paper
+
+if TYPE_CHECKING:  # pragma: no cover
+    import ilc
 
 FloatArray = NDArray[np.float64]
 
@@ -82,7 +85,7 @@ class LawSpec:
 
     key: str
     title: str
-    make: Callable[[Any, float], Any]
+    make: Callable[[ilc.Plant, float], Any]
     max_trials: int
     note: str
     picks_gain: bool = False
@@ -157,7 +160,7 @@ def law_specs(dtype_max_trials: int = DTYPE_MAX_TRIALS) -> list[LawSpec]:
     ]
 
 
-def _picked_dtype(plant: Any) -> Any:
+def _picked_dtype(plant: ilc.Plant) -> ilc.GainChoice:
     """The :class:`ilc.GainChoice` of the D-type law whose error map has the smallest 2-norm on
     ``plant`` (``ilc.pick_gain``; ``monotonic`` False when even that norm is >= 1)."""
     import ilc
@@ -241,7 +244,7 @@ class LawRun:
 
 
 def run_law(
-    plant: Any,
+    plant: ilc.Plant,
     spec: LawSpec,
     gain: float = DEFAULT_GAIN,
     progress: Progress | None = None,
@@ -302,7 +305,7 @@ def run_law(
 
 
 def run_laws(
-    plant: Any,
+    plant: ilc.Plant,
     gain: float = DEFAULT_GAIN,
     dtype_max_trials: int = DTYPE_MAX_TRIALS,
     progress: Progress | None = None,

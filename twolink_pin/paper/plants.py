@@ -11,12 +11,15 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Iterator
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from twolink_pin.paper import constants as paper
+
+if TYPE_CHECKING:  # pragma: no cover
+    import ilc
 
 FloatArray = NDArray[np.float64]
 
@@ -41,7 +44,7 @@ def single_threaded_blas() -> Iterator[None]:
         yield
 
 
-def lifted_plant(a: FloatArray, b: FloatArray, c: FloatArray) -> Any:
+def lifted_plant(a: FloatArray, b: FloatArray, c: FloatArray) -> ilc.LinearPlant:
     r"""``(a, b, c)`` sampled at the paper's 0.1 s over 81 samples, simulated in lifted form.
 
     An :class:`ilc.LinearPlant` with ``simulation="lifted"``: ``simulate`` is the single product
@@ -54,7 +57,7 @@ def lifted_plant(a: FloatArray, b: FloatArray, c: FloatArray) -> Any:
     return ilc.LinearPlant(a, b, c, dt=paper.DT_S, N=paper.N_SAMPLES, simulation="lifted")
 
 
-def eq8_plant() -> Any:
+def eq8_plant() -> ilc.LinearPlant:
     """Eq. 8 sampled at the paper's 0.1 s over its 81 samples (see :func:`lifted_plant`)."""
     return lifted_plant(paper.A, paper.B, paper.C)
 
@@ -73,7 +76,7 @@ def pinocchio_matrices(q: tuple[float, float] = PINOCCHIO_Q) -> tuple[FloatArray
     return Arm.paper().linearize(np.asarray(q, dtype=float))
 
 
-def pinocchio_plant(q: tuple[float, float] = PINOCCHIO_Q) -> Any:
+def pinocchio_plant(q: tuple[float, float] = PINOCCHIO_Q) -> ilc.LinearPlant:
     """The Pinocchio linearization at ``q``, sampled like eq. 8 (see :func:`lifted_plant`)."""
     a, b = pinocchio_matrices(q)
     return lifted_plant(a, b, paper.C)

@@ -26,7 +26,9 @@ from twolink_pin.exceptions import InputError
 if TYPE_CHECKING:  # pragma: no cover
     from numpy.typing import ArrayLike
 
+    from twolink_pin.model.arm_like import VisualArmLike
     from twolink_pin.viewer.playback import Replay
+    from twolink_pin.viewer.scene import ArmScene
 
 
 @lru_cache(maxsize=1)
@@ -165,7 +167,9 @@ def page(
             "labels",
         )
     if not -1 <= initial < len(labels):
-        raise InputError(f"initial: expected -1 or an index < {len(labels)}, got {initial}")
+        raise InputError(
+            f"initial: expected -1 or an index < {len(labels)}, got {initial}", "initial"
+        )
     if len(labels) == 1:
         initial = 0
     scene = [base64.b64encode(umsgpack.packb(c)).decode("ascii") for c in scene_commands]
@@ -203,7 +207,7 @@ def replay_html(
 
 def to_html(
     path: str | Path,
-    arm: Any,
+    arm: VisualArmLike | ArmScene,
     trials: ArrayLike,
     dt: float,
     *,

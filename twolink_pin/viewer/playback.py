@@ -22,8 +22,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from twolink_pin._validation import as_matrix, as_scalar, as_vector
+from twolink_pin._validation import as_index, as_matrix, as_scalar, as_vector
 from twolink_pin.exceptions import InputError
+from twolink_pin.model.arm_like import VisualArmLike
 from twolink_pin.viewer.keyframes import (
     FloatArray,
     check_frame_budget,
@@ -69,7 +70,7 @@ class Replay:
 
     def __init__(
         self,
-        arm: Any,
+        arm: VisualArmLike | ArmScene,
         trials: ArrayLike | Sequence[ArrayLike],
         dt: float,
         *,
@@ -104,7 +105,7 @@ class Replay:
     @classmethod
     def from_result(
         cls,
-        arm: Any,
+        arm: VisualArmLike | ArmScene,
         result: Any,
         dt: float,
         *,
@@ -305,11 +306,4 @@ class Replay:
             viewer.send(command)
 
     def _index(self, trial: int) -> int:
-        if isinstance(trial, bool) or not isinstance(trial, (int, np.integer)):
-            raise InputError(f"trial: expected an integer index, got {trial!r}", "trial")
-        if not -self.n_trials <= trial < self.n_trials:
-            raise InputError(
-                f"trial: expected an index in [{-self.n_trials}, {self.n_trials - 1}], got {trial}",
-                "trial",
-            )
-        return int(trial) % self.n_trials
+        return as_index("trial", trial, self.n_trials)

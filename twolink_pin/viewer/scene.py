@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from twolink_pin._validation import as_matrix, as_vector
 from twolink_pin.exceptions import InputError, ModelError
+from twolink_pin.model.arm_like import VisualArmLike
 
 with warnings.catch_warnings():  # meshcat's package import loads its server (pyzmq deprecation)
     warnings.simplefilter("ignore", DeprecationWarning)
@@ -127,7 +128,10 @@ class ArmScene:
 
     def __init__(self, model: Any, visual_model: Any) -> None:
         if len(visual_model.geometryObjects) == 0:
-            raise ModelError("visual_model: expected at least one visual geometry, got none")
+            raise ModelError(
+                "visual_model: expected at least one visual geometry, got none",
+                argument="visual_model",
+            )
         self.model = model
         self.visual_model = visual_model
         self._data = model.createData()
@@ -146,7 +150,7 @@ class ArmScene:
         self.nodes: tuple[GeometryNode, ...] = tuple(nodes)
 
     @classmethod
-    def from_arm(cls, arm: Any) -> ArmScene:
+    def from_arm(cls, arm: VisualArmLike | ArmScene) -> ArmScene:
         """The scene of an object with ``.model`` and ``.visual_model`` (a ``twolink_pin.Arm``).
 
         Raises:
@@ -162,7 +166,7 @@ class ArmScene:
             )
         if arm.visual_model is None:
             why = getattr(arm, "visual_model_error", None) or "not loaded"
-            raise ModelError(f"arm: has no visual geometry to show ({why})")
+            raise ModelError(f"arm: has no visual geometry to show ({why})", argument="arm")
         return cls(arm.model, arm.visual_model)
 
     @classmethod
