@@ -11,4 +11,5 @@
 - :mod:`~twolink_pin.model.urdf_edits`: edits of URDF text (inertials, payload links, damping).
 - :mod:`~twolink_pin.model.dynamic_parameters`: the bodies' ``(nv, 10)`` inertial parameters.
 - :mod:`~twolink_pin.model.parameter_diff`: the parameters in which two arms differ.
+- :mod:`~twolink_pin.model.arm_like`: what rollouts need of an arm (:class:`ArmLike`).
 """
