@@ -216,7 +216,7 @@ def test_frame_position_and_unknown_frame() -> None:
 def test_accessors() -> None:
     assert (ARM.nq, ARM.nv) == (2, 2)
     assert ARM.joint_names == ["joint1", "joint2"]
-    assert ARM.g == ARM.gravity_constant == paper.G
+    assert ARM.gravity_constant == paper.G
     assert ARM.params == Params()
     assert ARM.urdf_path is not None and ARM.urdf_path.name == "two_link.urdf"
     assert ARM.urdf_text.startswith("<?xml")

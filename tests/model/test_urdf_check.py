@@ -11,7 +11,7 @@ import pytest
 from twolink_pin.exceptions import ModelError, ModelWarning, TwoLinkError
 from twolink_pin.model import urdf_template
 from twolink_pin.model.arm import Arm
-from twolink_pin.model.urdf_check import CONTINUOUS_LIMIT, prepare_urdf
+from twolink_pin.model.urdf_prepare import CONTINUOUS_LIMIT, prepare_urdf
 
 GOOD = urdf_template.render(payload=0.2)
 

@@ -1,10 +1,12 @@
 """The arm model: :class:`~twolink_pin.model.arm.Arm` on Pinocchio, its URDFs and eq. 3.
 
 - :mod:`~twolink_pin.model.arm`: the :class:`Arm` (dynamics, linearization, state space).
-- :mod:`~twolink_pin.model.urdf_check`: checks run on URDF text before Pinocchio's parser.
+- :mod:`~twolink_pin.model.urdf_check`: every check run on URDF text before Pinocchio's parser.
+- :mod:`~twolink_pin.model.urdf_prepare`: the checked text rewritten for Pinocchio's parser.
 - :mod:`~twolink_pin.model.urdf_load`: reading a URDF source and building the Pinocchio model.
 - :mod:`~twolink_pin.model.urdf_template`: the paper's arm as URDF text from its parameters.
-- :mod:`~twolink_pin.model.resources`: where the bundled URDFs are; the visual model.
+- :mod:`~twolink_pin.model.resources`: where the bundled URDFs are.
+- :mod:`~twolink_pin.model.visuals`: the arm's visual model (meshes), loaded on first use.
 - :mod:`~twolink_pin.model.example_robots`: arms of example-robot-data by name.
 - :mod:`~twolink_pin.model.closed_form`: eq. 3 of the paper in closed form.
 """

@@ -31,8 +31,9 @@ from twolink_pin._validation import FloatArray, as_scalar, as_vector, check_fini
 from twolink_pin.exceptions import FrameNotFound, ModelError
 from twolink_pin.model import urdf_template
 from twolink_pin.model.closed_form import Params
-from twolink_pin.model.resources import VisualGeometry, bundled_urdf_path
+from twolink_pin.model.resources import bundled_urdf_path
 from twolink_pin.model.urdf_load import LockedJoints, build_model, read_urdf_source
+from twolink_pin.model.visuals import VisualGeometry
 from twolink_pin.paper import constants as paper
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -160,7 +161,7 @@ class Arm:
         Raises:
             ModelError: ``source`` is empty, a directory or a missing file; the URDF is not a
                 valid fixed-base revolute chain (see :func:`twolink_pin.model.urdf_check.
-                prepare_urdf`); its mass matrix is singular or ill-conditioned at the neutral
+                check_urdf`); its mass matrix is singular or ill-conditioned at the neutral
                 configuration; or ``g``, ``damping`` or ``locked_joints`` are invalid.
         """
         text, path = read_urdf_source(source)
@@ -215,11 +216,6 @@ class Arm:
     def gravity_constant(self) -> float:
         """Gravity ``g`` [m/s^2], acting along ``-z``."""
         return float(-self.model.gravity.linear[2])
-
-    @property
-    def g(self) -> float:
-        """Alias of :attr:`gravity_constant` [m/s^2]."""
-        return self.gravity_constant
 
     @property
     def params(self) -> Params | None:

@@ -1,10 +1,11 @@
-"""Validation of a URDF before Pinocchio's C++ parser sees it.
+"""Every check run on a URDF's text before Pinocchio's C++ parser sees it.
 
-:func:`prepare_urdf` checks the XML for everything that would make the parser fail, or give a
+:func:`check_urdf` checks the XML for everything that would make the parser fail, or give a
 model that is not a fixed-base chain of revolute joints with a non-singular mass matrix, and
-raises a :class:`~twolink_pin.exceptions.ModelError` naming the link or joint and the problem.
-It returns the text Pinocchio should parse: ``continuous`` joints are rewritten as ``revolute``
-ones with wide limits (:data:`CONTINUOUS_LIMIT`), so that ``q`` holds angles and ``nq == nv``.
+raises a :class:`~twolink_pin.exceptions.ModelError` naming the link or joint and the problem
+(:func:`twolink_pin.model.urdf_prepare.prepare_urdf` runs it, then rewrites the text for the
+parser). :func:`visual_problem` checks what only the visual model needs, and returns the
+problem instead of raising, so that the dynamics stay usable without visuals.
 
 Checked:
 
@@ -20,8 +21,8 @@ Checked:
 - masses are non-negative; inertia tensors are positive semi-definite and their principal
   moments satisfy the triangle inequality :math:`I_a + I_b \\ge I_c`;
 - visual and collision shapes have positive sizes (box sizes, radii, lengths) and meshes
-  non-zero scales (a malformed shape is left to :func:`twolink_pin.model.resources.visual_problem`,
-  which keeps the dynamics usable without visuals);
+  non-zero scales (a malformed shape is left to :func:`visual_problem`, which keeps the
+  dynamics usable without visuals);
 - every movable joint carries some mass or inertia in its subtree (else ``M`` is singular).
   Massless links on fixed joints (tool frames) are fine.
 
@@ -38,12 +39,6 @@ from collections.abc import Collection
 import numpy as np
 
 from twolink_pin.exceptions import ModelError
-
-#: Position limit [rad] given to joints that the URDF declares ``continuous``.
-CONTINUOUS_LIMIT = 1.0e4
-
-#: Effort [N m] and velocity [rad/s] limits given to continuous joints that declare none.
-_NO_LIMIT = "1e9"
 
 SUPPORTED_TYPES = ("revolute", "continuous")
 LOCKABLE_TYPES = ("revolute", "continuous", "prismatic")
@@ -94,13 +89,8 @@ def _check_inertial(link: ET.Element, name: str) -> tuple[float, float]:
         if raw is None:
             raise ModelError(f"link {name!r}: <inertia> lacks {key}", name)
         (vals[key],) = _floats(raw, 1, f"link {name!r} inertia {key}", name, "")
-    tensor = np.array(
-        [
-            [vals["ixx"], vals["ixy"], vals["ixz"]],
-            [vals["ixy"], vals["iyy"], vals["iyz"]],
-            [vals["ixz"], vals["iyz"], vals["izz"]],
-        ]
-    )
+    ixx, ixy, ixz, iyy, iyz, izz = (vals[key] for key in keys)
+    tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
     moments = np.linalg.eigvalsh(tensor)
     tol = _INERTIA_RTOL * max(float(np.abs(moments).max()), 1e-300)
     if moments[0] < -tol:
@@ -118,21 +108,28 @@ def _check_inertial(link: ET.Element, name: str) -> tuple[float, float]:
     return mass, float(moments.sum())
 
 
-#: Positive sizes of each shape, as (attribute, count of numbers).
-_SHAPE_SIZES = {
-    "box": ("size", 3),
-    "cylinder": ("radius", 1),
-    "sphere": ("radius", 1),
-    "capsule": ("radius", 1),
+#: Geometry shapes a visual model loads: name -> {attribute: count of numbers}.
+_SHAPES: dict[str, dict[str, int]] = {
+    "box": {"size": 3},
+    "cylinder": {"radius": 1, "length": 1},
+    "sphere": {"radius": 1},
+    "mesh": {},
 }
+#: Sizes that must be positive, per shape (capsules too: Pinocchio reads them for collisions).
+_SIZES: dict[str, dict[str, int]] = {**_SHAPES, "capsule": {"radius": 1, "length": 1}}
 
 
 def _numbers(raw: str | None) -> list[float] | None:
-    """The numbers in ``raw``, or None if it does not parse (left to the visual checks)."""
+    """The numbers in ``raw``, or None if it does not parse (left to :func:`visual_problem`)."""
     try:
         return None if raw is None else [float(x) for x in raw.split()]
     except ValueError:
         return None
+
+
+def _numbers_ok(raw: str | None, n: int) -> bool:
+    values = _numbers(raw)
+    return values is not None and len(values) == n and all(math.isfinite(x) for x in values)
 
 
 def _check_shapes(link: ET.Element, name: str) -> None:
@@ -141,10 +138,7 @@ def _check_shapes(link: ET.Element, name: str) -> None:
         for element in link.findall(tag):
             geometry = element.find("geometry")
             for shape in [] if geometry is None else list(geometry):
-                keys = [_SHAPE_SIZES[shape.tag]] if shape.tag in _SHAPE_SIZES else []
-                if shape.tag in ("cylinder", "capsule"):
-                    keys.append(("length", 1))
-                for key, n in keys:
+                for key, n in _SIZES.get(shape.tag, {}).items():
                     values = _numbers(shape.get(key))
                     if values is not None and len(values) == n and not min(values) > 0:
                         raise ModelError(
@@ -159,6 +153,64 @@ def _check_shapes(link: ET.Element, name: str) -> None:
                         "non-zero scales",
                         name,
                     )
+
+
+def _element_problem(el: ET.Element, where: str) -> str | None:
+    origin = el.find("origin")
+    if origin is not None:
+        for key in ("xyz", "rpy"):
+            if origin.get(key) is not None and not _numbers_ok(origin.get(key), 3):
+                return f"{where}: origin {key}={origin.get(key)!r}"
+    geometry = el.find("geometry")
+    shapes = [] if geometry is None else [c for c in geometry if c.tag in _SHAPES]
+    if len(shapes) != 1:
+        return f"{where}: <geometry> needs exactly one of {', '.join(_SHAPES)}"
+    shape = shapes[0]
+    for key, n in _SHAPES[shape.tag].items():
+        if not _numbers_ok(shape.get(key), n):
+            return f"{where}: <{shape.tag}> {key}={shape.get(key)!r}"
+    if shape.tag == "mesh":
+        if not shape.get("filename"):
+            return f"{where}: <mesh> has no filename"
+        if shape.get("scale") is not None and not _numbers_ok(shape.get("scale"), 3):
+            return f"{where}: <mesh> scale={shape.get('scale')!r}"
+    return None
+
+
+def _material_problem(material: ET.Element, where: str) -> str | None:
+    if material.get("name") is None:  # an empty name is accepted, a missing one is not
+        return f"{where}: <material> has no name attribute"
+    color = material.find("color")
+    if color is not None and not _numbers_ok(color.get("rgba"), 4):
+        return f"{where}: <color> rgba={color.get('rgba')!r}"
+    texture = material.find("texture")
+    if texture is not None and not texture.get("filename"):
+        return f"{where}: <texture> has no filename"
+    return None
+
+
+def visual_problem(text: str) -> str | None:
+    """Why the visual and collision elements of a URDF cannot be parsed, or ``None``.
+
+    Checked in Python before Pinocchio's parser sees them: each has exactly one known shape with
+    finite dimensions, meshes have a file name, materials a name and 4 rgba numbers.
+    """
+    root = ET.fromstring(text)
+    for material in root.findall("material"):
+        problem = _material_problem(material, "robot")
+        if problem:
+            return problem
+    for link in root.findall("link"):
+        for tag in ("visual", "collision"):
+            for el in link.findall(tag):
+                where = f"link {link.get('name')!r} {tag}"
+                problem = _element_problem(el, where)
+                mat = el.find("material")
+                if problem is None and tag == "visual" and mat is not None:
+                    problem = _material_problem(mat, where)
+                if problem:
+                    return problem
+    return None
 
 
 def _parse(text: str) -> ET.Element:
@@ -249,20 +301,16 @@ def _link_name(joint: ET.Element, tag: str, name: str, links: Collection[str]) -
     return link
 
 
-def prepare_urdf(text: str, locked: Collection[str] = (), *, keep_visuals: bool = False) -> str:
-    """Validate a URDF and return the text for Pinocchio's parser.
+def check_urdf(text: str, locked: Collection[str] = ()) -> ET.Element:
+    """Validate a URDF for the dynamics.
 
     Args:
         text: the URDF's XML.
         locked: names of joints that will be locked (removed) after parsing; these may be
             prismatic, and do not count as movable joints.
-        keep_visuals: keep visual and material elements (for building the visual model).
 
     Returns:
-        The URDF text for the dynamics: ``continuous`` joints rewritten as ``revolute`` ones
-        with limits :math:`\\pm` :data:`CONTINUOUS_LIMIT` [rad]; visual, collision, material,
-        gazebo and transmission elements, and joints' calibration, safety_controller and mimic
-        elements removed (a mimic joint must be locked, so its mimic element is moot).
+        The parsed ``<robot>`` element (every check passed).
 
     Raises:
         ModelError: naming the link or joint and the problem (see the module docstring).
@@ -292,7 +340,6 @@ def prepare_urdf(text: str, locked: Collection[str] = (), *, keep_visuals: bool 
     children: dict[str, list[str]] = {name: [] for name in links}
     parent_of: dict[str, str] = {}
     movable: list[tuple[str, str]] = []  # (joint, child link)
-    continuous: list[ET.Element] = []
     seen: set[str] = set()
     for joint, name in zip(joints, names, strict=True):
         if not name:
@@ -311,8 +358,6 @@ def prepare_urdf(text: str, locked: Collection[str] = (), *, keep_visuals: bool 
         children[parent].append(child)
         if jtype != "fixed" and name not in locked:
             movable.append((name, child))
-        if jtype == "continuous":
-            continuous.append(joint)
 
     roots = [name for name in links if name not in parent_of]
     if len(roots) != 1:
@@ -333,37 +378,7 @@ def prepare_urdf(text: str, locked: Collection[str] = (), *, keep_visuals: bool 
                 name,
             )
 
-    _strip_for_dynamics(root, keep_visuals)
-    for joint in continuous:
-        joint.set("type", "revolute")
-        limit = joint.find("limit")
-        if limit is None:
-            limit = ET.SubElement(joint, "limit")
-        limit.set("lower", repr(-CONTINUOUS_LIMIT))
-        limit.set("upper", repr(CONTINUOUS_LIMIT))
-        for key in ("effort", "velocity"):
-            if limit.get(key) is None:
-                limit.set(key, _NO_LIMIT)
-    return ET.tostring(root, encoding="unicode")
-
-
-#: Elements that do not affect the dynamics, removed before Pinocchio's parser sees the text
-#: (the visual model is built from the original text, separately).
-_STRIP_ROBOT = ("material", "gazebo", "transmission")
-_STRIP_LINK = ("visual", "collision")
-_STRIP_JOINT = ("calibration", "safety_controller", "mimic")
-
-
-def _strip_for_dynamics(root: ET.Element, keep_visuals: bool) -> None:
-    for tag in _STRIP_ROBOT[keep_visuals:]:
-        for el in root.findall(tag):
-            root.remove(el)
-    link_tags = _STRIP_LINK[keep_visuals:]
-    for parent_tag, tags in (("link", link_tags), ("joint", _STRIP_JOINT)):
-        for parent in root.findall(parent_tag):
-            for tag in tags:
-                for el in parent.findall(tag):
-                    parent.remove(el)
+    return root
 
 
 def _subtree(link: str, children: dict[str, list[str]]) -> list[str]:

@@ -1,6 +1,6 @@
 """From URDF text to a checked Pinocchio model: validate, parse, lock joints, set gravity.
 
-:func:`build_model` runs :func:`twolink_pin.model.urdf_check.prepare_urdf` first, so Pinocchio's
+:func:`build_model` runs :func:`twolink_pin.model.urdf_prepare.prepare_urdf` first, so Pinocchio's
 parser only sees text that passed the checks; then it locks the requested joints with
 ``pin.buildReducedModel`` and checks that the mass matrix is positive definite.
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 from twolink_pin._validation import as_scalar
 from twolink_pin.exceptions import ModelError, ModelWarning
-from twolink_pin.model.urdf_check import prepare_urdf
+from twolink_pin.model.urdf_prepare import prepare_urdf
 
 #: Joints to lock: names (locked at 0, clipped to the limits) or ``{name: position}``.
 LockedJoints = Sequence[str] | Mapping[str, float] | None
