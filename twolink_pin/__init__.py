@@ -40,7 +40,6 @@ _LAZY: dict[str, str] = {
     # meshcat playback (imports meshcat on first use)
     "Replay": "twolink_pin.viewer.playback",
     "LiveViewer": "twolink_pin.viewer.live",
-    "to_html": "twolink_pin.viewer.html",
     # nonlinear ILC: LTV linearisation, model-based law, experiments, sweeps
     "LTVModel": "twolink_pin.learning.ltv",
     "linearize_trial": "twolink_pin.learning.ltv",
@@ -97,7 +96,6 @@ __all__ = [
     "simulate_batch",
     "step_reference",
     "sweep",
-    "to_html",
     "urdf_template",
 ]
 
@@ -129,7 +127,6 @@ if TYPE_CHECKING:  # pragma: no cover
         step_reference,
     )
     from twolink_pin.sim.rollout import Noise, PDFeedback, SimResult, simulate
-    from twolink_pin.viewer.html import to_html
     from twolink_pin.viewer.live import LiveViewer
     from twolink_pin.viewer.playback import Replay
 

@@ -13,8 +13,16 @@ from twolink_pin.cli import main
 SHORT = ["--horizon", "1.0", "--dt", "0.004", "--quiet"]
 
 
-@pytest.mark.parametrize("law", ["p", "d", "pd", "norm-optimal", "model-based"])
-@pytest.mark.parametrize("plant", ["nonlinear", "linear"])
+#: every (law, plant) pair that runs: the model-based law needs the nonlinear plant
+RUNNABLE = [
+    (law, plant)
+    for plant in ("nonlinear", "linear")
+    for law in ("p", "d", "pd", "norm-optimal", "model-based")
+    if (law, plant) != ("model-based", "linear")
+]
+
+
+@pytest.mark.parametrize(("law", "plant"), RUNNABLE)
 def test_every_law_writes_results_json(tmp_path: Path, law: str, plant: str) -> None:
     out = tmp_path / "out"
     rc = main(["run", "--law", law, "--plant", plant, "--trials", "4", "--out", str(out), *SHORT])
@@ -204,7 +212,7 @@ def test_an_unwritable_out_or_html_directory_is_rejected_up_front(
 
 
 def test_check_out_file_accepts_a_new_file_in_a_new_directory(tmp_path: Path) -> None:
-    from twolink_pin.cli.run import check_out_file
+    from twolink_pin.cli._common import check_out_file
 
     target = tmp_path / "new" / "replay.html"
     assert check_out_file(target) == target and target.parent.is_dir() and not target.exists()

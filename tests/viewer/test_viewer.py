@@ -13,7 +13,7 @@ import pytest
 from twolink_pin import Arm
 from twolink_pin.exceptions import InputError, ModelError
 from twolink_pin.model.urdf_template import LINK1_RGBA, LINK2_RGBA
-from twolink_pin.viewer import ArmScene, Replay, to_html
+from twolink_pin.viewer import ArmScene, Replay
 from twolink_pin.viewer.keyframes import MAX_KEYFRAMES, frame_count, resample
 from twolink_pin.viewer.playback import ARM_PATH, GHOST_PATH
 from twolink_pin.viewer.stage import CAMERA_FOV_DEG, camera_offset, view_direction
@@ -262,7 +262,7 @@ def test_key_frames_are_at_most_one_per_sample(scene: ArmScene, tmp_path: Path) 
     assert replay.fps == pytest.approx(10.0)
     times, _ = replay.tracks(0)
     assert len(times) == 10 and np.allclose(times, np.arange(10) * 0.1)
-    out = to_html(tmp_path / "v.html", scene, np.zeros((10, 2)), 0.1, fps=1e9)
+    out = Replay(scene, np.zeros((10, 2)), 0.1, fps=1e9).to_html(tmp_path / "v.html")
     assert out.stat().st_size < 5_000_000
     assert Replay(scene, _trajectory(), 0.01, fps=30.0).fps == 30.0  # below 1/dt: as given
 
@@ -282,7 +282,7 @@ def test_fps_and_frame_budget_are_checked(scene: ArmScene) -> None:
         with pytest.raises(InputError, match=r"fps: expected a finite number, got"):
             Replay(scene, q, 0.01, fps=bad)
     with pytest.raises(InputError, match=r"fps: expected a value > 0, got -1"):
-        to_html("unused.html", scene, q, 0.01, fps=-1.0)
+        Replay(scene, q, 0.01, fps=-1.0).to_html("unused.html")
     many = np.zeros((2, MAX_KEYFRAMES // 2 + 1, 2))  # one key frame per sample at fps = 1/dt
     with pytest.raises(
         InputError,

@@ -15,7 +15,7 @@ import umsgpack
 
 from twolink_pin import Arm
 from twolink_pin.exceptions import InputError
-from twolink_pin.viewer import Replay, to_html
+from twolink_pin.viewer import Replay
 from twolink_pin.viewer.html import meshcat_js, page
 
 
@@ -40,7 +40,7 @@ def arm() -> Arm:
 
 def test_html_is_one_self_contained_file(arm: Arm, tmp_path: Path) -> None:
     trials = _trials()
-    out = to_html(tmp_path / "sub" / "replay.html", arm, trials, 0.02, reference=trials[0])
+    out = Replay(arm, trials, 0.02, reference=trials[0]).to_html(tmp_path / "sub" / "replay.html")
     text = out.read_text(encoding="utf-8")
     assert text.startswith("<!DOCTYPE html>")
     assert [p.name for p in out.parent.iterdir()] == ["replay.html"]  # no partial file left
@@ -107,7 +107,7 @@ def test_failed_write_leaves_no_partial_file(arm: Arm, tmp_path: Path) -> None:
     target = tmp_path / "replay.html"
     target.mkdir()  # a directory where the file should go: the write must fail cleanly
     with pytest.raises(IsADirectoryError, match=r"path: expected a file, got the directory"):
-        to_html(target, arm, _trials(k=1)[0], 0.02)
+        Replay(arm, _trials(k=1)[0], 0.02).to_html(target)
     assert [p.name for p in tmp_path.iterdir()] == ["replay.html"]  # no temporary file left
     assert target.is_dir() and not any(target.iterdir())
 

@@ -1,7 +1,9 @@
 """The ``twolink-ilc`` command line.
 
 Each sub-command lives in its own module of this package, which exposes
-``add_parser(subparsers)`` and a ``run(args) -> int`` handler set with ``set_defaults(func=...)``.
+``add_parser(subparsers)`` and a ``run(args) -> int`` handler set with ``set_defaults(func=...)``;
+what they share (option parsers and checks, the experiment options, output-path checks, the
+one-line reports on stderr) is in :mod:`twolink_pin.cli._common`.
 """
 
 from __future__ import annotations
@@ -10,6 +12,8 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
+
+from twolink_pin.cli._common import report
 
 #: sub-command modules, in the order ``--help`` lists them
 _COMMANDS = ("paper", "run", "sweep")
@@ -44,10 +48,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except KeyboardInterrupt:
-        print("twolink-ilc: interrupted", file=sys.stderr)
+        report(None, "interrupted")
         return 130
     except (ValueError, RuntimeError, OSError) as exc:
-        print(f"twolink-ilc {args.command}: error: {exc}", file=sys.stderr)
+        report(args.command, f"error: {exc}")
         return 1
 
 

@@ -17,6 +17,14 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
+from twolink_pin.cli._common import (
+    add_out_argument,
+    check_count,
+    check_number,
+    check_out_dir,
+    report,
+)
+
 #: default output directory
 DEFAULT_OUT = Path("results") / "paper"
 
@@ -56,13 +64,7 @@ def add_parser(subparsers: Any) -> None:
         "and the laws that reach its claim, on eq. 8 and on the Pinocchio linearization) and "
         "print every number beside the paper's.",
     )
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=DEFAULT_OUT,
-        metavar="DIR",
-        help=f"output directory (default: {DEFAULT_OUT}/)",
-    )
+    add_out_argument(p, DEFAULT_OUT)
     p.add_argument(
         "--gain",
         type=float,
@@ -91,16 +93,8 @@ def _check_options(args: argparse.Namespace) -> None:
     Raises:
         InputError: ``--gain`` not a finite number > 0, or ``--max-trials`` below 1.
     """
-    import math
-
-    from twolink_pin.exceptions import InputError
-
-    if not (math.isfinite(args.gain) and args.gain > 0):
-        raise InputError(f"--gain: expected a finite number > 0, got {args.gain:g}", "gain")
-    if args.max_trials < 1:
-        raise InputError(
-            f"--max-trials: expected an integer >= 1, got {args.max_trials}", "max_trials"
-        )
+    check_number("--gain", args.gain, strict=True)
+    check_count("--max-trials", args.max_trials)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -110,10 +104,7 @@ def run(args: argparse.Namespace) -> int:
 
     start = time.perf_counter()
     _check_options(args)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise NotADirectoryError(f"--out: expected a directory, got the file {out}")
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_out_dir(Path(args.out))
     show = not args.quiet and sys.stderr.isatty()
     progress = _ProgressLine(sys.stderr) if show else None
     try:
@@ -148,9 +139,6 @@ def run(args: argparse.Namespace) -> int:
         )
     reached = [k for k, law in results["ilc"].items() if law["converged"]]
     if not reached:
-        print(
-            "twolink-ilc paper: error: no law reached max |e| < 0.05 on eq. 8",
-            file=sys.stderr,
-        )
+        report("paper", "error: no law reached max |e| < 0.05 on eq. 8")
         return 1
     return 0

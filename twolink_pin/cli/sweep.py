@@ -21,6 +21,15 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from twolink_pin.cli._common import (
+    add_out_argument,
+    add_setup_arguments,
+    check_count,
+    check_out_dir,
+    check_setup_arguments,
+    parse_list,
+    setup_from_args,
+)
 from twolink_pin.exceptions import InputError
 
 DEFAULT_OUT = Path("results") / "sweep"
@@ -30,7 +39,6 @@ DEFAULT_RANGES = {"m1": (1.0, 1.5), "m2": (1.0, 1.5), "payload": (0.0, 0.3)}
 
 def add_parser(subparsers: Any) -> None:
     """Register the ``sweep`` sub-command."""
-    from twolink_pin.cli.run import add_setup_arguments
     from twolink_pin.learning.setup import ARM_KEYS
 
     p = subparsers.add_parser(
@@ -49,7 +57,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the draw (default 0)")
     p.add_argument("--trials", type=int, default=10, help="maximum trials per run (default 10)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
-    p.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"default {DEFAULT_OUT}")
+    add_out_argument(p, DEFAULT_OUT)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_setup_arguments(p)
     p.set_defaults(func=run)
@@ -60,26 +68,29 @@ def run(args: argparse.Namespace) -> int:
     from concurrent.futures import ProcessPoolExecutor
 
     from twolink_pin._io import atomic_write_text
-    from twolink_pin.cli.run import check_out_dir, check_setup_arguments, setup_from_args
     from twolink_pin.learning.setup import ARM_KEYS, LAWS, LawSpec
     from twolink_pin.learning.sweeps import check_seed, parse_range, sweep
 
-    names = [n.strip() for n in args.laws.split(",") if n.strip()]
+    names = parse_list(args.laws)
     for name in names:
         if name not in LAWS:
-            raise InputError(f"--laws: expected names from {', '.join(LAWS)}, got {name!r}")
+            raise InputError(
+                f"--laws: expected names from {', '.join(LAWS)}, got {name!r}", "--laws"
+            )  # fmt: skip
     ranges = {k: parse_range(getattr(args, k), k) for k in ARM_KEYS if getattr(args, k)}
     ranges = ranges or dict(DEFAULT_RANGES)
     if not names:
-        raise InputError(f"--laws: expected names from {', '.join(LAWS)}, got {args.laws!r}")
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers: expected an integer >= 1, got {args.workers}")
-    if args.samples < 1:
-        raise InputError(f"--samples: expected an integer >= 1, got {args.samples}", "--samples")
+        raise InputError(
+            f"--laws: expected names from {', '.join(LAWS)}, got {args.laws!r}", "--laws"
+        )  # fmt: skip
+    check_count("--workers", args.workers)
+    check_count("--samples", args.samples)
     check_seed(args.seed, "--seed")
     check_setup_arguments(args, names)
     base = setup_from_args(args, names[0], {})
     laws = [LawSpec(**{**vars(base.law), "name": name}) for name in names]
+    for spec in laws:
+        spec.check_plant(base.plant)  # a law the plant cannot run fails here, before any run
     check_out_dir(args.out)
     journal = atomic_write_text(args.out / "runs.jsonl", "")
     executor = None

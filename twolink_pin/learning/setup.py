@@ -46,7 +46,8 @@ class LawSpec:
     \\mathrm{diag}(K_d)`, ``pd`` with both (or absolute ``kp``/``kd`` when given).
 
     Attributes:
-        name: ``"p"``, ``"d"``, ``"pd"``, ``"norm-optimal"`` or ``"model-based"``.
+        name: ``"p"``, ``"d"``, ``"pd"``, ``"norm-optimal"`` or ``"model-based"`` (nonlinear
+            plant only).
         gain: scale of the feedback gains for p/d/pd [-]; ``None``: :data:`DEFAULT_GAINS`.
         kp: absolute proportional learning gain [N m/rad] (overrides ``gain`` for p/pd).
         kd: absolute derivative learning gain [N m s/rad] (overrides ``gain`` for d/pd).
@@ -80,17 +81,37 @@ class LawSpec:
                 bound = "> 0" if name == "r_weight" else ">= 0"
                 raise InputError(f"{name}: expected a finite number {bound}, got {value!r}", name)
 
+    def check_plant(self, plant: str) -> None:
+        """Raise unless this law runs on ``plant`` (the model-based law needs ``"nonlinear"``).
+
+        Raises:
+            InputError: the model-based law on the linear plant, which has no trajectory to
+                relinearise along (the message names the law, the plant and what to use).
+        """
+        if self.name == "model-based" and plant != "nonlinear":
+            raise InputError(
+                "law: 'model-based' needs plant 'nonlinear' (it relinearises the model arm "
+                f"along each trial), got plant {plant!r}; on the linear plant use law "
+                "'norm-optimal', the LTI law on the model arm's linearisation",
+                "law",
+            )
+
     def build(self, setup: ILCSetup, model_arm: Any) -> Any:
-        """The :class:`ilc.LearningLaw` for ``setup``, learning with ``model_arm``."""
+        """The :class:`ilc.LearningLaw` for ``setup``, learning with ``model_arm``.
+
+        Raises:
+            InputError: a law that cannot run on ``setup.plant`` (:meth:`check_plant`).
+        """
         import ilc
 
+        self.check_plant(setup.plant)
         kp_fb, kd_fb = np.diag(setup.kp), np.diag(setup.kd)
-        if self.name == "model-based" and setup.plant == "nonlinear":
+        if self.name == "model-based":
             from twolink_pin.learning.model_based import ModelBasedILC
 
             r = 1e-8 if self.r_weight is None else self.r_weight
             return ModelBasedILC(model_arm, r_weight=r)
-        if self.name in ("norm-optimal", "model-based"):
+        if self.name == "norm-optimal":
             # the model arm linearised at q0 with the PD loop: an LTI model (O(N) Riccati path)
             return ilc.NormOptimal(r=self.r_weight, model=setup.linear_model(model_arm))
         gain = DEFAULT_GAINS.get(self.name, 1.0) if self.gain is None else self.gain
@@ -129,7 +150,8 @@ class ILCSetup:
 
     Attributes:
         law: the learning law.
-        plant: ``"nonlinear"`` (the Pinocchio arm, RK4) or ``"linear"`` (its LTI model at q0).
+        plant: ``"nonlinear"`` (the Pinocchio arm, RK4) or ``"linear"`` (its LTI model at q0;
+            the ``"model-based"`` law does not run on it: :meth:`LawSpec.check_plant`).
         true_params: parameters of the true arm for ``Arm.from_params`` (default: the paper's).
         model_params: parameters of the model arm (default: the paper's, ``Arm.paper()``).
         reference: ``"quintic"`` or ``"step"``.

@@ -2,8 +2,8 @@
 
 - :class:`Replay`: one trial or a whole ILC history (every trial selectable, or all in a row),
   with the reference as a translucent ghost arm and a camera that frames the arm.
-- :func:`to_html` / :meth:`Replay.to_html`: one HTML file that plays in a browser with no
-  server and no network; :meth:`Replay.inline` shows it in a notebook cell.
+- :meth:`Replay.to_html`: one HTML file that plays in a browser with no server and no
+  network; :meth:`Replay.inline` shows it in a notebook cell.
 - :class:`LiveViewer`: a meshcat server bound to 127.0.0.1 only, for live use; closes cleanly.
 - :class:`ArmScene`: meshcat geometry of any Pinocchio visual model.
 
@@ -27,13 +27,11 @@ _LAZY: dict[str, str] = {
     "LiveViewer": "twolink_pin.viewer.live",
     "Replay": "twolink_pin.viewer.playback",
     "ViewerError": "twolink_pin.viewer.live",
-    "to_html": "twolink_pin.viewer.html",
 }
 
-__all__ = ["ArmScene", "LiveViewer", "Replay", "ViewerError", "to_html"]
+__all__ = ["ArmScene", "LiveViewer", "Replay", "ViewerError"]
 
 if TYPE_CHECKING:  # pragma: no cover
-    from twolink_pin.viewer.html import to_html
     from twolink_pin.viewer.live import LiveViewer, ViewerError
     from twolink_pin.viewer.playback import Replay
     from twolink_pin.viewer.scene import ArmScene

@@ -1,4 +1,7 @@
-"""One self-contained HTML file that plays a replay in any browser, with no server.
+"""The self-contained HTML page that plays a replay in any browser, with no server.
+
+:func:`page` builds it from meshcat commands alone (it knows nothing of arms or trials);
+:meth:`twolink_pin.viewer.playback.Replay.to_html` writes a replay's page to a file.
 
 The page embeds meshcat's bundled viewer (``meshcat/viewer/dist/main.min.js``, three.js and
 msgpack inside, about 850 kB), the scene commands (msgpack, base64: meshes are binary), and
@@ -17,16 +20,11 @@ import json
 import re
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import umsgpack
 
 from twolink_pin.exceptions import InputError
-
-if TYPE_CHECKING:  # pragma: no cover
-    from numpy.typing import ArrayLike
-
-    from twolink_pin.viewer.playback import Replay
 
 
 @lru_cache(maxsize=1)
@@ -176,64 +174,6 @@ def page(
         scene=json.dumps(scene),
         replay=_script_safe(json.dumps(replay, separators=(",", ":"))),
     )
-
-
-def replay_html(
-    replay: Replay, *, trial: int | None = None, title: str = "twolink-ilc replay"
-) -> str:
-    """The self-contained HTML page of a :class:`~twolink_pin.viewer.playback.Replay`.
-
-    Args:
-        replay: the trials to play.
-        trial: index of the trial shown first (0 is "trial 1", -1 the last); None for all
-            trials in a row.
-        title: the page title.
-    """
-    initial = -1 if trial is None else replay._index(trial)
-    animations = [replay.animation(k, repetitions=1) for k in range(replay.n_trials)]
-    return page(
-        replay.scene_commands(),
-        animations,
-        replay.labels,
-        fps=replay.fps,
-        initial=initial,
-        title=title,
-    )
-
-
-def to_html(
-    path: str | Path,
-    arm: Any,
-    trials: ArrayLike,
-    dt: float,
-    *,
-    reference: ArrayLike | None = None,
-    labels: list[str] | None = None,
-    fps: float = 30.0,
-    trial: int | None = None,
-    title: str = "twolink-ilc replay",
-) -> Path:
-    """Write one HTML file that replays the trials in a browser, with no server.
-
-    Args:
-        path: output file.
-        arm: a ``twolink_pin.Arm`` (or anything with ``.model`` and ``.visual_model``).
-        trials: one trajectory (M, nq) [rad], or K of them (K, M, nq).
-        dt: sample time [s].
-        reference: reference trajectory (M_r, nq) [rad], drawn as a ghost arm.
-        labels: one label per trial.
-        fps: key frames per second [1/s].
-        trial: index of the trial shown first (0 is "trial 1", -1 the last); None for all
-            trials in a row.
-        title: the page title.
-
-    Returns:
-        The path written.
-    """
-    from twolink_pin.viewer.playback import Replay
-
-    replay = Replay(arm, trials, dt, reference=reference, labels=labels, fps=fps)
-    return replay.to_html(path, trial=trial, title=title)
 
 
 def inline_iframe(page_html: str, height: int = 420) -> Any:

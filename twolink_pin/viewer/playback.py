@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 
 from twolink_pin._validation import as_matrix, as_scalar, as_vector
 from twolink_pin.exceptions import InputError
+from twolink_pin.viewer.html import inline_iframe, page
 from twolink_pin.viewer.keyframes import (
     FloatArray,
     check_frame_budget,
@@ -259,10 +260,19 @@ class Replay:
         return [*self.scene_commands(), self.animation(trial)]
 
     def html(self, *, trial: int | None = None, title: str = "twolink-ilc replay") -> str:
-        """The self-contained HTML page of this replay (see :func:`twolink_pin.viewer.html`)."""
-        from twolink_pin.viewer.html import replay_html
+        """The self-contained HTML page of this replay (see :mod:`twolink_pin.viewer.html`).
 
-        return replay_html(self, trial=trial, title=title)
+        Args:
+            trial: index of the trial shown first (0 is "trial 1", -1 the last); None for all
+                trials in a row.
+            title: the page title.
+        """
+        initial = -1 if trial is None else self._index(trial)
+        animations = [self.animation(k, repetitions=1) for k in range(self.n_trials)]
+        return page(
+            self.scene_commands(), animations, self.labels, fps=self.fps, initial=initial,
+            title=title,
+        )  # fmt: skip
 
     def to_html(
         self, path: str | Path, *, trial: int | None = None, title: str = "twolink-ilc replay"
@@ -294,8 +304,6 @@ class Replay:
 
         It needs no server: the page is embedded in the notebook (about 1 MB).
         """
-        from twolink_pin.viewer.html import inline_iframe
-
         return inline_iframe(self.html(trial=trial), height=height)
 
     def show(self, viewer: LiveViewer, trial: int | None = None) -> None:

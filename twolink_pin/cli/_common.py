@@ -1,0 +1,204 @@
+"""What the sub-commands of ``twolink-ilc`` share: option parsers and checks, the experiment
+options of ``run`` and ``sweep``, output-path checks, and the one-line reports on stderr.
+
+Every check raises :class:`~twolink_pin.exceptions.InputError` naming the flag (its
+``argument`` is the flag too), which :func:`twolink_pin.cli.main` prints as one line
+``twolink-ilc COMMAND: error: ...`` with exit status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from twolink_pin.exceptions import InputError
+
+#: the console script's name, first on every line it reports
+PROG = "twolink-ilc"
+
+
+def report(command: str | None, message: str) -> None:
+    """Print ``twolink-ilc COMMAND: MESSAGE`` (or ``twolink-ilc: MESSAGE``) on stderr."""
+    where = PROG if command is None else f"{PROG} {command}"
+    print(f"{where}: {message}", file=sys.stderr)
+
+
+def parse_params(text: str, option: str = "--true") -> dict[str, float]:
+    """``"m1=1.3,payload=0.2"`` -> ``{"m1": 1.3, "payload": 0.2}``.
+
+    Raises:
+        InputError: an item that is not ``key=number``.
+    """
+    out: dict[str, float] = {}
+    for item in parse_list(text):
+        key, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out[key.strip()] = float(value)
+        except ValueError:
+            raise InputError(
+                f"{option}: expected key=number items separated by commas, got {item!r}", option
+            ) from None
+    return out
+
+
+def parse_list(text: str) -> list[str]:
+    """``"a, b,,c"`` -> ``["a", "b", "c"]``: comma-separated items, stripped, empty ones dropped."""
+    return [part.strip() for part in text.split(",") if part.strip()]
+
+
+def parse_pair(text: str) -> tuple[float, float]:
+    """``"50,20"`` -> ``(50.0, 20.0)``; one number is used twice (an ``argparse`` type)."""
+    parts = [float(p) for p in text.split(",")]
+    if len(parts) == 1:
+        parts *= 2
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"expected 1 or 2 numbers, got {text!r}")
+    return parts[0], parts[1]
+
+
+def check_number(
+    option: str, value: float | None, *, low: float = 0.0, strict: bool = False
+) -> None:
+    """Raise unless ``value`` is None or a finite number ``>= low`` (``> low`` when ``strict``)."""
+    if value is None:
+        return
+    if not (math.isfinite(value) and (value > low if strict else value >= low)):
+        bound = f"> {low:g}" if strict else f">= {low:g}"
+        raise InputError(f"{option}: expected a finite number {bound}, got {value:g}", option)
+
+
+def check_count(option: str, value: int | None, *, low: int = 1) -> None:
+    """Raise unless ``value`` is None or an integer ``>= low``."""
+    if value is not None and value < low:
+        raise InputError(f"{option}: expected an integer >= {low}, got {value}", option)
+
+
+def add_out_argument(p: argparse.ArgumentParser, default: Path) -> None:
+    """The ``--out DIR`` option of a sub-command: the directory its files go to."""
+    p.add_argument("--out", type=Path, default=default, metavar="DIR",
+                   help=f"output directory (default: {default}/)")  # fmt: skip
+
+
+def check_out_dir(path: Path, option: str = "--out") -> Path:
+    """Create the output directory ``path`` if needed and check that it takes files.
+
+    Raises:
+        InputError: ``path`` is a file, or cannot be created or written to.
+    """
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{option}: expected a directory, got the file {str(path)!r}", option)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{option}: cannot create {str(path)!r}: {exc.strerror}", option) from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise InputError(f"{option}: the directory {str(path)!r} is not writable", option)
+    return path
+
+
+def check_out_file(path: Path, option: str = "--html") -> Path:
+    """Check that the file ``path`` can be written (its directory is created if needed).
+
+    Raises:
+        InputError: ``path`` is a directory, or its directory cannot be created or written to.
+    """
+    if path.is_dir():
+        raise InputError(f"{option}: expected a file, got the directory {str(path)!r}", option)
+    if path.exists() and not os.access(path, os.W_OK):
+        raise InputError(f"{option}: the file {str(path)!r} is not writable", option)
+    check_out_dir(path.parent if str(path.parent) else Path("."), option)
+    return path
+
+
+def add_setup_arguments(p: argparse.ArgumentParser) -> None:
+    """The options that describe an experiment (plant, reference, feedback, law options)."""
+    from twolink_pin.learning.setup import PLANTS, REFERENCES
+
+    g = p.add_argument_group("experiment")
+    g.add_argument("--plant", choices=PLANTS, default="nonlinear", help="default: nonlinear")
+    g.add_argument("--model", default="", metavar="K=V,...",
+                   help="model arm parameters (Arm.from_params keys m1 m2 l1 l2 g payload); "
+                   "default: Arm.paper()")  # fmt: skip
+    g.add_argument("--reference", choices=REFERENCES, default=None,
+                   help="default: quintic (nonlinear plant), step (linear plant)")  # fmt: skip
+    g.add_argument("--horizon", type=float, default=8.0, help="trial length [s] (default 8)")
+    g.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
+    g.add_argument("--fb-kp", type=parse_pair, default=(50.0, 20.0), metavar="KP1,KP2",
+                   help="PD feedback gains [N m/rad] (default 50,20)")  # fmt: skip
+    g.add_argument("--fb-kd", type=parse_pair, default=(5.0, 2.0), metavar="KD1,KD2",
+                   help="PD feedback gains [N m s/rad] (default 5,2)")  # fmt: skip
+    g.add_argument("--no-feedback", action="store_true", help="open loop (no PD feedback)")
+    g.add_argument("--tol", type=float, default=1e-6, help="RMS tolerance [rad] (default 1e-6)")
+    g.add_argument("--u0", choices=("zero", "model"), default="zero",
+                   help="first feedforward: zero (default) or the model arm's inverse dynamics "
+                   "along the reference")  # fmt: skip
+    law = p.add_argument_group("law options")
+    law.add_argument("--gain", type=float, default=None,
+                     help="p/d/pd: learning gain as a multiple of the feedback gains "
+                     "(default p 1, d 2, pd 1)")  # fmt: skip
+    law.add_argument("--kp", type=float, default=None, help="p/pd: absolute P learning gain")
+    law.add_argument("--kd", type=float, default=None, help="d/pd: absolute D learning gain")
+    law.add_argument("--q-cutoff", type=float, default=2.0,
+                     help="p/d/pd: Q-filter cut-off [Hz], 0 for none (default 2)")  # fmt: skip
+    law.add_argument("--q-order", type=int, default=2, help="Q-filter order (default 2)")
+    law.add_argument("--lead", type=int, default=1, help="p/d/pd: error lead [samples]")
+    law.add_argument("--r-weight", type=float, default=None,
+                     help="norm-optimal/model-based: input-change weight [1/(N m)^2]")  # fmt: skip
+
+
+def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) -> Any:
+    """The :class:`~twolink_pin.learning.setup.ILCSetup` the options describe, for law ``law``."""
+    from twolink_pin.learning.setup import ILCSetup, LawSpec
+
+    reference = args.reference or ("quintic" if args.plant == "nonlinear" else "step")
+    spec = LawSpec(
+        name=law, gain=args.gain, kp=args.kp, kd=args.kd, q_cutoff=args.q_cutoff,
+        q_order=args.q_order, lead=args.lead, r_weight=args.r_weight,
+    )  # fmt: skip
+    return ILCSetup(
+        law=spec, plant=args.plant, true_params=true,
+        model_params=parse_params(args.model, "--model"), reference=reference,
+        horizon=args.horizon, dt=args.dt, kp=args.fb_kp, kd=args.fb_kd,
+        feedback=not args.no_feedback, trials=args.trials, tol=args.tol, u0=args.u0,
+    )  # fmt: skip
+
+
+def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None = None) -> None:
+    """Check the experiment options by their flag names, before anything is computed.
+
+    Args:
+        args: the parsed options of :func:`add_setup_arguments`.
+        laws: the law names that will run (default ``[args.law]``): the Q-filter cut-off is
+            checked only when a p/d/pd law uses it.
+
+    Raises:
+        InputError: a non-finite or out-of-range number (named by its flag), or a Q-filter
+            cut-off at or above the Nyquist frequency ``1 / (2 dt)`` of ``--dt``.
+    """
+    check_number("--dt", args.dt, strict=True)
+    check_number("--horizon", args.horizon, strict=True)
+    check_number("--tol", args.tol, strict=True)
+    for option, pair in (("--fb-kp", args.fb_kp), ("--fb-kd", args.fb_kd)):
+        for value in pair:
+            check_number(option, value)
+    check_number("--gain", args.gain)
+    check_number("--kp", args.kp)
+    check_number("--kd", args.kd)
+    check_number("--r-weight", args.r_weight, strict=True)
+    check_number("--q-cutoff", args.q_cutoff)
+    nyquist = 0.5 / args.dt
+    names = [args.law] if laws is None else list(laws)
+    uses_filter = any(name in ("p", "d", "pd") for name in names)
+    if uses_filter and args.q_cutoff >= nyquist:
+        raise InputError(
+            f"--q-cutoff: {args.q_cutoff:g} Hz is at or above the Nyquist frequency "
+            f"{nyquist:g} Hz of --dt {args.dt:g} s; lower --q-cutoff (0: no Q-filter) or --dt",
+            "--q-cutoff",
+        )
