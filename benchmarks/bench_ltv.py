@@ -36,7 +36,7 @@ MISMATCH = {"m1": 1.3, "m2": 1.3, "payload": 0.2}
 
 
 def _plant(n: int, dt: float) -> ArmPlant:
-    ref = quintic_reference(Q0, GOAL, n, dt, duration=0.75 * n * dt)
+    ref = quintic_reference(Q0, GOAL, N=n, dt=dt, duration=0.75 * n * dt)
     fb = PDFeedback(kp=[50.0, 20.0], kd=[5.0, 2.0])
     return ArmPlant(Arm.from_params(**MISMATCH), dt, n, q0=Q0, feedback=fb, reference=ref)  # type: ignore[arg-type]
 

@@ -35,7 +35,7 @@ T, dt = (2.0, 0.005) if FAST else (8.0, 0.001)
 N = round(T / dt)
 q_start = np.array([-np.pi / 2, 0.0])  # hanging down, at rest
 q_goal = np.array([np.pi / 4, np.pi / 2])
-reference = quintic_reference(q_start, q_goal, N, dt)
+reference = quintic_reference(q_start, q_goal, N=N, dt=dt)
 feedback = PDFeedback(kp=[40.0, 20.0], kd=[4.0, 2.0])
 plant = ArmPlant(true_arm, dt, N, feedback=feedback, reference=reference)
 r = plant.output_reference

@@ -74,7 +74,7 @@ variants = {
 }
 q0 = np.array([-np.pi / 2, 0.0])
 move = np.array([0.8, 0.6])
-reference = quintic_reference(q0, q0 + move, N, dt)
+reference = quintic_reference(q0, q0 + move, N=N, dt=dt)
 feedback = pd_feedback(nominal, q0)
 law = learning_law(nominal, q0)
 print("PD loop:", feedback)
@@ -151,7 +151,7 @@ print(pendulum, "damping", pendulum.damping, "\nM(p0) =\n", pendulum.mass_matrix
 print("hanging is an equilibrium: G(p0) =", pendulum.gravity(p0))
 p_feedback = pd_feedback(pendulum, p0, wn=6.0)
 p_law = learning_law(pendulum, p0)
-p_reference = quintic_reference(p0, p0 + move, N, dt)
+p_reference = quintic_reference(p0, p0 + move, N=N, dt=dt)
 p_analysis = ilc.analyze(closed_loop_model(pendulum, p_feedback, p0), p_law)
 p_plant = ArmPlant(pendulum, dt, N, feedback=p_feedback, reference=p_reference)
 p_r = p_plant.output_reference

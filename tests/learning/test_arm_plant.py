@@ -29,7 +29,7 @@ def arm() -> Arm:
 
 @pytest.fixture(scope="module")
 def ref() -> Reference:
-    return quintic_reference(HANG, HANG + np.array([0.6, 0.4]), N, DT)
+    return quintic_reference(HANG, HANG + np.array([0.6, 0.4]), N=N, dt=DT)
 
 
 FB = PDFeedback([12.0, 6.0], [0.6, 0.3])
@@ -105,9 +105,6 @@ def test_divergence_becomes_an_ilc_diverged_status(arm: Arm) -> None:
     raising = ArmPlant(arm, DT, N, q0=HANG, max_speed=20.0, on_divergence="raise")
     with pytest.raises(SimulationError, match=r"ArmPlant: trial 1 diverged at sample"):
         raising.simulate(u)
-    # "flag", the word simulate() uses, is the same policy as "nan"
-    flagging = ArmPlant(arm, DT, N, q0=HANG, max_speed=20.0, on_divergence="flag")
-    np.testing.assert_array_equal(flagging.simulate(u), y)
 
 
 @pytest.mark.parametrize(
@@ -116,7 +113,7 @@ def test_divergence_becomes_an_ilc_diverged_status(arm: Arm) -> None:
         ({"N": 1}, r"N: expected an integer >= 2, got 1"),
         ({"dt": 0.0}, r"dt: expected a value > 0"),
         ({"offset": 2}, r"offset: expected 0 or 1, got 2"),
-        ({"on_divergence": "drop"}, r"on_divergence: expected 'nan' or 'flag' or 'raise', got"),
+        ({"on_divergence": "drop"}, r"on_divergence: expected 'nan' or 'raise', got"),
         ({"seed": -1}, r"seed: expected an integer >= 0"),
         ({"reference": np.zeros((N, 2))}, r"reference: expected shape \(401, 2\) \(N\+1 samples\)"),
         ({"feedback": FB}, r"reference: required with feedback"),

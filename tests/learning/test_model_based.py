@@ -10,7 +10,6 @@ import pytest
 import ilc
 from twolink_pin import Arm, ArmPlant, PDFeedback, quintic_reference
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.ltv import LTVModel
 from twolink_pin.learning.model_based import ModelBasedILC, ltv_norm_optimal_step, trial_ltv
 from twolink_pin.learning.setup import ILCSetup, LawSpec
 
@@ -21,7 +20,7 @@ def _short_plant(
     n: int = 150, dt: float = 4e-3, mode: str = "sampled", substeps: int = 1
 ) -> ArmPlant:
     q0 = np.array([-np.pi / 2, 0.0])
-    ref = quintic_reference(q0, [0.0, 1.0], n, dt)
+    ref = quintic_reference(q0, [0.0, 1.0], N=n, dt=dt)
     fb = PDFeedback(kp=[50.0, 20.0], kd=[5.0, 2.0], mode=mode)  # type: ignore[arg-type]
     arm = Arm.from_params(**MISMATCH, damping=(0.1, 0.05))
     return ArmPlant(arm, dt, n, q0=q0, feedback=fb, reference=ref, substeps=substeps)
@@ -147,17 +146,11 @@ def test_model_inverse_dynamics_as_first_input_tracks_the_exact_arm_to_o_dt() ->
         ILCSetup(plant="linear", u0="model")
 
 
-def test_ltv_step_is_exported_under_its_own_name_and_the_old_name_warns() -> None:
+def test_ltv_step_is_exported_under_its_own_name() -> None:
     import twolink_pin
-    from twolink_pin.learning import model_based
 
     assert twolink_pin.ltv_norm_optimal_step is ltv_norm_optimal_step
     assert not hasattr(twolink_pin, "norm_optimal_step")  # ilc.norm_optimal_step is another one
-    ltv = LTVModel(A=np.tile(np.eye(1), (5, 1, 1)), B=np.ones((5, 1, 1)), C=np.eye(1), dt=1.0)
-    e = np.ones((5, 1))
-    with pytest.warns(DeprecationWarning, match="use ltv_norm_optimal_step"):
-        old = model_based.norm_optimal_step(ltv, e, 1.0, 1e-3)
-    np.testing.assert_array_equal(old, ltv_norm_optimal_step(ltv, e, 1.0, 1e-3))
 
 
 @pytest.mark.parametrize(

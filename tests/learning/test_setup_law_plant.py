@@ -1,4 +1,4 @@
-"""The model-based law on the linear plant is refused (LawSpec, ILCSetup.run, the CLI), naming both."""
+"""The model-based law on the linear plant is refused (LawSpec, ILCSetup.run, the CLI)."""
 
 from __future__ import annotations
 

@@ -134,7 +134,7 @@ def test_literal_dtype_converges_to_zero_output() -> None:
     """The fixed point of the D-type with e(t0) = 1 in its derivative is y = 0."""
     import ilc
 
-    spec = next(s for s in paper_ilc.law_specs() if s.key == "dtype_literal")
+    spec = next(s for s in paper_ilc.paper_laws() if s.key == "dtype_literal")
     plant = plants.eq8_plant()
     r, u0 = paper_ilc.reference_and_first_input()
     res = ilc.run(plant, r, spec.make(plant, 0.1), u0=u0, max_trials=3000, warn_initial=False)
@@ -155,7 +155,7 @@ def test_unaligned_dtype_has_unit_spectral_radius() -> None:
 
 def test_progress_numbers_trials_from_one() -> None:
     """The progress callback counts trials as results.json and the table do: 1, 2, ..., n."""
-    spec = next(s for s in paper_ilc.law_specs() if s.key == "inverse")
+    spec = next(s for s in paper_ilc.paper_laws() if s.key == "inverse")
     seen: list[tuple[str, int, float]] = []
     run = paper_ilc.run_law(
         plants.eq8_plant(), spec, progress=lambda *a: seen.append(a), label="inv"
@@ -178,7 +178,7 @@ def test_run_paper_rejects_bad_options() -> None:
 @pytest.mark.slow
 def test_default_gain_is_the_gain_table_pick() -> None:
     rows = dtype_gain.gain_table()
-    assert dtype_gain.pick_gain(rows) == paper_ilc.DEFAULT_GAIN
+    assert dtype_gain.largest_gain_without_blowup(rows) == paper_ilc.DEFAULT_GAIN
     by_gain = {r["gain"]: r for r in rows}
     assert all(r["spectral_radius"] < 1 and not r["monotonic_norm"] < 1 for r in rows)
     assert by_gain[0.15]["peak_over_first"] > 100  # the transient blow-up just above it

@@ -39,7 +39,7 @@ def _fields(res: object) -> list[np.ndarray]:
 def test_batch_of_one_arm_equals_single_rollouts(
     arms: list[Arm], inputs: np.ndarray, threads: int
 ) -> None:
-    ref = quintic_reference(HANG, HANG + np.array([0.6, -0.4]), N, DT)
+    ref = quintic_reference(HANG, HANG + np.array([0.6, -0.4]), N=N, dt=DT)
     options = {
         "feedback": PDFeedback([6.0, 3.0], [0.3, 0.1]),
         "reference": ref,
@@ -76,7 +76,7 @@ def test_threads_and_paths_agree(arms: list[Arm], inputs: np.ndarray) -> None:
 
 def test_per_trial_references(arms: list[Arm]) -> None:
     goals = [np.array([0.3, 0.0]), np.array([0.0, 0.5])]
-    refs = np.stack([quintic_reference(HANG, HANG + g, N, DT).q for g in goals])
+    refs = np.stack([quintic_reference(HANG, HANG + g, N=N, dt=DT).q for g in goals])
     fb = PDFeedback(8.0, 0.4)
     batch = simulate_batch(arms[0], np.zeros((2, N, 2)), DT, feedback=fb, reference=refs)
     for b in range(2):

@@ -50,7 +50,7 @@ def test_compiled_rollout_equals_pinocchio_reference(arm: Arm, options: dict) ->
     rng = np.random.default_rng(1)
     n, dt = 300, 2e-3
     u = rng.normal(0.0, 1.0, (n, 2))
-    ref = quintic_reference(HANG, HANG + np.array([0.8, -0.5]), n, dt)
+    ref = quintic_reference(HANG, HANG + np.array([0.8, -0.5]), N=n, dt=dt)
     if "feedback" in options:
         options = {**options, "reference": ref}
     fast = simulate(arm, u, dt, q0=HANG, **options)
@@ -66,7 +66,7 @@ def test_full_stable_trial_compiled_equals_pinocchio(arm: Arm, mode: str) -> Non
     # the default experiment: 8 s at 1 ms, quintic move, PD (50, 20) / (5, 2) N m (s)/rad; the
     # loop is stable, so rounding differences do not grow (an open-loop swing is chaotic)
     n, dt = 8000, 1e-3
-    ref = quintic_reference(HANG, [0.0, np.pi / 2], n, dt, duration=6.0)
+    ref = quintic_reference(HANG, [0.0, np.pi / 2], N=n, dt=dt, duration=6.0)
     fb = PDFeedback([50.0, 20.0], [5.0, 2.0], mode=mode)  # type: ignore[arg-type]
     u = np.random.default_rng(2).normal(0.0, 0.2, (n, 2))
     fast = simulate(arm, u, dt, q0=HANG, feedback=fb, reference=ref)
@@ -135,7 +135,7 @@ def test_input_is_held_over_each_sample(arm: Arm) -> None:
 
 def test_pd_feedback_tracks_better_with_higher_gains(arm: Arm) -> None:
     n, dt = 1500, 1e-3
-    ref = quintic_reference(HANG, HANG + np.array([1.0, 0.5]), n, dt)
+    ref = quintic_reference(HANG, HANG + np.array([1.0, 0.5]), N=n, dt=dt)
     errors = []
     for kp in (2.0, 8.0, 32.0):
         fb = PDFeedback(kp, 0.1 * np.sqrt(kp))
@@ -146,12 +146,12 @@ def test_pd_feedback_tracks_better_with_higher_gains(arm: Arm) -> None:
 
 def test_reference_array_gets_finite_difference_velocities(arm: Arm) -> None:
     n, dt = 400, 1e-3
-    ref = quintic_reference(HANG, HANG + np.array([0.5, 0.5]), n, dt)
+    ref = quintic_reference(HANG, HANG + np.array([0.5, 0.5]), N=n, dt=dt)
     fb = PDFeedback(10.0, 1.0)
     as_object = simulate(arm, np.zeros((n, 2)), dt, feedback=fb, reference=ref)
     as_array = simulate(arm, np.zeros((n, 2)), dt, feedback=fb, reference=ref.q)
     as_wrapped = simulate(
-        arm, np.zeros((n, 2)), dt, feedback=fb, reference=array_reference(ref.q, dt)
+        arm, np.zeros((n, 2)), dt, feedback=fb, reference=array_reference(ref.q, dt=dt)
     )
     np.testing.assert_allclose(as_array.q, as_object.q, atol=1e-5)  # O(dt^2) differences
     np.testing.assert_array_equal(as_array.q, as_wrapped.q)

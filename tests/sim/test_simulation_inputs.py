@@ -32,7 +32,7 @@ def arm() -> Arm:
 
 @pytest.fixture(scope="module")
 def ref() -> object:
-    return quintic_reference(HANG, HANG + 0.2, N, DT)
+    return quintic_reference(HANG, HANG + 0.2, N=N, dt=DT)
 
 
 U0 = np.zeros((N, 2))

@@ -18,8 +18,8 @@ Divergence: a rollout that blows up (see :func:`~twolink_pin.simulate`) is recor
 from the divergence on are NaN, which :func:`ilc.run` reports as status ``"diverged"`` (the
 simulated states themselves stay finite). With ``on_divergence="raise"`` the plant raises
 :class:`~twolink_pin.exceptions.SimulationError` instead (pass ``catch=(SimulationError,)`` to
-:func:`ilc.run`). ``"flag"`` is accepted as a synonym of ``"nan"``, so the three simulation
-entry points share one vocabulary; why their defaults differ is in :mod:`twolink_pin.sim.rollout`.
+:func:`ilc.run`). Why the defaults of the three simulation entry points differ is in
+:mod:`twolink_pin.sim.rollout`.
 """
 
 from __future__ import annotations
@@ -64,8 +64,7 @@ class ArmPlant:
         seed: seed of the noise stream.
         offset: 0 (default, ``y_j = q(t_j)``) or 1 (``y_j = q(t_{j+1})``).
         max_speed: divergence bound on the joint speeds [rad/s].
-        on_divergence: ``"nan"`` (NaN outputs from the divergence on; ``"flag"`` is the same,
-            the word :func:`~twolink_pin.simulate` uses) or ``"raise"``.
+        on_divergence: ``"nan"`` (NaN outputs from the divergence on) or ``"raise"``.
         method: simulation path, as :func:`~twolink_pin.simulate`.
         strict: raise (instead of warning) when the reference starts away from ``q0``.
 
@@ -107,13 +106,15 @@ class ArmPlant:
         self._n = int(N)
         if offset not in (0, 1):
             raise InputError(f"offset: expected 0 or 1, got {offset!r}", "offset")
-        check_on_divergence(on_divergence, ("nan", "flag", "raise"))
+        check_on_divergence(on_divergence, ("nan", "raise"))
         check_seed(seed)
         self.offset: Literal[0, 1] = offset
         self.on_divergence = on_divergence
         self.reference: Reference | None = None
         if reference is not None:
-            ref = reference if isinstance(reference, Reference) else array_reference(reference, dt)
+            ref = (
+                reference if isinstance(reference, Reference) else array_reference(reference, dt=dt)
+            )
             if ref.q.shape != (self._n + 1, self._nq):
                 raise InputError(
                     f"reference: expected shape ({self._n + 1}, {self._nq}) (N+1 samples), got "

@@ -26,7 +26,6 @@ or per sample, and weights directly).
 
 from __future__ import annotations
 
-import warnings
 from typing import Any, Literal
 
 import numpy as np
@@ -141,21 +140,6 @@ def ltv_norm_optimal_step(
         lhs = gtq @ g + np.kron(np.eye(n), r)
         return np.linalg.solve(lhs, gtq @ e.reshape(-1)).reshape(n, nu)
     raise InputError(f"method: expected 'riccati' or 'lifted', got {method!r}", "method")
-
-
-def norm_optimal_step(*args: Any, **kwargs: Any) -> FloatArray:
-    """Deprecated name of :func:`ltv_norm_optimal_step` (kept for old code; warns).
-
-    Renamed because :func:`ilc.norm_optimal_step` is a different function (LTI matrices, no
-    mask).
-    """
-    warnings.warn(
-        "twolink_pin.learning.model_based.norm_optimal_step is deprecated: "
-        "use ltv_norm_optimal_step",
-        DeprecationWarning,
-        stacklevel=2,
-    )
-    return ltv_norm_optimal_step(*args, **kwargs)
 
 
 class ModelBasedILC(LearningLaw):

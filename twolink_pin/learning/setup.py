@@ -237,8 +237,8 @@ class ILCSetup:
 
         n = self.n_samples
         if self.reference == "step":
-            return step_reference(n, self.dt, STEP, q0=Q0)
-        return quintic_reference(Q0, GOAL, n, self.dt, duration=min(6.0, n * self.dt))
+            return step_reference(STEP, q0=Q0, N=n, dt=self.dt)
+        return quintic_reference(Q0, GOAL, N=n, dt=self.dt, duration=min(6.0, n * self.dt))
 
     def _feedback_matrix(self) -> np.ndarray:
         from twolink_pin.learning.ltv import feedback_matrix

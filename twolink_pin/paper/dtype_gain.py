@@ -1,4 +1,5 @@
-"""Why the D-type's default learning factor is 0.1: :func:`gain_table` and :func:`pick_gain`.
+"""Why the D-type's default learning factor is 0.1: :func:`gain_table` and
+:func:`largest_gain_without_blowup`.
 
 For the Arimoto D-type on eq. 8, every gain in (0, 0.385) has a spectral radius below 1 (so it
 converges, eventually) and none has an error-map 2-norm below 1 (so none converges
@@ -69,7 +70,7 @@ def _gain_rows(plant: Any, gains: tuple[float, ...], max_trials: int) -> list[di
     return rows
 
 
-def pick_gain(rows: list[dict[str, Any]], max_peak_ratio: float = 1.5) -> float:
+def largest_gain_without_blowup(rows: list[dict[str, Any]], max_peak_ratio: float = 1.5) -> float:
     """The largest gain of :func:`gain_table` that converges without a transient blow-up.
 
     Args:

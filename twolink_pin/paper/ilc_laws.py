@@ -64,8 +64,9 @@ Progress = Callable[[str, int, float], None]
 
 
 @dataclass(frozen=True)
-class LawSpec:
-    """One law of the experiment.
+class PaperLaw:
+    """One law of the paper's experiment (not :class:`twolink_pin.LawSpec`, a law of
+    ``twolink-ilc run`` on the arm).
 
     Attributes:
         key: short name (the key in ``results.json``).
@@ -90,40 +91,40 @@ class LawSpec:
     note_not_monotonic: str = ""
 
 
-def law_specs(dtype_max_trials: int = DTYPE_MAX_TRIALS) -> list[LawSpec]:
+def paper_laws(dtype_max_trials: int = DTYPE_MAX_TRIALS) -> list[PaperLaw]:
     """The laws of the experiment, the paper's D-type first.
 
     Args:
         dtype_max_trials: trial cap of the Arimoto D-type run.
 
     Returns:
-        The :class:`LawSpec` list.
+        The :class:`PaperLaw` list.
     """
     import ilc
 
     return [
-        LawSpec(
+        PaperLaw(
             "dtype_literal",
             "D-type as written (e(t0)=1 in de/dt)",
             lambda _, g: ilc.DType(g, derivative="backward", lead=1, exclude_uninfluenceable=False),
             LITERAL_MAX_TRIALS,
             "fixed point e = e(t0) = 1, i.e. y = 0",
         ),
-        LawSpec(
+        PaperLaw(
             "dtype_unaligned",
             "D-type, same-sample backward de/dt",
             lambda _, g: ilc.DType(g, derivative="backward", lead=0),
             LITERAL_MAX_TRIALS,
             "error map unit lower-triangular: rho = 1",
         ),
-        LawSpec(
+        PaperLaw(
             "dtype",
             "D-type, Arimoto e(0)=0, aligned de/dt",
             lambda _, g: ilc.DType(g, derivative="backward", lead=1),
             dtype_max_trials,
             "learns nothing at DC: slow",
         ),
-        LawSpec(
+        PaperLaw(
             "dtype_monotonic",
             "D-type, monotonic gain by ilc.pick_gain",
             lambda plant, _: _picked_dtype(plant),
@@ -133,21 +134,21 @@ def law_specs(dtype_max_trials: int = DTYPE_MAX_TRIALS) -> list[LawSpec]:
             title_not_monotonic="D-type, best gain by ilc.pick_gain (not monotonic)",
             note_not_monotonic="no D gain gives ||T|| < 1",
         ),
-        LawSpec(
+        PaperLaw(
             "norm_optimal",
             f"norm-optimal (q=1, r={NORM_OPTIMAL_R:g})",
             lambda _, g: ilc.NormOptimal(q=1.0, r=NORM_OPTIMAL_R),
             MODEL_MAX_TRIALS,
             "model-based, monotonic",
         ),
-        LawSpec(
+        PaperLaw(
             "inverse",
             "model inverse (beta=1)",
             lambda _, g: ilc.ModelInverse(beta=1.0),
             MODEL_MAX_TRIALS,
             "dead-beat on an exact model",
         ),
-        LawSpec(
+        PaperLaw(
             "gradient",
             "gradient (adjoint), beta auto",
             lambda _, g: ilc.Gradient(),
@@ -202,7 +203,7 @@ class LawRun:
             ``spec.picks_gain``, else None.
     """
 
-    spec: LawSpec
+    spec: PaperLaw
     gain: float
     law: Any
     result: Any
@@ -242,7 +243,7 @@ class LawRun:
 
 def run_law(
     plant: Any,
-    spec: LawSpec,
+    spec: PaperLaw,
     gain: float = DEFAULT_GAIN,
     progress: Progress | None = None,
     label: str = "",
@@ -308,7 +309,7 @@ def run_laws(
     progress: Progress | None = None,
     prefix: str = "",
 ) -> dict[str, LawRun]:
-    """Every law of :func:`law_specs` on ``plant``.
+    """Every law of :func:`paper_laws` on ``plant``.
 
     Args:
         plant: a linear plant.
@@ -318,9 +319,9 @@ def run_laws(
         prefix: prepended to the progress label.
 
     Returns:
-        Law key -> :class:`LawRun`, in the order of :func:`law_specs`.
+        Law key -> :class:`LawRun`, in the order of :func:`paper_laws`.
     """
     return {
         s.key: run_law(plant, s, gain, progress, f"{prefix}{s.key}")
-        for s in law_specs(dtype_max_trials)
+        for s in paper_laws(dtype_max_trials)
     }

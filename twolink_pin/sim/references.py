@@ -23,13 +23,13 @@ which reads ``N`` and ``dt`` from it). :func:`ilc.run` knows nothing of robots a
 ``(N, nq)`` array of the tracked outputs, so pass ``ref.outputs()`` (or the plant's
 ``output_reference``, which uses the plant's output offset)::
 
-    ref = quintic_reference(q_start, q_goal, N, dt)
+    ref = quintic_reference(q_start, q_goal, N=N, dt=dt)
     plant = ArmPlant.from_reference(arm, ref, feedback=PDFeedback(50.0, 5.0))
     result = ilc.run(plant, plant.output_reference, law)   # == ref.outputs() for offset 0
 
-The constructors' argument orders differ (``step_reference(N, dt, amplitude, q0)``,
-``quintic_reference(q_start, q_goal, N, dt)``) and stay so for existing code; ``N`` and ``dt``
-can be passed by keyword to both.
+Every constructor takes what the reference is positionally (``step_reference(amplitude, q0)``,
+``quintic_reference(q_start, q_goal)``, ``array_reference(q)``) and the time grid by keyword
+only: ``N=`` (input samples) and ``dt=`` [s].
 
 Every reference starts where it is told to; :func:`check_start` warns
 (:class:`ReferenceWarning`), or raises with ``strict=True``, when it starts away from the arm's
@@ -97,15 +97,20 @@ def _horizon(n: int, dt: float) -> tuple[int, float]:
 
 
 def step_reference(
-    N: int, dt: float, amplitude: ArrayLike, q0: ArrayLike | None = None, step_at: int = 1
+    amplitude: ArrayLike,
+    q0: ArrayLike | None = None,
+    *,
+    N: int,
+    dt: float,
+    step_at: int = 1,
 ) -> Reference:
     """The paper's step: ``q0`` before sample ``step_at``, ``q0 + amplitude`` from it on.
 
     Args:
-        N: input samples (the reference has ``N + 1``).
-        dt: sample time [s].
         amplitude: step height per joint [rad], shape ``(nq,)`` (a scalar needs ``q0``).
         q0: the initial state [rad]; zeros by default.
+        N: input samples (the reference has ``N + 1``).
+        dt: sample time [s].
         step_at: first sample at the new value, in ``[0, N]``; the default 1 keeps ``r_0 = q0``.
 
     Returns:
@@ -132,9 +137,9 @@ def step_reference(
 def quintic_reference(
     q_start: ArrayLike,
     q_goal: ArrayLike,
+    *,
     N: int,
     dt: float,
-    *,
     t_start: float = 0.0,
     duration: float | None = None,
 ) -> Reference:
@@ -171,7 +176,7 @@ def quintic_reference(
 
 
 def array_reference(
-    q: ArrayLike, dt: float, v: ArrayLike | None = None, a: ArrayLike | None = None
+    q: ArrayLike, *, dt: float, v: ArrayLike | None = None, a: ArrayLike | None = None
 ) -> Reference:
     """Wrap user positions ``(N+1, nq)``; velocities/accelerations by finite differences if absent.
 
