@@ -72,17 +72,12 @@ def run(args: argparse.Namespace) -> int:
     from twolink_pin.learning.sweeps import check_seed, parse_range, sweep
 
     names = parse_list(args.laws)
-    for name in names:
-        if name not in LAWS:
-            raise InputError(
-                f"--laws: expected names from {', '.join(LAWS)}, got {name!r}", "--laws"
-            )  # fmt: skip
+    unknown = [name for name in names if name not in LAWS]
+    if unknown or not names:
+        got = unknown[0] if unknown else args.laws
+        raise InputError(f"--laws: expected names from {', '.join(LAWS)}, got {got!r}", "--laws")
     ranges = {k: parse_range(getattr(args, k), k) for k in ARM_KEYS if getattr(args, k)}
     ranges = ranges or dict(DEFAULT_RANGES)
-    if not names:
-        raise InputError(
-            f"--laws: expected names from {', '.join(LAWS)}, got {args.laws!r}", "--laws"
-        )  # fmt: skip
     check_count("--workers", args.workers)
     check_count("--samples", args.samples)
     check_seed(args.seed, "--seed")
