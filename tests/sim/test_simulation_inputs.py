@@ -28,7 +28,7 @@ HANG = np.array(PINOCCHIO_Q)  # hanging down: the paper's operating point
 
 @pytest.fixture(scope="module")
 def ref() -> object:
-    return quintic_reference(HANG, HANG + 0.2, N, DT)
+    return quintic_reference(HANG, HANG + 0.2, N=N, dt=DT)
 
 
 U0 = np.zeros((N, 2))

@@ -21,7 +21,16 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from twolink_pin._validation import as_int, as_seed
+from twolink_pin._validation import as_seed
+from twolink_pin.cli._common import (
+    add_out_argument,
+    add_setup_arguments,
+    check_count,
+    check_out_dir,
+    check_setup_arguments,
+    parse_list,
+    setup_from_args,
+)
 from twolink_pin.exceptions import InputError
 
 DEFAULT_OUT = Path("results") / "sweep"
@@ -31,7 +40,6 @@ DEFAULT_RANGES = {"m1": (1.0, 1.5), "m2": (1.0, 1.5), "payload": (0.0, 0.3)}
 
 def add_parser(subparsers: Any) -> None:
     """Register the ``sweep`` sub-command."""
-    from twolink_pin.cli.run import add_setup_arguments
     from twolink_pin.learning.setup import ARM_KEYS
 
     p = subparsers.add_parser(
@@ -50,7 +58,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the draw (default 0)")
     p.add_argument("--trials", type=int, default=10, help="maximum trials per run (default 10)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
-    p.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"default {DEFAULT_OUT}")
+    add_out_argument(p, DEFAULT_OUT)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_setup_arguments(p)
     p.set_defaults(func=run)
@@ -61,29 +69,24 @@ def run(args: argparse.Namespace) -> int:
     from concurrent.futures import ProcessPoolExecutor
 
     from twolink_pin._io import atomic_write_text
-    from twolink_pin.cli.run import check_out_dir, check_setup_arguments, setup_from_args
     from twolink_pin.learning.setup import ARM_KEYS, LAWS, LawSpec
     from twolink_pin.learning.sweeps import parse_range, sweep
 
-    names = [n.strip() for n in args.laws.split(",") if n.strip()]
-    for name in names:
-        if name not in LAWS:
-            raise InputError(
-                f"--laws: expected names from {', '.join(LAWS)}, got {name!r}", "--laws"
-            )
+    names = parse_list(args.laws)
+    unknown = [name for name in names if name not in LAWS]
+    if unknown or not names:
+        got = unknown[0] if unknown else args.laws
+        raise InputError(f"--laws: expected names from {', '.join(LAWS)}, got {got!r}", "--laws")
     ranges = {k: parse_range(getattr(args, k), k) for k in ARM_KEYS if getattr(args, k)}
     ranges = ranges or dict(DEFAULT_RANGES)
-    if not names:
-        raise InputError(
-            f"--laws: expected names from {', '.join(LAWS)}, got {args.laws!r}", "--laws"
-        )
-    if args.workers is not None:
-        as_int("--workers", args.workers, minimum=1)
-    as_int("--samples", args.samples, minimum=1)
+    check_count("--workers", args.workers)
+    check_count("--samples", args.samples)
     as_seed("--seed", args.seed)
     check_setup_arguments(args, names)
     base = setup_from_args(args, names[0], {})
     laws = [LawSpec(**{**vars(base.law), "name": name}) for name in names]
+    for spec in laws:
+        spec.check_plant(base.plant)  # a law the plant cannot run fails here, before any run
     check_out_dir(args.out)
     journal = atomic_write_text(args.out / "runs.jsonl", "")
     executor = None

@@ -26,8 +26,7 @@ or per sample, and weights directly).
 
 from __future__ import annotations
 
-import warnings
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -110,21 +109,6 @@ def ltv_norm_optimal_step(
     gtq = np.einsum("atj,tjk->atk", gq, qt).reshape(n * nu, n * ny)
     lhs = gtq @ g + np.kron(np.eye(n), r)
     return np.linalg.solve(lhs, gtq @ e.reshape(-1)).reshape(n, nu)
-
-
-def norm_optimal_step(*args: Any, **kwargs: Any) -> FloatArray:
-    """Deprecated name of :func:`ltv_norm_optimal_step` (kept for old code; warns).
-
-    Renamed because :func:`ilc.norm_optimal_step` is a different function (LTI matrices, no
-    mask).
-    """
-    warnings.warn(
-        "twolink_pin.learning.model_based.norm_optimal_step is deprecated: "
-        "use ltv_norm_optimal_step",
-        DeprecationWarning,
-        stacklevel=2,
-    )
-    return ltv_norm_optimal_step(*args, **kwargs)
 
 
 class ModelBasedILC(LearningLaw):
