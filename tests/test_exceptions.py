@@ -73,7 +73,7 @@ def test_a_visual_model_that_cannot_load_warns_with_its_type() -> None:
 
 
 def _reference_start_warning() -> None:
-    ref = twolink_pin.step_reference(5, 0.01, [0.5, 0.5])
+    ref = twolink_pin.step_reference([0.5, 0.5], N=5, dt=0.01)
     twolink_pin.simulate(ARM, np.zeros((5, 2)), 0.01, q0=[0.5, 0.5], reference=ref)
 
 

@@ -2,6 +2,8 @@
 
 The import graph counts every import, also those inside functions (a lazy import is still a
 dependency): a cycle means two modules each need the other, i.e. one concept split in two.
+Imports under ``if TYPE_CHECKING:`` are left out: they exist for annotations only and never run
+(``model.arm_edits`` names the ``Arm`` it returns that way, while ``Arm`` inherits its edits).
 """
 
 from __future__ import annotations
@@ -33,7 +35,18 @@ def _imports(module: str, path: Path, known: set[str]) -> set[str]:
     """Modules of ``known`` that ``module`` imports anywhere in its source."""
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     found: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    typing_only = {
+        id(inner)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.If)
+        and ast.unparse(node.test) in ("TYPE_CHECKING", "typing.TYPE_CHECKING")
+        for stmt in node.body
+        for inner in ast.walk(stmt)
+    }
+    for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
         targets: list[str] = []
         if isinstance(node, ast.Import):
             targets = [alias.name for alias in node.names]
