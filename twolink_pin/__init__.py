@@ -55,6 +55,8 @@ _LAZY: dict[str, str] = {
     "LawSpec": "twolink_pin.learning.setup",
     "SweepResult": "twolink_pin.learning.sweeps",
     "sweep": "twolink_pin.learning.sweeps",
+    # learning on the real robot, one recorded trial at a time
+    "LearningSession": "twolink_pin.session.learning_session",
 }
 
 #: submodules reachable as attributes (``twolink_pin.paper.A``): name -> module
@@ -75,6 +77,7 @@ __all__ = [
     "InputError",
     "LTVModel",
     "LawSpec",
+    "LearningSession",
     "LiveViewer",
     "ModelBasedILC",
     "ModelError",
@@ -137,6 +140,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.arm import Arm
     from twolink_pin.model.example_robots import example_robot_urdf
     from twolink_pin.model.resources import bundled_urdf_path
+    from twolink_pin.session.learning_session import LearningSession
     from twolink_pin.sim.batch import simulate_batch
     from twolink_pin.sim.references import (
         Reference,
