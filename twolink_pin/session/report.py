@@ -1,0 +1,128 @@
+"""What a learning session holds, for people: a status record, its text, a plot and a replay.
+
+:func:`status` reads only the configuration and the manifest (no trial file); :func:`plot_errors`
+draws the per-trial RMS and max errors; :func:`write_replay` writes the measured trials as a
+self-contained Meshcat page (:class:`~twolink_pin.Replay`), the reference as a ghost arm.
+These back ``twolink-ilc session status`` and ``session replay``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover
+    from twolink_pin.session.learning_session import LearningSession
+
+__all__ = ["plot_errors", "status", "status_lines", "write_replay"]
+
+
+def status(session: LearningSession) -> dict[str, Any]:
+    """The session as a JSON-ready dict.
+
+    Keys: ``directory``, ``robot``, ``law``, ``joint_names``, ``n_samples``, ``dt`` [s],
+    ``horizon`` [s], ``feedback_mode``, ``trials_recorded``, ``next_trial``, ``trials`` (one
+    dict per recorded trial: ``index``, ``rms_error`` and ``max_error`` [rad], ``source``,
+    ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``) and ``setup`` (the whole set-up).
+    """
+    plan = session.plan
+    trials = []
+    for record in session.store.trials[1:]:
+        meta = dict(record.meta)
+        trials.append(
+            {
+                "index": record.index,
+                **{k: meta.get(k) for k in ("rms_error", "max_error", "source")},
+                **{k: meta.get(k) for k in ("resampled", "v_from_log", "tau_from_log")},
+                "files": sorted(record.files),
+            }
+        )
+    return {
+        "directory": str(session.directory),
+        "robot": getattr(plan.setup, "robot", "paper"),
+        "law": plan.setup.law.name,
+        "joint_names": list(plan.joint_names),
+        "n_samples": plan.n_samples,
+        "dt": plan.dt,
+        "horizon": plan.n_samples * plan.dt,
+        "feedback_mode": plan.feedback_mode,
+        "trials_recorded": session.n_trials,
+        "next_trial": session.n_trials + 1,
+        "trials": trials,
+        "setup": plan.config["setup"],
+    }
+
+
+def status_lines(info: dict[str, Any]) -> list[str]:
+    """:func:`status` as the lines ``twolink-ilc session status`` prints."""
+    joints = info["joint_names"]
+    lines = [
+        f"session {info['directory']}: robot {info['robot']}, law {info['law']}, "
+        f"{len(joints)} joints ({', '.join(joints)})",
+        f"grid: N={info['n_samples']} samples at dt={info['dt']:g} s ({info['horizon']:g} s); "
+        f"PD loop {info['feedback_mode']}",
+        f"trials recorded: {info['trials_recorded']}; next: trial {info['next_trial']}",
+    ]
+    for trial in info["trials"]:
+        how = "resampled" if trial["resampled"] else "on the grid"
+        tau = "tau logged" if trial["tau_from_log"] else "tau rebuilt"
+        lines.append(
+            f"trial {trial['index']}: rms {trial['rms_error']:.3e} rad, max "
+            f"{trial['max_error']:.3e} rad ({how}, {tau}; {Path(str(trial['source'])).name})"
+        )
+    return lines
+
+
+def plot_errors(session: LearningSession, path: str | os.PathLike[str]) -> Path:
+    """Plot the RMS and max error per trial (log scale) to ``path`` (PNG, SVG, PDF by suffix).
+
+    Returns:
+        The path written.
+    """
+    from matplotlib.figure import Figure
+
+    from twolink_pin._io import atomic_write_bytes
+
+    info = status(session)
+    fig = Figure(figsize=(6.0, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    index = [t["index"] for t in info["trials"]]
+    if index:
+        ax.semilogy(index, [t["rms_error"] for t in info["trials"]], "o-", label="RMS error")
+        ax.semilogy(index, [t["max_error"] for t in info["trials"]], "s--", label="max error")
+        ax.legend()
+    else:
+        ax.text(0.5, 0.5, "no trial recorded yet", ha="center", va="center")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("error [rad]")
+    ax.set_title(f"{Path(info['directory']).name}: {info['robot']}, law {info['law']}")
+    ax.grid(True, which="both", alpha=0.3)
+    out = Path(path)
+    import io
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=out.suffix.lstrip(".").lower() or "png")
+    return atomic_write_bytes(out, buffer.getvalue())
+
+
+def write_replay(session: LearningSession, path: str | os.PathLike[str]) -> Path:
+    """The measured trials in Meshcat, one after the other, as one HTML file.
+
+    Raises:
+        InputError: no trial recorded yet.
+    """
+    from twolink_pin.exceptions import InputError
+    from twolink_pin.viewer.playback import Replay
+
+    history = session.history
+    if history.n_trials == 0:
+        raise InputError("session: no trial recorded yet; nothing to replay", "session")
+    labels = [
+        f"trial {k}: rms {e:.2e} rad" for k, e in enumerate(history.rms_error.tolist(), start=1)
+    ]
+    replay = Replay(
+        session.plan.model_arm, history.outputs, session.plan.dt,
+        reference=history.reference, labels=labels,
+    )  # fmt: skip
+    return replay.to_html(Path(path), title=f"twolink-ilc session {session.directory.name}")
