@@ -23,8 +23,11 @@ after every trial gives bit-for-bit the inputs of one kept open (tests/session).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import hashlib
 from collections.abc import Mapping
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -57,6 +60,42 @@ ALIGN_DEFAULTS: dict[str, Any] = {
 }
 
 
+def _file_sha256(path: str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _pinned_reference_file(setup: ILCSetup) -> tuple[ILCSetup, str | None]:
+    """``setup`` with its reference file (if any) as an absolute path, and the file's SHA-256."""
+    name = getattr(setup, "reference_file", None)
+    if not name:
+        return setup, None
+    path = Path(name).expanduser().resolve()
+    try:
+        digest = _file_sha256(str(path))
+    except OSError as exc:
+        raise InputError(f"reference_file: cannot read {name!r}: {exc}", "reference_file") from None
+    return dataclasses.replace(setup, reference_file=str(path)), digest  # type: ignore[call-arg]
+
+
+def _check_reference_file(setup: ILCSetup, digest: str | None, where: str) -> None:
+    """Refuse a session whose reference file is gone or changed since it was created."""
+    name = getattr(setup, "reference_file", None)
+    if not name or digest is None:
+        return
+    try:
+        same = _file_sha256(name) == digest
+    except OSError as exc:
+        raise SessionStoreError(
+            f"{where}: the session's reference file {name!r} cannot be read: {exc}", where
+        ) from None
+    if not same:
+        raise SessionStoreError(
+            f"{where}: the session's reference file {name!r} changed since the session was "
+            "created; restore it (the session learns on the reference it started with)",
+            where,
+        )
+
+
 def error_norms(e: FloatArray, mask: NDArray[np.bool_]) -> tuple[float, float]:
     """``(max |e|, RMS e)`` [rad] over the ``mask`` samples, computed as :func:`ilc.run` does."""
     sel = np.abs(e[mask])
@@ -87,6 +126,7 @@ class SessionPlan:
             )
         self.config = dict(config)
         self.setup: ILCSetup = setup_from_dict(config["setup"], where)
+        _check_reference_file(self.setup, config.get("reference_file_sha256"), where)
         self.feedback_mode: str = str(config.get("feedback_mode", "sampled"))
         self.align: dict[str, Any] = {**ALIGN_DEFAULTS, **dict(config.get("align", {}))}
         setup = self.setup
@@ -126,6 +166,7 @@ class SessionPlan:
         """
         from twolink_pin import __version__
 
+        setup, reference_sha = _pinned_reference_file(setup)
         data = setup_to_dict(setup)
         if getattr(setup, "plant", "nonlinear") != "nonlinear":
             raise InputError(
@@ -153,6 +194,7 @@ class SessionPlan:
             "joint_names": list(model.joint_names),
             "feedback_mode": mode,
             "align": {**ALIGN_DEFAULTS, **dict(align or {})},
+            "reference_file_sha256": reference_sha,
             "written_by": f"twolink-ilc {__version__}",
         }
 

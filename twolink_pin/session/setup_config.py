@@ -1,7 +1,8 @@
 """An :class:`~twolink_pin.learning.setup.ILCSetup` to JSON and back, for a session's
 ``config.json``.
 
-``ILCSetup.to_dict()`` gives every parameter, JSON-ready; this module adds the way back,
+``ILCSetup.to_dict()`` gives every parameter, JSON-ready, the PD gains as used (a PD design's
+``wn`` and ``zeta`` are then dropped: the gains they gave are kept); this module adds the way back,
 :func:`setup_from_dict`, without touching the set-up module: each dataclass field of
 ``ILCSetup`` is taken from the dict (lists become tuples, the law's dict a
 :class:`~twolink_pin.learning.setup.LawSpec`), keys that ``to_dict`` derives (``n_samples``)
@@ -41,9 +42,15 @@ def setup_to_dict(setup: ILCSetup) -> dict[str, Any]:
     if not isinstance(setup, ILCSetup):
         raise InputError(f"setup: expected an ILCSetup, got {type(setup).__name__}", "setup")
     try:
-        return dict(_plain(setup.to_dict()))
+        data = dict(_plain(setup.to_dict()))
     except (TypeError, ValueError) as exc:
         raise InputError(f"setup: cannot be written as JSON: {exc}", "setup") from None
+    if isinstance(data.get("kp"), list) and isinstance(data.get("kd"), list):
+        # the gains as used are written out: a PD design (wn, zeta) that gave them is spent
+        for key in ("wn", "zeta"):
+            if key in data:
+                data[key] = None
+    return data
 
 
 def _tuples(value: Any) -> Any:
