@@ -27,6 +27,7 @@ from ilc.model import (
     quiet,
     resolve_model,
 )
+from ilc.plant import Plant
 
 
 class Gradient(LearningLaw):
@@ -41,12 +42,12 @@ class Gradient(LearningLaw):
 
     def __init__(self, beta: float | None = None, q: Any = 1.0, model: Any = None) -> None:
         self._beta_raw = None if beta is None else v.positive("beta", beta)
-        self._q_raw = v.weight_value("q", q)
+        self._q_raw = v.as_weight("q", q)
         self.model_arg = model_argument(model)
         self.beta = float("nan")
 
     @quiet()
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to the plant: resolve the model, the weight and the step size.
 
         Raises:
@@ -55,7 +56,7 @@ class Gradient(LearningLaw):
         super().setup(plant, reference, mask)
         self.model = resolve_model(self.model_arg, plant, "Gradient")
         check_finite_model(self.model, self._model_argument, "Gradient (its adjoint G^T)")
-        self.Q = v.weight("q", self._q_raw, self.n_outputs)
+        self.Q = v.as_weight("q", self._q_raw, self.n_outputs)
         if self._beta_raw is None:
             scale = float(np.linalg.eigvalsh(self.Q).max()) * lifted_norm(self.model) ** 2
             self.beta = 1.0 / scale

@@ -17,13 +17,12 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from ilc import _validate as v
 from ilc.exceptions import NotSetUpError
-from ilc.plant import influence_mask
+from ilc.plant import Plant, influence_mask
 
 
 @dataclass(frozen=True)
@@ -47,7 +46,7 @@ class Trial:
     y: np.ndarray
     e: np.ndarray
     reference: np.ndarray
-    plant: Any
+    plant: Plant
     mask: np.ndarray
 
 
@@ -61,7 +60,7 @@ class LearningLaw(abc.ABC):
     #: True when the law has the form ``u_{k+1} = u_k + L e_k`` (analysis uses the error map).
     input_identity: bool = True
 
-    plant: Any
+    plant: Plant
     reference: np.ndarray
     mask: np.ndarray
     n_samples: int
@@ -69,7 +68,7 @@ class LearningLaw(abc.ABC):
     n_outputs: int
     dt: float
 
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind the law to a plant and reference; called once by :func:`ilc.run`.
 
         Args:

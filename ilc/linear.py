@@ -97,7 +97,7 @@ class LinearPlant:
         m, p = b.shape[1], c.shape[0]
         d = np.zeros((p, m)) if D is None else v.matrix("D", D, (p, m))
         self._dt = v.positive("dt", dt)
-        self._n = v.integer("N", N, 2)
+        self._n = v.as_int("N", N, minimum=2)
         self._x0 = np.zeros(n) if x0 is None else v.finite_array("x0", x0).reshape(-1)
         if self._x0.shape != (n,):
             raise v.ShapeError(f"x0: expected shape ({n},), got {np.shape(x0)}", "x0")
@@ -112,7 +112,7 @@ class LinearPlant:
             e = scipy.linalg.expm(blk)
             ad, bd = e[:n, :n], e[:n, n:]
         self.Ad, self.Bd, self.C, self.D = ad, bd, c, d
-        self.simulation = v.choice("simulation", simulation, SIMULATIONS)
+        self.simulation = v.as_choice("simulation", simulation, SIMULATIONS)
         self._lifted_sim: tuple[np.ndarray, np.ndarray] | None = None  # (G, y_free), lazily
         self._lifted_unusable = False  # "auto" found G or y_free not finite
 
@@ -218,7 +218,7 @@ class LinearPlant:
     # -- lifted description --------------------------------------------------------------------
     def markov_parameters(self, count: int | None = None) -> np.ndarray:
         """Markov parameters ``(count, p, m)``: ``D, C B_d, C A_d B_d, ...`` (count = N default)."""
-        k = self._n if count is None else v.integer("count", count, 1)
+        k = self._n if count is None else v.as_int("count", count, minimum=1)
         out = np.empty((k, self.n_outputs, self.n_inputs))
         out[0] = self.D
         ab = self.Bd.copy()

@@ -9,26 +9,56 @@ recursion ``lambda_j = A_d^T lambda_{j+1} + C^T v_{j+1}``), O(N n^2) time, O(N n
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Protocol, TypeGuard, runtime_checkable
 
 import numpy as np
 
+from ilc import _validate as v
 from ilc.exceptions import ILCValueError, ModelRequiredError, NonFiniteError, ShapeError
-from ilc.linear import LinearPlant
+from ilc.plant import LiftedPlant, Plant, as_plant
 
 
-def is_linear_model(obj: Any) -> bool:
+class LinearModel(LiftedPlant, Protocol):
+    """What a model-based law needs of its model: an :class:`ilc.LinearPlant` or a duck type.
+
+    The discrete matrices ``Ad`` ``(n, n)``, ``Bd`` ``(n, m)``, ``C`` ``(p, n)``, ``D``
+    ``(p, m)``, the :class:`ilc.Plant` members, ``lifted()`` and ``with_samples(N)``;
+    ``markov_parameters()`` and ``frequency_response(w)`` are used when present.
+    """
+
+    Ad: np.ndarray
+    Bd: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    def with_samples(self, N: int) -> LinearModel:
+        """The same model over a horizon of ``N`` samples."""
+        ...
+
+
+@runtime_checkable
+class FrequencyModel(Protocol):
+    """A model with a frequency response ``P(e^{j w})`` ``(len(w), p, m)``."""
+
+    def frequency_response(self, w: np.ndarray) -> np.ndarray:
+        """``P(e^{j w})`` at the frequencies ``w`` [rad/sample]."""
+        ...
+
+
+def is_linear_model(obj: object) -> TypeGuard[LinearModel]:
     """Whether ``obj`` has the discrete matrices ``Ad``, ``Bd``, ``C``, ``D`` of a linear model."""
     return all(hasattr(obj, name) for name in ("Ad", "Bd", "C", "D", "n_samples", "dt"))
 
 
-def model_argument(model: Any) -> Any:
+def model_argument(model: object) -> LinearModel | None:
     """A law's ``model=`` argument checked at construction: None or a linear model.
 
     Raises:
         ModelRequiredError: ``model`` is neither None nor a linear model.
     """
-    if model is not None and not is_linear_model(model):
+    if model is None:
+        return None
+    if not is_linear_model(model):
         raise ModelRequiredError(
             f"model: expected a LinearPlant (Ad, Bd, C, D) or None, got {type(model).__name__}",
             "model",
@@ -36,7 +66,7 @@ def model_argument(model: Any) -> Any:
     return model
 
 
-def resolve_model(model: Any, plant: Any, law: str) -> LinearPlant:
+def resolve_model(model: LinearModel | None, plant: Plant, law: str) -> LinearModel:
     """The linear model a model-based law uses on ``plant``.
 
     Args:
@@ -64,6 +94,7 @@ def resolve_model(model: Any, plant: Any, law: str) -> LinearPlant:
         raise ModelRequiredError(
             f"model: expected a LinearPlant (Ad, Bd, C, D), got {type(model).__name__}", "model"
         )
+    as_plant("model", model)
     if (model.n_inputs, model.n_outputs) != (plant.n_inputs, plant.n_outputs):
         raise ShapeError(
             f"model: expected (n_inputs, n_outputs) = ({plant.n_inputs}, {plant.n_outputs}) "
@@ -86,7 +117,7 @@ def quiet() -> np.errstate:
     return np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore")
 
 
-def check_finite_model(model: Any, argument: str, use: str) -> None:
+def check_finite_model(model: LiftedPlant, argument: str, use: str) -> None:
     """Raise :class:`NonFiniteError` unless the lifted matrix ``G`` of ``model`` is usable.
 
     ``G`` is built from the Markov parameters ``D, C B_d, C A_d B_d, ...``: with an unstable
@@ -127,7 +158,7 @@ def check_finite_model(model: Any, argument: str, use: str) -> None:
         )
 
 
-def apply_lifted(model: Any, u: np.ndarray) -> np.ndarray:
+def apply_lifted(model: LinearModel, u: np.ndarray) -> np.ndarray:
     """``G u`` as a trajectory ``(N, p)`` for ``u`` ``(N, m)`` (zero initial state)."""
     ad, bd, c, d = model.Ad, model.Bd, model.C, model.D
     n = u.shape[0]
@@ -140,7 +171,7 @@ def apply_lifted(model: Any, u: np.ndarray) -> np.ndarray:
     return np.asarray(x @ c.T + u @ d.T)
 
 
-def apply_lifted_adjoint(model: Any, w: np.ndarray) -> np.ndarray:
+def apply_lifted_adjoint(model: LinearModel, w: np.ndarray) -> np.ndarray:
     """``G^T w`` as a trajectory ``(N, m)`` for ``w`` ``(N, p)``."""
     ad, bd, c, d = model.Ad, model.Bd, model.C, model.D
     n = w.shape[0]
@@ -154,7 +185,7 @@ def apply_lifted_adjoint(model: Any, w: np.ndarray) -> np.ndarray:
     return np.asarray(out + w @ d)
 
 
-def hinf_norm(model: Any, n_frequencies: int = 4096) -> float:
+def hinf_norm(model: FrequencyModel, n_frequencies: int = 4096) -> float:
     """``sup_w sigma_max(P(e^{jw}))`` on a grid refined around its peak: an upper bound (up to
     the grid) of the lifted norm of a causal LTI model, and its limit for long horizons."""
     w = np.linspace(0.0, np.pi, n_frequencies)
@@ -174,7 +205,9 @@ def _norm(x: np.ndarray) -> float:
     return peak * float(np.linalg.norm(x / peak))
 
 
-def lifted_norm(model: Any, iterations: int = 200, seed: int = 0, rtol: float = 1e-4) -> float:
+def lifted_norm(
+    model: LinearModel, iterations: int = 200, seed: int = 0, rtol: float = 1e-4
+) -> float:
     """Induced 2-norm of the model's lifted ``G`` by power iteration on ``G^T G`` (O(N) memory).
 
     For horizons over 1000 samples on a model with ``frequency_response``, the
@@ -190,9 +223,9 @@ def lifted_norm(model: Any, iterations: int = 200, seed: int = 0, rtol: float = 
     Returns:
         ``||G||_2`` (a lower estimate converging from below).
     """
-    if model.n_samples > 1000 and hasattr(model, "frequency_response"):
+    if model.n_samples > 1000 and isinstance(model, FrequencyModel):
         return hinf_norm(model)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(v.as_seed("seed", seed))
     x = rng.standard_normal((model.n_samples, model.n_inputs))
     x /= np.linalg.norm(x)
     est = 0.0

@@ -25,6 +25,7 @@ from ilc import _validate as v
 from ilc.exceptions import NonFiniteError
 from ilc.law import LearningLaw, Trial
 from ilc.model import quiet
+from ilc.plant import Plant
 
 
 class ModelFree(LearningLaw):
@@ -42,19 +43,19 @@ class ModelFree(LearningLaw):
 
     def __init__(self, beta: float | None = None, q: Any = 1.0, power_iterations: int = 20):
         self._beta_raw = None if beta is None else v.positive("beta", beta)
-        self._q_raw = v.weight_value("q", q)
-        self.power_iterations = v.integer("power_iterations", power_iterations, 1)
+        self._q_raw = v.as_weight("q", q)
+        self.power_iterations = v.as_int("power_iterations", power_iterations, minimum=1)
         self.beta = float("nan")
         self.experiments = 0
 
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to the plant: measure its zero-input response; estimate the step if needed.
 
         Raises:
             NonFiniteError: the plant's responses overflow during the step-size estimate.
         """
         super().setup(plant, reference, mask)
-        self.Q = v.weight("q", self._q_raw, self.n_outputs)
+        self.Q = v.as_weight("q", self._q_raw, self.n_outputs)
         self.experiments = 0
         self._y_zero = self._simulate(np.zeros((self.n_samples, self.n_inputs)))
         if self._beta_raw is not None:

@@ -20,6 +20,7 @@ import numpy as np
 from ilc import _validate as v
 from ilc.law import LearningLaw, Trial
 from ilc.model import check_finite_model, model_argument, quiet, resolve_model
+from ilc.plant import Plant
 
 
 class ModelInverse(LearningLaw):
@@ -45,7 +46,7 @@ class ModelInverse(LearningLaw):
         self.model_arg = model_argument(model)
 
     @quiet()
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to the plant: resolve the model and form its truncated pseudo-inverse.
 
         Raises:

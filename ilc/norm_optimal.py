@@ -22,6 +22,7 @@ from ilc import _validate as v
 from ilc.exceptions import NonFiniteError
 from ilc.law import LearningLaw, Trial
 from ilc.model import check_finite_model, lifted_norm, model_argument, quiet, resolve_model
+from ilc.plant import Plant
 from ilc.riccati import norm_optimal_apply, norm_optimal_gains
 
 METHODS = ("auto", "lifted", "riccati")
@@ -57,15 +58,15 @@ class NormOptimal(LearningLaw):
         method: str = "auto",
         lifted_max: int = 2000,
     ) -> None:
-        self._q_raw = v.weight_value("q", q)
-        self._r_raw = None if r is None else v.weight_value("r", r)
+        self._q_raw = v.as_weight("q", q)
+        self._r_raw = None if r is None else v.as_weight("r", r)
         self.model_arg = model_argument(model)
-        self.method = v.choice("method", method, METHODS)
-        self.lifted_max = v.integer("lifted_max", lifted_max, 1)
+        self.method = v.as_choice("method", method, METHODS)
+        self.lifted_max = v.as_int("lifted_max", lifted_max, minimum=1)
         self.used_method = ""
 
     @quiet()
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to the plant: resolve the model and weights; factor the lifted system if used.
 
         Raises:
@@ -75,7 +76,7 @@ class NormOptimal(LearningLaw):
         super().setup(plant, reference, mask)
         self.model = resolve_model(self.model_arg, plant, "NormOptimal")
         m, p = self.n_inputs, self.n_outputs
-        self.Q = v.weight("q", self._q_raw, p)
+        self.Q = v.as_weight("q", self._q_raw, p)
         has_d = bool(np.any(self.model.D))
         fits = self.n_samples * m <= self.lifted_max
         if self._r_raw is None or self.method == "lifted" or (self.method == "auto" and fits):
@@ -86,7 +87,7 @@ class NormOptimal(LearningLaw):
             scale = float(np.linalg.eigvalsh(self.Q).max()) * lifted_norm(self.model) ** 2
             self.R = max(R_REL * scale, np.finfo(float).tiny) * np.eye(m)
         else:
-            self.R = v.weight("r", self._r_raw, m)
+            self.R = v.as_weight("r", self._r_raw, m)
         if self.method == "riccati" and has_d:
             raise v.ILCValueError(
                 "method: expected 'lifted' for a model with feedthrough D != 0, got 'riccati'",

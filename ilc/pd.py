@@ -37,6 +37,7 @@ import numpy as np
 from ilc import _validate as v
 from ilc.law import LearningLaw, Trial
 from ilc.model import quiet
+from ilc.plant import Plant
 
 DERIVATIVES = ("backward", "forward", "central")
 
@@ -69,13 +70,13 @@ class PDType(LearningLaw):
         # subclasses name their one gain "gain": messages must name the argument the user gave
         self._kp_raw = v.gain_value(self._kp_name, kp)
         self._kd_raw = v.gain_value(self._kd_name, kd)
-        self.derivative = v.choice("derivative", derivative, DERIVATIVES)
-        self.lead = v.integer("lead", lead, 0)
+        self.derivative = v.as_choice("derivative", derivative, DERIVATIVES)
+        self.lead = v.as_int("lead", lead, minimum=0)
         self.exclude_uninfluenceable = bool(exclude_uninfluenceable)
         self.kp = np.zeros((0, 0))
         self.kd = np.zeros((0, 0))
 
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to the plant; checks the gains' shape ``(m, p)``."""
         super().setup(plant, reference, mask)
         self.kp = v.gain(self._kp_name, self._kp_raw, self.n_inputs, self.n_outputs)

@@ -22,10 +22,11 @@ rule and of the analysis (see :func:`influence_mask`).
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, cast, runtime_checkable
 
 import numpy as np
 
+from ilc import _validate as v
 from ilc.exceptions import ILCValueError
 
 
@@ -58,7 +59,59 @@ class Plant(Protocol):
         ...
 
 
-def plant_relative_degree(plant: Any) -> tuple[int, ...]:
+class LiftedPlant(Plant, Protocol):
+    """A :class:`Plant` that also gives its lifted matrix (a linear one, for the analysis)."""
+
+    def lifted(self) -> np.ndarray:
+        """Lifted matrix ``G`` ``(N p, N m)``."""
+        ...
+
+
+PLANT_MEMBERS = "n_samples, n_inputs, n_outputs, dt and simulate(u) -> y"
+
+
+def as_plant(name: str, plant: Any) -> Plant:
+    """``plant`` checked against the :class:`Plant` protocol: members present, sizes valid.
+
+    Args:
+        name: the argument's name (``"plant"``, ``"model"``, ...), for messages.
+        plant: the object to check.
+
+    Returns:
+        ``plant``.
+
+    Raises:
+        ILCValueError: a member is missing, or a size is not an int >= 1, or ``dt`` not > 0.
+    """
+    missing = [m for m in ("n_samples", "n_inputs", "n_outputs", "dt") if not hasattr(plant, m)]
+    if not callable(getattr(plant, "simulate", None)):
+        missing.append("simulate()")
+    if missing:
+        raise ILCValueError(
+            f"{name}: expected an ilc.Plant ({PLANT_MEMBERS}), got {type(plant).__name__} "
+            f"without {', '.join(missing)}",
+            name,
+        )
+    for size in ("n_samples", "n_inputs", "n_outputs"):
+        v.as_int(f"{name}.{size}", getattr(plant, size), minimum=1)
+    v.positive(f"{name}.dt", plant.dt)
+    return cast(Plant, plant)
+
+
+def _degrees(name: str, value: Any, p: int) -> tuple[int, ...]:
+    """A relative degree: an int >= 0 for every output, or one per output."""
+    if isinstance(value, (list, tuple, np.ndarray)) and np.ndim(value) != 0:
+        given = value.tolist() if isinstance(value, np.ndarray) else value
+        if np.ndim(value) != 1 or len(value) != p:
+            raise ILCValueError(
+                f"{name}: expected {p} integers >= 0, got {v.short(tuple(given))}",
+                v.argument_of(name),
+            )
+        return tuple(v.as_int(f"{name}[{i}]", r, minimum=0) for i, r in enumerate(value))
+    return (v.as_int(name, value, minimum=0),) * p
+
+
+def plant_relative_degree(plant: Plant) -> tuple[int, ...]:
     """Per-output relative degree of a plant, in samples.
 
     Uses ``plant.relative_degree`` when the plant has it (an int for all outputs, or one per
@@ -69,6 +122,9 @@ def plant_relative_degree(plant: Any) -> tuple[int, ...]:
 
     Returns:
         One int per output; ``n_samples`` for an output no input can change.
+
+    Raises:
+        ILCValueError: ``plant.relative_degree`` is not an int >= 0 or one per output.
     """
     p = int(plant.n_outputs)
     rd = getattr(plant, "relative_degree", None)
@@ -76,18 +132,10 @@ def plant_relative_degree(plant: Any) -> tuple[int, ...]:
         rd = rd()
     if rd is None:
         return (1,) * p
-    if np.ndim(rd) == 0:
-        return (int(rd),) * p
-    out = tuple(int(r) for r in rd)
-    if len(out) != p:
-        raise ILCValueError(
-            f"plant.relative_degree: expected {p} values (one per output), got {len(out)}",
-            "relative_degree",
-        )
-    return out
+    return _degrees("plant.relative_degree", rd, p)
 
 
-def influence_mask(plant: Any, relative_degree: Any = None) -> np.ndarray:
+def influence_mask(plant: Plant, relative_degree: Any = None) -> np.ndarray:
     """Boolean ``(N, p)`` mask of the output samples the input can influence.
 
     Output ``i`` at sample ``j`` is influenceable iff ``j >= r_i``, its relative degree: with the
@@ -100,25 +148,31 @@ def influence_mask(plant: Any, relative_degree: Any = None) -> np.ndarray:
 
     Returns:
         ``mask[j, i]`` True where the input can change ``y_i(t_j)``.
+
+    Raises:
+        ILCValueError: ``relative_degree`` is not an int >= 0 or one per output.
     """
     n, p = int(plant.n_samples), int(plant.n_outputs)
     if relative_degree is None:
         rd = plant_relative_degree(plant)
-    elif np.ndim(relative_degree) == 0:
-        rd = (int(relative_degree),) * p
     else:
-        rd = tuple(int(r) for r in relative_degree)
-    if len(rd) != p or min(rd) < 0:
-        raise ILCValueError(
-            f"relative_degree: expected {p} integers >= 0, got {rd!r}", "relative_degree"
-        )
+        rd = _degrees("relative_degree", relative_degree, p)
     j = np.arange(n)[:, None]
     return j >= np.asarray(rd)[None, :]
 
 
-def initial_output(plant: Any) -> np.ndarray | None:
-    """``plant.initial_output()`` as a ``(p,)`` array, or None when the plant has no such method."""
+def initial_output(plant: Plant) -> np.ndarray | None:
+    """``plant.initial_output()`` as a ``(p,)`` array, or None when the plant has no such method.
+
+    Raises:
+        ILCValueError: it is not a finite array of ``p`` values.
+    """
     f = getattr(plant, "initial_output", None)
     if f is None:
         return None
-    return np.asarray(f(), dtype=float).reshape(-1)
+    y0 = v.finite_array("plant.initial_output()", f()).reshape(-1)
+    if y0.shape != (int(plant.n_outputs),):
+        raise v.ShapeError(
+            f"plant.initial_output(): expected shape ({plant.n_outputs},), got {y0.shape}", "plant"
+        )
+    return y0

@@ -15,14 +15,13 @@ exceeds 1 at high frequency, and the learned input stays smooth.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from ilc import _validate as v
 from ilc.exceptions import ILCValueError, ShapeError
 from ilc.law import LearningLaw, Trial
 from ilc.model import quiet
+from ilc.plant import Plant
 
 
 class QFilter(LearningLaw):
@@ -41,9 +40,9 @@ class QFilter(LearningLaw):
             raise ILCValueError(f"law: expected a LearningLaw, got {type(law).__name__}", "law")
         self.law = law
         self.cutoff = v.positive("cutoff", cutoff)
-        self.order = v.integer("order", order, 1)
+        self.order = v.as_int("order", order, minimum=1)
 
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind the inner law and design the filter for the plant's sample time."""
         super().setup(plant, reference, mask)
         self.law.setup(plant, reference, self.mask)

@@ -114,7 +114,7 @@ def norm_optimal_gains(
         ShapeError: a matrix of the wrong shape (a per-sample sequence not of length N included).
         NonFiniteError: NaN/inf in an argument.
     """
-    n = v.integer("n_samples", n_samples, 1)
+    n = v.as_int("n_samples", n_samples, minimum=1)
     a, b, c, Q, R = _model(A, B, C, Q, R, n)
     nx, m = b.shape[1], b.shape[2]
     k_all = np.empty((n, m, nx))

@@ -155,9 +155,9 @@ def run(
     n, m, p = int(plant.n_samples), int(plant.n_inputs), int(plant.n_outputs)
     r = v.trajectory("reference", reference, n, p)
     u = np.zeros((n, m)) if u0 is None else v.trajectory("u0", u0, n, m)
-    max_trials = v.integer("max_trials", max_trials, 1)
+    max_trials = v.as_int("max_trials", max_trials, minimum=1)
     tol = v.positive("tol", tol)
-    stop = v.choice("stop", stop, STOP_RULES)
+    stop = v.as_choice("stop", stop, STOP_RULES)
     divergence_factor = v.positive("divergence_factor", divergence_factor)
     if divergence_bound is not None:
         divergence_bound = v.positive("divergence_bound", divergence_bound)
@@ -257,7 +257,7 @@ def _warn_initial(r0: np.ndarray, y0: np.ndarray, included: np.ndarray) -> None:
 def stop_mask(plant: Any, samples: Any, n: int, p: int) -> np.ndarray:
     """The ``(N, p)`` bool mask of the stop rule's samples (``samples`` as in :func:`run`)."""
     if isinstance(samples, str):
-        v.choice("samples", samples, ("influenceable", "all"))
+        v.as_choice("samples", samples, ("influenceable", "all"))
         mask = influence_mask(plant) if samples == "influenceable" else np.ones((n, p), bool)
     else:
         mask = np.asarray(samples)

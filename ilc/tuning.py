@@ -108,9 +108,9 @@ def pick_gain(
             "model",
         )
     check_finite_model(model, "model", "pick_gain (the lifted error map)")
-    kind = v.choice("kind", kind, KINDS)
-    structure = v.choice("structure", structure, STRUCTURES)
-    lead = v.integer("lead", lead, 0)
+    kind = v.as_choice("kind", kind, KINDS)
+    structure = v.as_choice("structure", structure, STRUCTURES)
+    lead = v.as_int("lead", lead, minimum=0)
     m, p, dt = model.n_inputs, model.n_outputs, float(model.dt)
     mask = influence_mask(model)
     sel = mask.reshape(-1)
