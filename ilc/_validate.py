@@ -16,13 +16,11 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 
 from ilc.exceptions import ILCValueError, NonFiniteError, ShapeError
-
-T = TypeVar("T")
 
 _REAL_KINDS = "iuf"  # signed, unsigned, float: complex, bool, str, object are refused
 
@@ -38,7 +36,7 @@ def short(value: Any, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def _real_array(name: str, value: Any) -> np.ndarray:
+def real_array(name: str, value: Any) -> np.ndarray:
     """``value`` as a float array (a copy); non-real dtypes refused instead of cast."""
     try:
         arr = value if isinstance(value, np.ndarray) else np.asarray(value)
@@ -61,7 +59,7 @@ def _real_array(name: str, value: Any) -> np.ndarray:
 
 def finite_array(name: str, value: Any, ndim: int | None = None) -> np.ndarray:
     """``value`` as a float array, checked finite (and of ``ndim`` dimensions when given)."""
-    arr = _real_array(name, value)
+    arr = real_array(name, value)
     if ndim is not None and arr.ndim != ndim:
         raise ShapeError(
             f"{name}: expected a {ndim}-D array, got shape {arr.shape}", argument_of(name)
@@ -280,7 +278,7 @@ def as_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
     return value
 
 
-def as_instance(name: str, value: Any, cls: type[T], hint: str = "") -> T:
+def as_instance(name: str, value: Any, cls: type[object], hint: str = "") -> Any:
     """``value`` when it is an instance of ``cls``; ``hint`` adds what such an object is."""
     if not isinstance(value, cls):
         raise ILCValueError(

@@ -26,13 +26,17 @@ import numpy as np
 
 from ilc import _validate as v
 from ilc.exceptions import ILCValueError, ModelRequiredError, NonFiniteError
+from ilc.frequency import frequency_norm
 from ilc.law import LearningLaw
-from ilc.model import check_finite_model, quiet
-from ilc.plant import influence_mask
-from ilc.runner import stop_mask
+from ilc.model import binary_scale, check_finite_model, quiet, sigma_max
+from ilc.plant import LiftedPlant, as_plant, influence_mask
+from ilc.runner import LAW_HINT, stop_mask
 
 #: Default ``max_bytes`` of :func:`analyze`: 2 GiB.
 MAX_BYTES = 2 * 2**30
+
+#: Largest ``n_frequencies`` of :func:`analyze` (a grid of 2^20 points on [0, pi]).
+MAX_FREQUENCIES = 2**20
 
 
 @dataclass
@@ -90,7 +94,7 @@ class Analysis:
 
 
 def analyze(
-    plant_or_model: Any,
+    plant_or_model: LiftedPlant,
     law: LearningLaw,
     reference: Any = None,
     u0: Any = None,
@@ -116,7 +120,8 @@ def analyze(
         max_trials: horizon of the predicted trial count.
         samples: the error samples analysed, as in :func:`ilc.run`: ``"influenceable"``
             (default), ``"all"`` or an ``(N, p)`` bool mask.
-        n_frequencies: grid on ``[0, pi]`` [rad/sample] for the frequency-domain condition.
+        n_frequencies: grid on ``[0, pi]`` [rad/sample] for the frequency-domain condition,
+            1 to :data:`MAX_FREQUENCIES` points.
         divergence_factor: as in :func:`ilc.run`: the predicted run stops as ``"diverged"``
             when ``max |e|`` exceeds this times the first trial's.
         max_bytes: largest memory estimate allowed [bytes] (default 2 GiB).
@@ -126,15 +131,24 @@ def analyze(
 
     Raises:
         ModelRequiredError: ``plant_or_model`` has no ``lifted()``.
-        ILCValueError: the lifted matrices would need more than ``max_bytes``.
-        NonFiniteError: its lifted matrix (or the law's map) overflows.
+        ILCValueError: the lifted matrices would need more than ``max_bytes``; a plant that is
+            not an :class:`ilc.Plant`, a law that is not an :class:`ilc.LearningLaw`, or a bad
+            tol, max_trials, n_frequencies, divergence_factor or max_bytes.
+        NonFiniteError: its lifted matrix (or the law's map, or its frequency response)
+            overflows.
     """
-    plant = plant_or_model
-    if not hasattr(plant, "lifted"):
+    if not hasattr(as_plant("plant_or_model", plant_or_model), "lifted"):
         raise ModelRequiredError(
-            f"plant_or_model: expected a linear plant with lifted(), got {type(plant).__name__}",
+            f"plant_or_model: expected a linear plant with lifted(), got "
+            f"{type(plant_or_model).__name__}",
             "plant_or_model",
         )
+    plant = plant_or_model
+    law = v.as_instance("law", law, LearningLaw, LAW_HINT)
+    tol = v.positive("tol", tol)
+    max_trials = v.as_int("max_trials", max_trials, minimum=1)
+    n_frequencies = v.as_int("n_frequencies", n_frequencies, minimum=1, maximum=MAX_FREQUENCIES)
+    divergence_factor = v.positive("divergence_factor", divergence_factor)
     limit = v.positive("max_bytes", max_bytes)
     n, m, p = int(plant.n_samples), int(plant.n_inputs), int(plant.n_outputs)
     need = analysis_bytes(n, m, p, law.input_identity)
@@ -147,14 +161,23 @@ def analyze(
             "plant_or_model",
         )
     check_finite_model(plant, "plant_or_model", "analyze (the lifted error map)")
-    with quiet():
-        return _analyze(
-            plant, law, reference, u0, tol, max_trials, samples, n_frequencies, divergence_factor
-        )
+    r = None if reference is None else v.trajectory("reference", reference, n, p)
+    u_0 = None if u0 is None else v.trajectory("u0", u0, n, m)
+    try:
+        with quiet():
+            return _analyze(
+                plant, law, r, u_0, tol, max_trials, samples, n_frequencies, divergence_factor
+            )
+    except np.linalg.LinAlgError as exc:  # a last resort: the checks above should prevent it
+        raise NonFiniteError(
+            f"law: expected a trial-to-trial map LAPACK can factor, got {law!r} on {plant!r} "
+            f"failing with {exc} (entries too large or ill-conditioned); use a smaller gain",
+            "law",
+        ) from exc
 
 
 def _analyze(
-    plant: Any,
+    plant: LiftedPlant,
     law: LearningLaw,
     reference: Any,
     u0: Any,
@@ -165,8 +188,7 @@ def _analyze(
     divergence_factor: float,
 ) -> Analysis:
     n, m, p = plant.n_samples, plant.n_inputs, plant.n_outputs
-    tol = v.positive("tol", tol)
-    r = None if reference is None else v.trajectory("reference", reference, n, p)
+    r = reference
     mk = stop_mask(plant, samples, n, p)
     law.setup(plant, np.zeros((n, p)) if r is None else r)
     g = np.asarray(plant.lifted())
@@ -185,7 +207,7 @@ def _analyze(
             f"law: expected a finite trial-to-trial map, got NaN/inf from {law!r} on {plant!r}",
             "law",
         )
-    norm = float(np.linalg.norm(t, 2))
+    norm = float(sigma_max(t))
     times = (np.flatnonzero(msel) // p) if kind == "error" else np.arange(n * m) // m
     rho = spectral_radius(t, times)
     fixed, predicted, bound, status = None, None, None, None
@@ -218,7 +240,7 @@ def _analyze(
         predicted_trials=predicted,
         trials_bound=bound,
         predicted_status=status,
-        frequency_norm=_frequency_norm(plant, law, n_frequencies),
+        frequency_norm=frequency_norm(plant, law, n_frequencies),
         mask=mk,
     )
 
@@ -254,6 +276,7 @@ def spectral_radius(t: np.ndarray, times: np.ndarray | None = None) -> float:
     """
     if t.size == 0:
         return 0.0
+    unit = float(binary_scale(t))  # 1 unless the entries are extreme: no LAPACK overflow
     if times is not None:
         later = times[:, None] < times[None, :]
         scale = max(1.0, float(np.abs(t).max()))
@@ -261,13 +284,14 @@ def spectral_radius(t: np.ndarray, times: np.ndarray | None = None) -> float:
             rho = 0.0
             for j in np.unique(times):
                 idx = np.flatnonzero(times == j)
-                rho = max(rho, float(np.abs(np.linalg.eigvals(t[np.ix_(idx, idx)])).max()))
+                block = t[np.ix_(idx, idx)] / unit
+                rho = max(rho, unit * float(np.abs(np.linalg.eigvals(block)).max()))
             return rho
-    return float(np.abs(np.linalg.eigvals(t)).max())
+    return unit * float(np.abs(np.linalg.eigvals(t / unit)).max())
 
 
 def _predict(
-    plant: Any,
+    plant: LiftedPlant,
     g: np.ndarray,
     tu: np.ndarray,
     te: np.ndarray,
@@ -276,7 +300,7 @@ def _predict(
     sel: np.ndarray,
     msel: np.ndarray,
     r: np.ndarray,
-    u0: Any,
+    u0: np.ndarray | None,
     tol: float,
     max_trials: int,
     norm: float,
@@ -284,7 +308,7 @@ def _predict(
     divergence_factor: float,
 ) -> tuple[float | None, int | None, int | None, str]:
     n, m = plant.n_samples, plant.n_inputs
-    u = np.zeros(n * m) if u0 is None else v.trajectory("u0", u0, n, m).reshape(-1)
+    u = np.zeros(n * m) if u0 is None else u0.reshape(-1)
     d = (r - plant.simulate(np.zeros((n, m)))).reshape(-1)  # r - y_free
     predicted, status, big = None, "max_trials", np.inf
     with np.errstate(over="ignore", invalid="ignore"):
@@ -302,7 +326,7 @@ def _predict(
             u = tu @ u + te @ e
     fixed = None
     if rho < 1.0 or norm < 1.0:  # I - map invertible: the fixed point; monotonic: a bound
-        u_s = np.zeros(n * m) if u0 is None else v.trajectory("u0", u0, n, m).reshape(-1)
+        u_s = np.zeros(n * m) if u0 is None else u0.reshape(-1)
         e0 = d - g @ u_s
         if kind == "error":
             f = -g[msel] @ te[:, ~msel] @ d[~msel]
@@ -323,19 +347,3 @@ def _predict(
         if margin > 0:
             return fixed, predicted, 1, status
     return fixed, predicted, None, status
-
-
-def _frequency_norm(plant: Any, law: LearningLaw, n_frequencies: int) -> float | None:
-    if not hasattr(plant, "frequency_response"):
-        return None
-    w = np.linspace(0.0, np.pi, n_frequencies)
-    lz = law.frequency_response(w)
-    if lz is None:
-        return None
-    pz = plant.frequency_response(w)  # (nw, p, m)
-    qz = law.q_response(w)
-    if qz is None:
-        mat = np.eye(plant.n_outputs)[None] - pz @ lz  # (nw, p, p)
-    else:
-        mat = qz[:, None, None] * (np.eye(plant.n_inputs)[None] - lz @ pz)
-    return float(np.linalg.svd(mat, compute_uv=False).max())

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ilc import _validate as v
+from ilc.exceptions import NonFiniteError
 from ilc.law import LearningLaw, Trial
 from ilc.model import (
     apply_lifted_adjoint,
@@ -58,7 +59,16 @@ class Gradient(LearningLaw):
         check_finite_model(self.model, self._model_argument, "Gradient (its adjoint G^T)")
         self.Q = v.as_weight("q", self._q_raw, self.n_outputs)
         if self._beta_raw is None:
-            scale = float(np.linalg.eigvalsh(self.Q).max()) * lifted_norm(self.model) ** 2
+            norm = lifted_norm(self.model)
+            scale = float(np.linalg.eigvalsh(self.Q).max()) * norm**2
+            if not (np.isfinite(scale) and scale > 0.0):  # no influence, or ||G||^2 underflows
+                raise NonFiniteError(
+                    f"{self._model_argument}: expected a lifted model with ||G||_2^2 in the "
+                    f"floating-point range to pick beta = 1 / (max eig(Q) ||G||_2^2), got "
+                    f"||G||_2 = {norm:.3g} for {self.model!r}; give beta explicitly or rescale "
+                    f"the model",
+                    self._model_argument,
+                )
             self.beta = 1.0 / scale
         else:
             self.beta = self._beta_raw

@@ -22,7 +22,7 @@ import numpy as np
 
 from ilc import _validate as v
 from ilc.exceptions import NotSetUpError
-from ilc.plant import Plant, influence_mask
+from ilc.plant import Plant, as_plant, influence_mask
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ class LearningLaw(abc.ABC):
             mask: ``(N, p)`` bool influenceable samples; from the plant's relative degree when
                 None.
         """
-        self.plant = plant
+        self.plant = as_plant("plant", plant)
         self.n_samples = int(plant.n_samples)
         self.n_inputs = int(plant.n_inputs)
         self.n_outputs = int(plant.n_outputs)
@@ -85,7 +85,18 @@ class LearningLaw(abc.ABC):
         self.reference = v.trajectory("reference", reference, self.n_samples, self.n_outputs)
         if mask is None:
             mask = influence_mask(plant)
-        self.mask = np.asarray(mask, dtype=bool).reshape(self.n_samples, self.n_outputs)
+        shape = (self.n_samples, self.n_outputs)
+        try:
+            arr = np.asarray(mask)
+        except (TypeError, ValueError):  # ragged nested lists
+            arr = np.asarray(None)
+        if arr.dtype.kind not in "biu" or arr.size != shape[0] * shape[1]:
+            raise v.ShapeError(
+                f"mask: expected a bool array of shape {shape} (n_samples, n_outputs), got "
+                f"{arr.dtype} {arr.shape}",
+                "mask",
+            )
+        self.mask = arr.astype(bool, copy=False).reshape(shape)
         self._is_setup = True
 
     @property

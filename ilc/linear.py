@@ -25,6 +25,7 @@ import numpy as np
 
 from ilc import _validate as v
 from ilc.exceptions import ILCValueError, NonFiniteError
+from ilc.sampling import discretise, sample_time
 
 SIMULATIONS = ("recursive", "lifted", "auto")
 
@@ -53,6 +54,8 @@ class LinearPlant:
         ShapeError: matrices of inconsistent shapes.
         NonFiniteError: NaN/inf entries.
         ILCValueError: ``dt <= 0``, ``N < 2`` or an unknown ``simulation``.
+        NonFiniteError: ``dt`` outside :data:`ilc.sampling.DT_RANGE`, or a discretisation
+            ``e^{A dt}`` that overflows.
     """
 
     def __init__(
@@ -74,7 +77,8 @@ class LinearPlant:
             if sys_dt not in (0, None, False):
                 discrete = True
                 if sys_dt is not True:
-                    if dt is not None and not np.isclose(float(dt), float(sys_dt)):
+                    sys_dt = v.positive("A.dt", sys_dt)
+                    if dt is not None and not np.isclose(v.positive("dt", dt), sys_dt):
                         raise ILCValueError(
                             f"dt: expected the discrete system's dt {sys_dt}, got {dt}", "dt"
                         )
@@ -94,23 +98,22 @@ class LinearPlant:
         c = v.finite_array("C", C, ndim=2)
         if c.shape[1] != n:
             raise v.ShapeError(f"C: expected {n} columns (states), got shape {c.shape}", "C")
+        if b.shape[1] == 0 or c.shape[0] == 0:
+            raise v.ShapeError(
+                f"B, C: expected at least one input (column of B) and one output (row of C), "
+                f"got shapes {b.shape} and {c.shape}",
+                "B" if b.shape[1] == 0 else "C",
+            )
         m, p = b.shape[1], c.shape[0]
         d = np.zeros((p, m)) if D is None else v.matrix("D", D, (p, m))
-        self._dt = v.positive("dt", dt)
+        self._dt = sample_time(dt)
         self._n = v.as_int("N", N, minimum=2)
         self._x0 = np.zeros(n) if x0 is None else v.finite_array("x0", x0).reshape(-1)
         if self._x0.shape != (n,):
             raise v.ShapeError(f"x0: expected shape ({n},), got {np.shape(x0)}", "x0")
-        self.A, self.B, self.C_cont, self.discrete = a, b, c, bool(discrete)
-        if discrete:
-            ad, bd = a.copy(), b.copy()
-        else:
-            blk = np.zeros((n + m, n + m))
-            blk[:n, :n], blk[:n, n:] = a * self._dt, b * self._dt
-            import scipy.linalg  # lazy: keeps `import ilc` cheap
-
-            e = scipy.linalg.expm(blk)
-            ad, bd = e[:n, :n], e[:n, n:]
+        self.A, self.B, self.C_cont = a, b, c
+        self.discrete = v.as_flag("discrete", discrete)
+        ad, bd = (a.copy(), b.copy()) if self.discrete else discretise(a, b, self._dt)
         self.Ad, self.Bd, self.C, self.D = ad, bd, c, d
         self.simulation = v.as_choice("simulation", simulation, SIMULATIONS)
         self._lifted_sim: tuple[np.ndarray, np.ndarray] | None = None  # (G, y_free), lazily
@@ -156,10 +159,12 @@ class LinearPlant:
         """Initial state ``(n,)`` (a copy)."""
         return self._x0.copy()
 
+    @np.errstate(over="ignore", invalid="ignore")  # overflow shows as inf/NaN in the result
     def initial_output(self) -> np.ndarray:
         """Output at ``t_0`` with zero input, ``C x0`` ``(p,)``."""
         return np.asarray(self.C @ self._x0)
 
+    @np.errstate(over="ignore", invalid="ignore")  # overflow shows as inf/NaN in the result
     def simulate(self, u: np.ndarray) -> np.ndarray:
         """One trial: O(N n^2) time, O(N n) memory (recursive); O(N^2 p m) (lifted).
 
@@ -167,7 +172,8 @@ class LinearPlant:
             u: input ``(N, m)`` (``(N,)`` when m = 1).
 
         Returns:
-            Output ``(N, p)``.
+            Output ``(N, p)``; inf/NaN where it overflows (an unstable plant), without a
+            warning.
         """
         uu = v.trajectory("u", u, self._n, self.n_inputs)
         lifted = self._lifted_simulation() if self.simulates_lifted else None
@@ -199,6 +205,7 @@ class LinearPlant:
             self._lifted_sim = (g, y_free)
         return self._lifted_sim
 
+    @np.errstate(over="ignore", invalid="ignore")  # overflow shows as inf/NaN in the result
     def states(self, u: np.ndarray) -> np.ndarray:
         """State trajectory ``(N, n)`` at the samples ``t_0 .. t_{N-1}`` for input ``(N, m)``."""
         uu = v.trajectory("u", u, self._n, self.n_inputs)
@@ -216,6 +223,7 @@ class LinearPlant:
         return self._recursive(np.zeros((self._n, self.n_inputs)))
 
     # -- lifted description --------------------------------------------------------------------
+    @np.errstate(over="ignore", invalid="ignore")  # overflow shows as inf/NaN in the result
     def markov_parameters(self, count: int | None = None) -> np.ndarray:
         """Markov parameters ``(count, p, m)``: ``D, C B_d, C A_d B_d, ...`` (count = N default)."""
         k = self._n if count is None else v.as_int("count", count, minimum=1)
@@ -234,9 +242,10 @@ class LinearPlant:
         Only ``D, C B_d, ..., C A_d^{n-1} B_d`` are needed: by Cayley-Hamilton an output whose
         first n + 1 Markov parameters vanish never responds.
         """
-        mk = self.markov_parameters(min(self._n, self.n_states + 1))
-        scale = max(float(np.abs(mk).max()), np.finfo(float).tiny)
-        nz = np.abs(mk).max(axis=2) > 1e-12 * scale  # (N, p)
+        mk = np.abs(self.markov_parameters(min(self._n, self.n_states + 1)))
+        finite = np.isfinite(mk)
+        scale = max(float(mk.max(where=finite, initial=0.0)), np.finfo(float).tiny)
+        nz = (~finite | (mk > 1e-12 * scale)).any(axis=2)  # (N, p); an overflow is nonzero
         return tuple(
             int(np.argmax(nz[:, i])) if nz[:, i].any() else self._n for i in range(self.n_outputs)
         )
@@ -255,16 +264,29 @@ class LinearPlant:
         g[low] = mk[diff[low]]
         return g.transpose(0, 2, 1, 3).reshape(n * p, n * m)
 
+    @np.errstate(over="ignore", invalid="ignore")  # overflow shows as inf/NaN in the result
     def frequency_response(self, w: np.ndarray) -> np.ndarray:
         """``P(z) = C (z I - A_d)^{-1} B_d + D`` at ``z = e^{j w}``, ``(len(w), p, m)``.
 
         Args:
-            w: frequencies [rad/sample].
+            w: frequencies ``(k,)`` [rad/sample].
+
+        Returns:
+            ``(k, p, m)``; inf at a pole on the unit circle (e.g. ``w = 0`` for an integrator).
         """
-        z = np.exp(1j * np.asarray(w, dtype=float))
+        z = np.exp(1j * v.finite_array("w", w, ndim=1))
         lhs = z[:, None, None] * np.eye(self.n_states)[None] - self.Ad[None]
         rhs = np.broadcast_to(self.Bd.astype(complex), (z.size, *self.Bd.shape))
-        return np.asarray(self.C @ np.linalg.solve(lhs, rhs) + self.D)
+        try:
+            sol = np.linalg.solve(lhs, rhs)
+        except np.linalg.LinAlgError:  # a pole on the grid: solve frequency by frequency
+            sol = np.empty(rhs.shape, complex)
+            for i in range(z.size):
+                try:
+                    sol[i] = np.linalg.solve(lhs[i], rhs[i])
+                except np.linalg.LinAlgError:
+                    sol[i] = np.inf
+        return np.asarray(self.C @ sol + self.D)
 
     def with_samples(self, N: int) -> LinearPlant:
         """The same discrete plant over a horizon of ``N`` samples."""

@@ -185,12 +185,44 @@ def apply_lifted_adjoint(model: LinearModel, w: np.ndarray) -> np.ndarray:
     return np.asarray(out + w @ d)
 
 
+def binary_scale(x: np.ndarray, axes: tuple[int, ...] | None = None) -> np.ndarray:
+    """Powers of two bringing the entries of ``x`` (over ``axes``) near 1, where they are extreme.
+
+    1 while the largest magnitude lies in ``[2^-500, 2^500]`` (the usual case: results are then
+    bit-identical to unscaled ones); else ``2^(e - 1)``, ``e`` the largest entry's exponent, so
+    that LAPACK sees entries of order 1 (no overflow of squares, no non-convergence near 1e308).
+    Dividing by a power of two is exact, and a zero or non-finite peak gives 1.
+    """
+    peak = np.abs(x).max(axis=axes, keepdims=axes is not None) if x.size else np.zeros(())
+    _, exp = np.frexp(np.where(np.isfinite(peak) & (peak > 0), peak, 1.0))
+    extreme = (peak > 2.0**500) | ((peak < 2.0**-500) & (peak > 0))
+    return np.where(extreme & np.isfinite(peak), np.ldexp(1.0, exp - 1), 1.0)
+
+
+def sigma_max(x: np.ndarray) -> np.ndarray:
+    """Largest singular value of a matrix, or of each matrix of a stack ``(k, r, c)``, scaled
+    (:func:`binary_scale`) so that finite entries near the float range give a finite result or
+    inf, never a LAPACK error. An empty matrix has 0."""
+    if x.size == 0:
+        return np.zeros(x.shape[:-2])
+    scale = binary_scale(x, axes=(-2, -1))
+    with quiet():
+        s = np.linalg.svd(x / scale, compute_uv=False)[..., 0]
+        return np.asarray(s * scale[..., 0, 0])
+
+
 def hinf_norm(model: FrequencyModel, n_frequencies: int = 4096) -> float:
     """``sup_w sigma_max(P(e^{jw}))`` on a grid refined around its peak: an upper bound (up to
-    the grid) of the lifted norm of a causal LTI model, and its limit for long horizons."""
+    the grid) of the lifted norm of a causal LTI model, and its limit for long horizons.
+
+    inf when the model has a pole on the grid of the unit circle (e.g. an integrator at w = 0).
+    """
     w = np.linspace(0.0, np.pi, n_frequencies)
     for _ in range(3):
-        s = np.linalg.svd(model.frequency_response(w), compute_uv=False)[:, 0]
+        pz = model.frequency_response(w)
+        if not np.all(np.isfinite(pz)):
+            return float("inf")
+        s = sigma_max(pz)
         i = int(np.argmax(s))
         step = w[1] - w[0]
         w = np.linspace(max(w[i] - step, 0.0), min(w[i] + step, np.pi), 64)
@@ -224,7 +256,9 @@ def lifted_norm(
         ``||G||_2`` (a lower estimate converging from below).
     """
     if model.n_samples > 1000 and isinstance(model, FrequencyModel):
-        return hinf_norm(model)
+        bound = hinf_norm(model)
+        if np.isfinite(bound):  # else a pole on the unit circle: the power iteration below
+            return bound
     rng = np.random.default_rng(v.as_seed("seed", seed))
     x = rng.standard_normal((model.n_samples, model.n_inputs))
     x /= np.linalg.norm(x)

@@ -39,8 +39,8 @@ class ModelInverse(LearningLaw):
         self.beta = v.positive("beta", beta)
         if not self.beta < 2.0:
             raise v.ILCValueError(f"beta: expected a value in (0, 2), got {beta!r}", "beta")
-        rc = float(rcond)
-        if not (np.isfinite(rc) and 0.0 <= rc < 1.0):
+        rc = v.as_real("rcond", rcond)
+        if not 0.0 <= rc < 1.0:
             raise v.ILCValueError(f"rcond: expected a value in [0, 1), got {rcond!r}", "rcond")
         self.rcond = rc
         self.model_arg = model_argument(model)

@@ -100,7 +100,9 @@ class NormOptimal(LearningLaw):
         self.used_method = method
         if method == "riccati":
             mdl = self.model
-            self._gains = norm_optimal_gains(mdl.Ad, mdl.Bd, mdl.C, self.Q, self.R, self.n_samples)
+            self._gains = norm_optimal_gains(
+                mdl.Ad, mdl.Bd, mdl.C, self.Q, self.R, self.n_samples, r_name="r"
+            )
             if not all(np.all(np.isfinite(x)) for x in (self._gains.K, self._gains.F)):
                 raise NonFiniteError(
                     f"model: expected a finite Riccati sweep, got NaN/inf gains for {mdl!r} "

@@ -72,7 +72,7 @@ class PDType(LearningLaw):
         self._kd_raw = v.gain_value(self._kd_name, kd)
         self.derivative = v.as_choice("derivative", derivative, DERIVATIVES)
         self.lead = v.as_int("lead", lead, minimum=0)
-        self.exclude_uninfluenceable = bool(exclude_uninfluenceable)
+        self.exclude_uninfluenceable = v.as_flag("exclude_uninfluenceable", exclude_uninfluenceable)
         self.kp = np.zeros((0, 0))
         self.kd = np.zeros((0, 0))
 

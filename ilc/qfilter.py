@@ -15,6 +15,8 @@ exceeds 1 at high frequency, and the learned input stays smooth.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ilc import _validate as v
@@ -36,9 +38,7 @@ class QFilter(LearningLaw):
     input_identity = False
 
     def __init__(self, law: LearningLaw, cutoff: float, order: int = 2) -> None:
-        if not isinstance(law, LearningLaw):
-            raise ILCValueError(f"law: expected a LearningLaw, got {type(law).__name__}", "law")
-        self.law = law
+        self.law: LearningLaw = v.as_instance("law", law, LearningLaw)
         self.cutoff = v.positive("cutoff", cutoff)
         self.order = v.as_int("order", order, minimum=1)
 
@@ -53,15 +53,23 @@ class QFilter(LearningLaw):
                 f"got {self.cutoff:g}",
                 "cutoff",
             )
-        import scipy.signal  # lazy: keeps `import ilc` cheap
-
-        self.b, self.a = scipy.signal.butter(self.order, self.cutoff, fs=1.0 / self.dt)
-        self.min_samples = 3 * max(len(self.a), len(self.b))
+        self.min_samples = 3 * (self.order + 1)  # filtfilt's padding: 3 max(len(a), len(b))
         if self.n_samples <= self.min_samples:
             raise ShapeError(
                 f"plant.n_samples: expected more than {self.min_samples} samples for an order-"
                 f"{self.order} zero-phase filter, got {self.n_samples}",
                 "n_samples",
+            )
+        import scipy.signal  # lazy: keeps `import ilc` cheap
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # overflow: checked below
+            self.b, self.a = scipy.signal.butter(self.order, self.cutoff, fs=1.0 / self.dt)
+        if not (np.all(np.isfinite(self.a)) and np.all(np.isfinite(self.b))):
+            raise ILCValueError(
+                f"order: expected an order whose Butterworth coefficients are finite, got "
+                f"{self.order} (they overflow); use a lower order",
+                "order",
             )
         self._dead = self.dead_inputs
 

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ilc import _validate as v
-from ilc.exceptions import ShapeError
+from ilc.exceptions import ILCValueError, NonFiniteError, ShapeError
 
 
 def _sequence(name: str, mat: Any, n: int, rows: int | None, cols: int | None) -> np.ndarray:
@@ -71,6 +71,8 @@ def _model(
     c = _sequence("C", C, n, None, nx)
     q = v.matrix("Q", Q, (c.shape[1], c.shape[1]))
     r = v.matrix("R", R, (b.shape[2], b.shape[2]))
+    v.as_weight("Q", q, definite=False)  # checked, used as given
+    v.as_weight("R", r)
     return a, b, c, q, r
 
 
@@ -95,7 +97,13 @@ class RiccatiGains:
 
 
 def norm_optimal_gains(
-    A: np.ndarray, B: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray, n_samples: int
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+    Q: np.ndarray,
+    R: np.ndarray,
+    n_samples: int,
+    r_name: str = "R",
 ) -> RiccatiGains:
     """Backward Riccati sweep for ``P_j``, ``K_j``: done once per model and weights.
 
@@ -106,13 +114,17 @@ def norm_optimal_gains(
         Q: error weight ``(p, p)``, symmetric positive semi-definite.
         R: input-change weight ``(m, m)``, symmetric positive definite.
         n_samples: horizon N.
+        r_name: what the caller calls ``R``, for the message of a singular ``S_j``.
 
     Returns:
-        The :class:`RiccatiGains`.
+        The :class:`RiccatiGains`; NaN gains from the first sample where the sweep overflows
+        (the caller checks them), no warning.
 
     Raises:
         ShapeError: a matrix of the wrong shape (a per-sample sequence not of length N included).
         NonFiniteError: NaN/inf in an argument.
+        ILCValueError: ``Q`` not symmetric positive semi-definite, ``R`` not symmetric positive
+            definite, or ``R`` so small against ``B_j^T P_{j+1} B_j`` that ``S_j`` is singular.
     """
     n = v.as_int("n_samples", n_samples, minimum=1)
     a, b, c, Q, R = _model(A, B, C, Q, R, n)
@@ -125,7 +137,19 @@ def norm_optimal_gains(
     for j in range(n - 1, -1, -1):
         aj, bj = a[j], b[j]
         pb = p_next @ bj
-        sol = np.linalg.solve(R + bj.T @ pb, np.concatenate([pb.T @ aj, bj.T], axis=1))
+        s_j = R + bj.T @ pb
+        if not (np.all(np.isfinite(s_j)) and np.all(np.isfinite(pb))):  # the sweep overflowed
+            k_all[: j + 1], f_all[: j + 1], acl_t[: j + 1] = np.nan, np.nan, np.nan
+            break
+        try:
+            sol = np.linalg.solve(s_j, np.concatenate([pb.T @ aj, bj.T], axis=1))
+        except np.linalg.LinAlgError as exc:
+            raise ILCValueError(
+                f"{r_name}: expected an input weight that keeps S_j = R + B_j^T P_(j+1) B_j "
+                f"invertible, got a singular S_j at sample {j} (R too small against the "
+                f"model's gains); use a larger {r_name}",
+                r_name,
+            ) from exc
         k_all[j], f_all[j] = sol[:, :nx], sol[:, nx:]
         acl = aj - bj @ k_all[j]
         acl_t[j] = acl.T
@@ -176,12 +200,39 @@ def norm_optimal_step(
 
     Raises:
         ShapeError: a matrix or ``e`` of the wrong shape (a sequence not of length N included).
-        NonFiniteError: NaN/inf in an argument.
+        NonFiniteError: NaN/inf in an argument, or a model or error so large that the sweep or
+            the step overflows (naming ``A``, or ``e`` when only the step does).
+        ILCValueError: ``Q`` not symmetric positive semi-definite, ``R`` not symmetric positive
+            definite.
     """
     e = v.finite_array("e", e, ndim=2)
-    gains = norm_optimal_gains(A, B, C, Q, R, e.shape[0])
-    if e.shape[1] != gains.CtQ.shape[2]:
-        raise ShapeError(
-            f"e: expected shape ({e.shape[0]}, {gains.CtQ.shape[2]}) (N, p), got {e.shape}", "e"
+    if e.shape[0] == 0:
+        raise ShapeError(f"e: expected at least one sample (N >= 1), got shape {e.shape}", "e")
+    with np.errstate(all="ignore"):  # overflow is checked below and reported as an error
+        gains = norm_optimal_gains(A, B, C, Q, R, e.shape[0])
+        if e.shape[1] != gains.CtQ.shape[2]:
+            raise ShapeError(
+                f"e: expected shape ({e.shape[0]}, {gains.CtQ.shape[2]}) (N, p), got {e.shape}",
+                "e",
+            )
+        finite = all(np.all(np.isfinite(x)) for x in (gains.K, gains.F, gains.Acl_T))
+        du = norm_optimal_apply(gains, e) if finite else None
+    if du is None:
+        raise NonFiniteError(
+            f"A: expected a model whose Riccati sweep stays finite, got NaN/inf gains from A, B, "
+            f"C with entries up to {_peak(A, B, C):.3g} over N = {e.shape[0]} samples; rescale "
+            f"the model (or Q, R) or shorten the horizon",
+            "A",
         )
-    return norm_optimal_apply(gains, e)
+    if not np.all(np.isfinite(du)):
+        raise NonFiniteError(
+            f"e: expected an error the finite Riccati gains map to a finite step, got NaN/inf "
+            f"from e with entries up to {float(np.abs(e).max()):.3g}; rescale e or the model",
+            "e",
+        )
+    return du
+
+
+def _peak(*mats: Any) -> float:
+    """Largest magnitude over some finite arrays (already checked)."""
+    return max(float(np.abs(np.asarray(x, dtype=float)).max(initial=0.0)) for x in mats)

@@ -28,7 +28,10 @@ from ilc import _validate as v
 from ilc.exceptions import ILCValueError, InitialOutputWarning, ShapeError
 from ilc.law import LearningLaw, Trial
 from ilc.model import quiet
-from ilc.plant import influence_mask, initial_output
+from ilc.plant import Plant, as_plant, influence_mask, initial_output, plant_relative_degree
+
+#: What a learning law is, for the message when ``law`` is something else.
+LAW_HINT = " (a learning law such as ilc.PType(0.5), with setup(plant, reference) and update())"
 
 STOP_RULES = ("max", "rms")
 STATUSES = ("converged", "max_trials", "diverged")
@@ -95,7 +98,9 @@ class ILCResult:
             tol: tolerance.
             stop: ``"max"`` or ``"rms"`` (the run's rule by default).
         """
-        metric = self.max_error if (stop or self.stop) == "max" else self.rms_error
+        tol = v.positive("tol", tol)
+        rule = self.stop if stop is None else v.as_choice("stop", stop, STOP_RULES)
+        metric = self.max_error if rule == "max" else self.rms_error
         hit = np.flatnonzero(metric < tol)
         return int(hit[0]) + 1 if hit.size else None
 
@@ -109,7 +114,7 @@ def _metrics(e: np.ndarray, mask: np.ndarray) -> tuple[float, float]:
 
 
 def run(
-    plant: Any,
+    plant: Plant,
     reference: Any,
     law: LearningLaw,
     u0: Any = None,
@@ -148,10 +153,19 @@ def run(
         The :class:`ILCResult`.
 
     Raises:
-        ShapeError: reference, u0 or samples of the wrong shape (message names the argument).
+        ShapeError: reference, u0 or samples of the wrong shape (message names the argument), or
+            a plant output or law update of the wrong shape.
         NonFiniteError: NaN/inf in reference or u0.
-        ILCValueError: bad tol, max_trials, stop or samples.
+        ILCValueError: a plant that is not an :class:`ilc.Plant`, a law that is not an
+            :class:`ilc.LearningLaw`, a callback that is not callable; bad tol, max_trials, stop,
+            samples or catch; a plant output or law update that is not a real array.
     """
+    plant = as_plant("plant", plant)
+    law = v.as_instance("law", law, LearningLaw, LAW_HINT)
+    if callback is not None:
+        callback = v.as_callable("callback", callback, "callback(trial, max_error, rms_error)")
+    warn_initial = v.as_flag("warn_initial", warn_initial)
+    catch = _exception_types(catch)
     n, m, p = int(plant.n_samples), int(plant.n_inputs), int(plant.n_outputs)
     r = v.trajectory("reference", reference, n, p)
     u = np.zeros((n, m)) if u0 is None else v.trajectory("u0", u0, n, m)
@@ -161,10 +175,10 @@ def run(
     divergence_factor = v.positive("divergence_factor", divergence_factor)
     if divergence_bound is not None:
         divergence_bound = v.positive("divergence_bound", divergence_bound)
-    v.positive("dt", plant.dt)
-    mask = stop_mask(plant, samples, n, p)
-    y0 = initial_output(plant) if warn_initial else None
-    fixed = ~influence_mask(plant)[0]  # outputs whose y(t_0) no input can change
+    with quiet():  # the plant's own computations (relative degree, x0) may overflow
+        mask = stop_mask(plant, samples, n, p)
+        y0 = initial_output(plant) if warn_initial else None
+        fixed = ~influence_mask(plant)[0]  # outputs whose y(t_0) no input can change
     if y0 is not None and fixed.any():
         _warn_initial(r[0, fixed], y0[fixed], mask[0, fixed])
     with quiet():
@@ -179,7 +193,7 @@ def run(
     with quiet():
         for k in range(max_trials):
             try:
-                y = np.asarray(plant.simulate(u), dtype=float)
+                y = v.real_array("plant.simulate(u)", plant.simulate(u))
             except catch as exc:
                 status, reason = "diverged", f"trial {k + 1}: plant.simulate raised {exc!r}"
                 break
@@ -217,7 +231,7 @@ def run(
             if k == max_trials - 1:
                 reason = f"{stop} |e| = {measure:.3g} >= tol = {tol:g} after {max_trials} trials"
                 break
-            u_next = np.asarray(law.update(u, e, trial), dtype=float)
+            u_next = v.real_array(f"law: {type(law).__name__}.update", law.update(u, e, trial))
             if u_next.shape != (n, m):
                 raise ShapeError(
                     f"{type(law).__name__}.update: expected shape ({n}, {m}), got {u_next.shape}",
@@ -254,7 +268,22 @@ def _warn_initial(r0: np.ndarray, y0: np.ndarray, included: np.ndarray) -> None:
         )
 
 
-def stop_mask(plant: Any, samples: Any, n: int, p: int) -> np.ndarray:
+def _exception_types(catch: Any) -> tuple[type[BaseException], ...]:
+    """``catch`` checked: a tuple of exception classes (one class accepted too)."""
+    if isinstance(catch, type) and issubclass(catch, BaseException):
+        return (catch,)
+    if isinstance(catch, tuple) and all(
+        isinstance(c, type) and issubclass(c, BaseException) for c in catch
+    ):
+        return catch
+    raise ILCValueError(
+        f"catch: expected a tuple of exception classes (e.g. (FloatingPointError,)), got "
+        f"{v.short(catch)}",
+        "catch",
+    )
+
+
+def stop_mask(plant: Plant, samples: Any, n: int, p: int) -> np.ndarray:
     """The ``(N, p)`` bool mask of the stop rule's samples (``samples`` as in :func:`run`)."""
     if isinstance(samples, str):
         v.as_choice("samples", samples, ("influenceable", "all"))
@@ -268,7 +297,13 @@ def stop_mask(plant: Any, samples: Any, n: int, p: int) -> np.ndarray:
                 "samples",
             )
     if not mask.any():
+        why = (
+            f": no input influences any output within the N = {n} samples (the plant's "
+            f"relative degree is {plant_relative_degree(plant)})"
+            if isinstance(samples, str)
+            else ""
+        )
         raise ILCValueError(
-            "samples: expected at least one sample in the stop rule, got none", "samples"
+            f"samples: expected at least one sample in the stop rule, got none{why}", "samples"
         )
     return mask

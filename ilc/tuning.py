@@ -15,18 +15,27 @@ law when its norm is below 1 and raises :class:`ilc.NoMonotonicGainError` (or re
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from ilc import _validate as v
-from ilc.exceptions import ModelRequiredError, NoMonotonicGainError
+from ilc.analysis import MAX_BYTES, analysis_bytes
+from ilc.exceptions import ILCValueError, ModelRequiredError, NoMonotonicGainError
 from ilc.model import check_finite_model, quiet
-from ilc.pd import DType, PDType, PType
-from ilc.plant import influence_mask
+from ilc.pd import DERIVATIVES, DType, PDType, PType
+from ilc.plant import LiftedPlant, as_plant, influence_mask
 
 KINDS = ("P", "D", "PD")
 STRUCTURES = ("auto", "identity", "decoupled")
+
+
+class MarkovModel(LiftedPlant, Protocol):
+    """What :func:`pick_gain` needs of its model: ``lifted()`` and ``markov_parameters()``."""
+
+    def markov_parameters(self, count: int | None = None) -> np.ndarray:
+        """Markov parameters ``(count, p, m)``: ``D, C B_d, C A_d B_d, ...``."""
+        ...
 
 
 @dataclass
@@ -52,7 +61,7 @@ class GainChoice:
 
 
 def _map_part(
-    model: Any,
+    model: MarkovModel,
     kp: np.ndarray,
     kd: np.ndarray,
     sel: np.ndarray,
@@ -69,7 +78,7 @@ def _map_part(
 
 @quiet()
 def pick_gain(
-    model: Any,
+    model: MarkovModel,
     kind: str = "D",
     lead: int = 1,
     derivative: str = "backward",
@@ -97,8 +106,11 @@ def pick_gain(
         NoMonotonicGainError: (strict) the smallest norm found is >= 1.
         ModelRequiredError: ``model`` has no ``lifted()`` or ``markov_parameters()`` (not linear).
         NonFiniteError: its lifted matrix overflows.
-        ILCValueError: bad kind/structure.
+        ILCValueError: ``model`` not an :class:`ilc.Plant`, or needing more than 2 GiB
+            (:data:`ilc.analysis.MAX_BYTES`, as :func:`ilc.analyze` estimates it); bad kind,
+            lead, derivative, structure, taus or strict.
     """
+    as_plant("model", model)
     missing = [name for name in ("lifted", "markov_parameters") if not hasattr(model, name)]
     if missing:
         raise ModelRequiredError(
@@ -107,10 +119,24 @@ def pick_gain(
             f"{' and '.join(name + '()' for name in missing)}",
             "model",
         )
-    check_finite_model(model, "model", "pick_gain (the lifted error map)")
     kind = v.as_choice("kind", kind, KINDS)
     structure = v.as_choice("structure", structure, STRUCTURES)
     lead = v.as_int("lead", lead, minimum=0)
+    derivative = v.as_choice("derivative", derivative, DERIVATIVES)
+    strict = v.as_flag("strict", strict)
+    if taus is not None:
+        taus = v.finite_array("taus", taus, ndim=1)
+        if taus.size == 0:
+            raise ILCValueError("taus: expected at least one ratio k_d / k_p [s], got none", "taus")
+    need = analysis_bytes(int(model.n_samples), int(model.n_inputs), int(model.n_outputs))
+    if need > MAX_BYTES:
+        raise ILCValueError(
+            f"model: pick_gain needs about {need / 2**30:.3g} GiB for the lifted error maps of "
+            f"N = {model.n_samples} samples, expected at most {MAX_BYTES / 2**30:.3g} GiB; tune "
+            f"on fewer samples (model.with_samples(N)) or a larger dt",
+            "model",
+        )
+    check_finite_model(model, "model", "pick_gain (the lifted error map)")
     m, p, dt = model.n_inputs, model.n_outputs, float(model.dt)
     mask = influence_mask(model)
     sel = mask.reshape(-1)
@@ -181,7 +207,7 @@ def _law(kind: str, kp: np.ndarray, kd: np.ndarray, derivative: str, lead: int) 
     return PDType(kp, kd, derivative=derivative, lead=lead)
 
 
-def _decoupling(model: Any, lead: int, kind: str) -> np.ndarray:
+def _decoupling(model: MarkovModel, lead: int, kind: str) -> np.ndarray:
     """Inverse of the first nonzero Markov parameter reached with this lead (scaled for D)."""
     mk = model.markov_parameters(min(model.n_samples, lead + 2 + 1))
     k = min(max(lead, 1), mk.shape[0] - 1)
