@@ -336,13 +336,18 @@ def _predict(
         else:
             u_inf = np.linalg.solve(np.eye(t.shape[0]) - t, te @ d)
             e_inf = (d - g @ u_inf)[sel]
-            dist = float(np.linalg.norm(g[sel], 2) * np.linalg.norm(u_s - u_inf))
+            dist = float(sigma_max(g[sel]) * np.linalg.norm(u_s - u_inf))
         fixed = float(np.abs(e_inf).max())
         if norm >= 1.0:
             return fixed, predicted, None, status
         margin = tol - fixed
         if margin > 0 and dist > 0:
-            k = 0 if dist < margin else math.ceil(math.log(margin / dist) / math.log(norm))
+            if not math.isfinite(dist):  # the start is too far (overflows) to bound the trials
+                return fixed, predicted, None, status
+            ratio = margin / dist
+            log_ratio = math.log(ratio) if ratio > 0 else math.log(margin) - math.log(dist)
+            stays = dist < margin or norm == 0.0
+            k = 0 if stays else math.ceil(log_ratio / math.log(norm))
             return fixed, predicted, k + 1, status
         if margin > 0:
             return fixed, predicted, 1, status

@@ -77,12 +77,12 @@ class Gradient(LearningLaw):
     def step(self, e: np.ndarray) -> np.ndarray:
         """The input change ``beta G^T Q e`` ``(N, m)``."""
         self._require_setup()
-        ee = np.asarray(e, dtype=float).reshape(self.n_samples, self.n_outputs)
+        ee = self._error(e)
         return self.beta * apply_lifted_adjoint(self.model, ee @ self.Q.T)
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + step(e)``."""
-        return np.asarray(u, dtype=float) + self.step(e)
+        return self._input(u) + self.step(e)
 
     def __repr__(self) -> str:
         return f"Gradient(beta={self.beta:.4g})"

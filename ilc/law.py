@@ -121,6 +121,14 @@ class LearningLaw(abc.ABC):
         """Where a model-based law's model came from, for messages: ``"model"`` or ``"plant"``."""
         return "plant" if getattr(self, "model_arg", None) is None else "model"
 
+    def _input(self, u: object) -> np.ndarray:
+        """A trial input ``(N, m)`` checked (real, finite, of the plant's shape)."""
+        return v.trajectory("u", u, self.n_samples, self.n_inputs)
+
+    def _error(self, e: object) -> np.ndarray:
+        """A trial error ``(N, p)`` checked (real, finite, of the plant's shape)."""
+        return v.trajectory("e", e, self.n_samples, self.n_outputs)
+
     def _require_setup(self) -> None:
         if not self.is_setup:
             raise NotSetUpError(
@@ -179,4 +187,5 @@ class LearningLaw(abc.ABC):
     def _probe(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
         y = self.reference - e
         trial = Trial(0, u, y, e, self.reference, self.plant, self.mask)
-        return np.asarray(self.update(u, e, trial), dtype=float).reshape(-1)
+        out = v.real_array(f"law: {type(self).__name__}.update", self.update(u, e, trial))
+        return out.reshape(-1)

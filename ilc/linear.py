@@ -227,7 +227,14 @@ class LinearPlant:
     def markov_parameters(self, count: int | None = None) -> np.ndarray:
         """Markov parameters ``(count, p, m)``: ``D, C B_d, C A_d B_d, ...`` (count = N default)."""
         k = self._n if count is None else v.as_int("count", count, minimum=1)
-        out = np.empty((k, self.n_outputs, self.n_inputs))
+        try:
+            out = np.empty((k, self.n_outputs, self.n_inputs))
+        except (MemoryError, ValueError) as exc:  # ValueError: beyond the largest array size
+            raise ILCValueError(
+                f"count: expected a count whose ({k}, {self.n_outputs}, {self.n_inputs}) array "
+                f"fits in memory, got {v.short(count)}",
+                "count",
+            ) from exc
         out[0] = self.D
         ab = self.Bd.copy()
         for i in range(1, k):

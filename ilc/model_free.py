@@ -82,7 +82,7 @@ class ModelFree(LearningLaw):
 
     def _simulate(self, u: np.ndarray) -> np.ndarray:
         self.experiments += 1
-        return np.asarray(self.plant.simulate(u), dtype=float)
+        return v.real_array("plant.simulate(u)", self.plant.simulate(u))
 
     def _apply(self, u: np.ndarray) -> np.ndarray:
         """``G u`` ``(N, p)`` by one experiment."""
@@ -91,6 +91,7 @@ class ModelFree(LearningLaw):
     def adjoint(self, w: np.ndarray) -> np.ndarray:
         """``G^T w`` ``(N, m)`` for ``w`` ``(N, p)``, by ``m p`` time-reversed experiments."""
         self._require_setup()
+        w = v.trajectory("w", w, self.n_samples, self.n_outputs)
         out = np.zeros((self.n_samples, self.n_inputs))
         for c in range(self.n_inputs):
             for i in range(self.n_outputs):
@@ -102,8 +103,8 @@ class ModelFree(LearningLaw):
     @quiet()
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + beta G^T Q e`` with ``G^T`` measured on the plant."""
-        ee = np.asarray(e, dtype=float).reshape(self.n_samples, self.n_outputs)
-        return np.asarray(u, dtype=float) + self.beta * self.adjoint(ee @ self.Q.T)
+        self._require_setup()
+        return self._input(u) + self.beta * self.adjoint(self._error(e) @ self.Q.T)
 
     def __repr__(self) -> str:
         return f"ModelFree(beta={self.beta:.4g})"

@@ -65,12 +65,12 @@ class ModelInverse(LearningLaw):
     def step(self, e: np.ndarray) -> np.ndarray:
         """The input change ``beta G^+ e`` ``(N, m)``."""
         self._require_setup()
-        ee = np.asarray(e, dtype=float).reshape(-1)
+        ee = self._error(e).reshape(-1)
         return (self.beta * (self._pinv @ ee)).reshape(self.n_samples, self.n_inputs)
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + step(e)``."""
-        return np.asarray(u, dtype=float) + self.step(e)
+        return self._input(u) + self.step(e)
 
     def __repr__(self) -> str:
         return f"ModelInverse(beta={self.beta}, rcond={self.rcond})"

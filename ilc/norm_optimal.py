@@ -131,7 +131,7 @@ class NormOptimal(LearningLaw):
         """The input change ``du`` ``(N, m)`` for error ``e`` ``(N, p)`` (NaN where it overflows:
         :func:`ilc.run` then reports the run as diverged)."""
         self._require_setup()
-        ee = np.asarray(e, dtype=float).reshape(self.n_samples, self.n_outputs)
+        ee = self._error(e)
         if self.used_method == "lifted":
             import scipy.linalg  # lazy: keeps `import ilc` cheap
 
@@ -144,7 +144,7 @@ class NormOptimal(LearningLaw):
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + du``."""
-        return np.asarray(u, dtype=float) + self.step(e)
+        return self._input(u) + self.step(e)
 
     def __repr__(self) -> str:
         return f"NormOptimal(method={self.method!r}, used={self.used_method!r})"

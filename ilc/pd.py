@@ -104,7 +104,7 @@ class PDType(LearningLaw):
     def correction(self, e: np.ndarray) -> np.ndarray:
         """The input change ``K_p e(t_{j+l}) + K_d de/dt(t_{j+l})`` ``(N, m)``."""
         self._require_setup()
-        ee = np.array(e, dtype=float).reshape(self.n_samples, self.n_outputs)
+        ee = self._error(e)
         if self.exclude_uninfluenceable:
             ee[~self.mask] = 0.0
         out = np.zeros((self.n_samples, self.n_inputs))
@@ -116,12 +116,12 @@ class PDType(LearningLaw):
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + correction(e)``."""
-        return np.asarray(u, dtype=float) + self.correction(e)
+        return self._input(u) + self.correction(e)
 
     def frequency_response(self, w: np.ndarray) -> np.ndarray:
         """``L(z) = z^l (K_p + K_d D(z))`` at ``z = e^{j w}``, ``(len(w), m, p)``."""
         self._require_setup()
-        z = np.exp(1j * np.asarray(w, dtype=float))
+        z = np.exp(1j * v.finite_array("w", w, ndim=1))
         if self.derivative == "backward":
             dz = (1 - 1 / z) / self.dt
         elif self.derivative == "forward":

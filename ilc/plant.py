@@ -100,14 +100,16 @@ def as_plant(name: str, plant: Any) -> Plant:
 
 def _degrees(name: str, value: Any, p: int) -> tuple[int, ...]:
     """A relative degree: an int >= 0 for every output, or one per output."""
-    if isinstance(value, (list, tuple, np.ndarray)) and np.ndim(value) != 0:
-        given = value.tolist() if isinstance(value, np.ndarray) else value
-        if np.ndim(value) != 1 or len(value) != p:
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (list, tuple, np.ndarray)):
+        given = list(value.tolist() if isinstance(value, np.ndarray) else value)
+        if len(given) != p or any(isinstance(r, (list, tuple, np.ndarray)) for r in given):
             raise ILCValueError(
                 f"{name}: expected {p} integers >= 0, got {v.short(tuple(given))}",
                 v.argument_of(name),
             )
-        return tuple(v.as_int(f"{name}[{i}]", r, minimum=0) for i, r in enumerate(value))
+        return tuple(v.as_int(f"{name}[{i}]", r, minimum=0) for i, r in enumerate(given))
     return (v.as_int(name, value, minimum=0),) * p
 
 

@@ -75,9 +75,13 @@ class QFilter(LearningLaw):
 
     def filter(self, x: np.ndarray) -> np.ndarray:
         """Apply ``Q`` along time to ``x`` ``(N, k)``."""
+        self._require_setup()
+        xx = v.finite_array("x", x, ndim=2)
+        if xx.shape[0] != self.n_samples:
+            raise ShapeError(f"x: expected shape ({self.n_samples}, k), got {xx.shape}", "x")
         import scipy.signal  # lazy: keeps `import ilc` cheap
 
-        return np.asarray(scipy.signal.filtfilt(self.b, self.a, x, axis=0, method="gust"))
+        return np.asarray(scipy.signal.filtfilt(self.b, self.a, xx, axis=0, method="gust"))
 
     @quiet()
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
@@ -86,7 +90,7 @@ class QFilter(LearningLaw):
         A non-finite inner update is returned unfiltered (:func:`ilc.run` reports divergence).
         """
         self._require_setup()
-        inner = np.asarray(self.law.update(u, e, trial), dtype=float)
+        inner = v.real_array(f"law: {type(self.law).__name__}.update", self.law.update(u, e, trial))
         if not np.all(np.isfinite(inner)):  # scipy's filter would raise a raw ValueError
             return inner
         out = self.filter(inner)
@@ -102,7 +106,7 @@ class QFilter(LearningLaw):
         self._require_setup()
         import scipy.signal  # lazy: keeps `import ilc` cheap
 
-        _, h = scipy.signal.freqz(self.b, self.a, worN=np.asarray(w, dtype=float))
+        _, h = scipy.signal.freqz(self.b, self.a, worN=v.finite_array("w", w, ndim=1))
         return np.asarray(np.abs(h) ** 2)
 
     def __repr__(self) -> str:

@@ -289,7 +289,10 @@ def stop_mask(plant: Plant, samples: Any, n: int, p: int) -> np.ndarray:
         v.as_choice("samples", samples, ("influenceable", "all"))
         mask = influence_mask(plant) if samples == "influenceable" else np.ones((n, p), bool)
     else:
-        mask = np.asarray(samples)
+        try:
+            mask = np.asarray(samples)
+        except (TypeError, ValueError):  # ragged nested lists
+            mask = np.asarray(None)
         if mask.dtype != bool or mask.shape != (n, p):
             raise ShapeError(
                 f"samples: expected 'influenceable', 'all' or a bool array of shape ({n}, {p}), "

@@ -22,7 +22,7 @@ import numpy as np
 from ilc import _validate as v
 from ilc.analysis import MAX_BYTES, analysis_bytes
 from ilc.exceptions import ILCValueError, ModelRequiredError, NoMonotonicGainError
-from ilc.model import check_finite_model, quiet
+from ilc.model import check_finite_model, quiet, sigma_max
 from ilc.pd import DERIVATIVES, DType, PDType, PType
 from ilc.plant import LiftedPlant, as_plant, influence_mask
 
@@ -160,12 +160,12 @@ def pick_gain(
             kp0, kd0 = (np.zeros_like(k0), k0) if tau == np.inf else (k0, tau * k0)
             x = _map_part(model, kp0, kd0, sel, g, lead, derivative, mask)
             eye = np.eye(x.shape[0])
-            xn = float(np.linalg.norm(x, 2))
+            xn = float(sigma_max(x))
             if xn == 0.0:
                 continue
 
             def f(gam: float, x: np.ndarray = x, eye: np.ndarray = eye) -> float:
-                return float(np.linalg.norm(eye - gam * x, 2))
+                return float(sigma_max(eye - gam * x))
 
             for sign in (1.0, -1.0):
                 # convex with f(0) = 1: if a small step does not decrease f, no larger one will
