@@ -289,3 +289,69 @@ def test_every_bad_call_ends_in_a_result_or_an_ilc_error(
             failures.append(f"{site.name} <- {value!r:.80}: {problem}")
     assert not failures, f"{len(failures)} bad outcomes:\n" + "\n".join(failures)
     assert capfd.readouterr().err == ""  # no LAPACK message on stderr
+
+
+LAWS: list[Callable[[], ilc.LearningLaw]] = [
+    lambda: ilc.PType(0.5),
+    lambda: ilc.DType(0.1),
+    lambda: ilc.PDType(0.5, 0.01),
+    lambda: ilc.NormOptimal(),
+    lambda: ilc.NormOptimal(r=1e-3, method="riccati"),
+    lambda: ilc.Gradient(),
+    lambda: ilc.ModelInverse(),
+    lambda: ilc.ModelFree(),
+    lambda: ilc.QFilter(ilc.PType(0.5), cutoff=1.0),
+]
+PLANTS = 60
+
+
+def extreme_plant_calls(seed: int) -> list[tuple[str, Callable[[], Any]]]:
+    """Valid but extreme calls: a random LTI plant with entries up to 10^(+-k), k in {5, 30, 150},
+    a random law and reference, through the constructor, run, analyze, pick_gain and
+    norm_optimal_step."""
+    rng = np.random.default_rng(seed)
+    k = float(rng.choice([5.0, 30.0, 150.0]))
+    n, m, p = (int(x) for x in rng.integers(1, [4, 3, 3]))
+
+    def mat(rows: int, cols: int) -> np.ndarray:
+        return rng.standard_normal((rows, cols)) * float(10.0 ** rng.uniform(-k, k))
+
+    spec: dict[str, Any] = {
+        "A": mat(n, n),
+        "B": mat(n, m),
+        "C": mat(p, n),
+        "dt": float(10.0 ** rng.uniform(-4, 1)),
+        "N": int(rng.integers(5, 40)),
+        "discrete": bool(rng.integers(2)),
+    }
+    law = LAWS[int(rng.integers(len(LAWS)))]
+    kind = ("P", "D", "PD")[int(rng.integers(3))]
+    ref = rng.standard_normal((spec["N"], p)) * float(10.0 ** rng.uniform(-k, k))
+
+    def plant() -> ilc.LinearPlant:
+        return ilc.LinearPlant(**spec)
+
+    def step() -> np.ndarray:
+        pl = plant()
+        return ilc.norm_optimal_step(pl.Ad, pl.Bd, pl.C, np.eye(p), np.eye(m), ref)
+
+    return [
+        ("LinearPlant", plant),
+        ("run", lambda: ilc.run(plant(), ref, law(), max_trials=5, warn_initial=False)),
+        ("analyze", lambda: ilc.analyze(plant(), law(), ref, max_trials=20)),
+        ("pick_gain", lambda: ilc.pick_gain(plant(), kind)),
+        ("norm_optimal_step", step),
+    ]
+
+
+def test_extreme_valid_plants_end_in_a_result_or_an_ilc_error(
+    capfd: pytest.CaptureFixture[str],
+) -> None:
+    failures = []
+    for seed in range(SEED, SEED + PLANTS):
+        for name, call in extreme_plant_calls(seed):
+            problem = outcome(Site(name, lambda _, call=call: call()), None)
+            if problem is not None:
+                failures.append(f"seed {seed} {name}: {problem}")
+    assert not failures, f"{len(failures)} bad outcomes:\n" + "\n".join(failures)
+    assert capfd.readouterr().err == ""
