@@ -21,6 +21,7 @@ from ilc import _validate as v
 from ilc.exceptions import NonFiniteError
 from ilc.law import LearningLaw, Trial
 from ilc.model import (
+    LinearModel,
     apply_lifted_adjoint,
     check_finite_model,
     lifted_norm,
@@ -41,7 +42,9 @@ class Gradient(LearningLaw):
         model: linear model (:class:`ilc.LinearPlant`); None uses the plant (it must be linear).
     """
 
-    def __init__(self, beta: float | None = None, q: Any = 1.0, model: Any = None) -> None:
+    def __init__(
+        self, beta: float | None = None, q: Any = 1.0, model: LinearModel | None = None
+    ) -> None:
         self._beta_raw = None if beta is None else v.positive("beta", beta)
         self._q_raw = v.as_weight("q", q)
         self.model_arg = model_argument(model)

@@ -13,13 +13,11 @@ error on the influenceable samples contracts by ``1 - beta`` per trial (dead-bea
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from ilc import _validate as v
 from ilc.law import LearningLaw, Trial
-from ilc.model import check_finite_model, model_argument, quiet, resolve_model
+from ilc.model import LinearModel, check_finite_model, model_argument, quiet, resolve_model
 from ilc.plant import Plant
 
 
@@ -35,7 +33,9 @@ class ModelInverse(LearningLaw):
         model: linear model (:class:`ilc.LinearPlant`); None uses the plant (it must be linear).
     """
 
-    def __init__(self, beta: float = 1.0, rcond: float = 1e-8, model: Any = None) -> None:
+    def __init__(
+        self, beta: float = 1.0, rcond: float = 1e-8, model: LinearModel | None = None
+    ) -> None:
         self.beta = v.positive("beta", beta)
         if not self.beta < 2.0:
             raise v.ILCValueError(f"beta: expected a value in (0, 2), got {beta!r}", "beta")

@@ -21,7 +21,14 @@ import numpy as np
 from ilc import _validate as v
 from ilc.exceptions import NonFiniteError
 from ilc.law import LearningLaw, Trial
-from ilc.model import check_finite_model, lifted_norm, model_argument, quiet, resolve_model
+from ilc.model import (
+    LinearModel,
+    check_finite_model,
+    lifted_norm,
+    model_argument,
+    quiet,
+    resolve_model,
+)
 from ilc.plant import Plant
 from ilc.riccati import norm_optimal_apply, norm_optimal_gains
 
@@ -54,7 +61,7 @@ class NormOptimal(LearningLaw):
         self,
         q: Any = 1.0,
         r: Any = None,
-        model: Any = None,
+        model: LinearModel | None = None,
         method: str = "auto",
         lifted_max: int = 2000,
     ) -> None:
