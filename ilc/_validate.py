@@ -193,7 +193,7 @@ def as_weight(
             f"{name}: expected a scalar, shape ({size},) or ({size}, {size}), got {arr.shape}",
             argument_of(name),
         )
-    return 0.5 * (arr + arr.T)
+    return 0.5 * arr + 0.5 * arr.T  # = 0.5 (arr + arr^T), without overflow near 1e308
 
 
 def _real_scalar(value: Any) -> float | None:

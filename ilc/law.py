@@ -187,5 +187,5 @@ class LearningLaw(abc.ABC):
     def _probe(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
         y = self.reference - e
         trial = Trial(0, u, y, e, self.reference, self.plant, self.mask)
-        out = v.real_array(f"law: {type(self).__name__}.update", self.update(u, e, trial))
+        out = v.real_array("law.update()", self.update(u, e, trial))
         return out.reshape(-1)

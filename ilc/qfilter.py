@@ -90,7 +90,7 @@ class QFilter(LearningLaw):
         A non-finite inner update is returned unfiltered (:func:`ilc.run` reports divergence).
         """
         self._require_setup()
-        inner = v.real_array(f"law: {type(self.law).__name__}.update", self.law.update(u, e, trial))
+        inner = v.real_array("law.update()", self.law.update(u, e, trial))
         if not np.all(np.isfinite(inner)):  # scipy's filter would raise a raw ValueError
             return inner
         out = self.filter(inner)

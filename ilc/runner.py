@@ -231,7 +231,7 @@ def run(
             if k == max_trials - 1:
                 reason = f"{stop} |e| = {measure:.3g} >= tol = {tol:g} after {max_trials} trials"
                 break
-            u_next = v.real_array(f"law: {type(law).__name__}.update", law.update(u, e, trial))
+            u_next = v.real_array("law.update()", law.update(u, e, trial))
             if u_next.shape != (n, m):
                 raise ShapeError(
                     f"{type(law).__name__}.update: expected shape ({n}, {m}), got {u_next.shape}",

@@ -322,6 +322,26 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any], str, str]] = [
         r"^model: pick_gain needs about [\d.]+ GiB for the lifted error maps of N = 20000",
     ),
     (
+        "plant output complex",
+        lambda: ilc.run(
+            type("P", (CountingPlant,), {"simulate": lambda self, u: u * (1 + 1j)})(),
+            R1,
+            ilc.PType(0.5),
+        ),
+        "plant",
+        r"^plant.simulate\(u\): expected a real numeric array, got complex values",
+    ),
+    (
+        "plant initial output shape",
+        lambda: ilc.run(
+            type("P", (CountingPlant,), {"initial_output": lambda self: np.zeros(3)})(),
+            R1,
+            ilc.PType(0.5),
+        ),
+        "plant",
+        r"^plant.initial_output\(\): expected shape \(1,\), got \(3,\)",
+    ),
+    (
         "Gradient on a model whose norm underflows",
         lambda: ilc.run(
             ilc.LinearPlant([[0.5]], [[1e-200]], [[1.0]], 0.1, 20, discrete=True),
@@ -391,6 +411,35 @@ def test_complex_scalars_are_refused() -> None:
         r"^tol: expected a positive number, got np.complex128",
         "tol",
     )
+
+
+# -- the toolkit ----------------------------------------------------------------------------------
+def test_the_validation_toolkit() -> None:
+    from ilc import _validate as v
+
+    assert v.as_int("k", np.int64(3), minimum=1) == 3 and type(v.as_int("k", 3)) is int
+    for bad in (True, 3.0, "3", None, np.array([3])):
+        raises(
+            lambda bad=bad: v.as_int("k", bad, minimum=1), ilc.ILCValueError, r"^k: expected", "k"
+        )
+    raises(lambda: v.as_int("k", 5, minimum=1, maximum=4), ilc.ILCValueError, r"in \[1, 4\]", "k")
+    assert v.as_seed("seed", None) is None and v.as_seed("seed", 7) == 7
+    raises(
+        lambda: v.as_seed("seed", -1), ilc.ILCValueError, r"^seed: expected an integer >= 0", "seed"
+    )
+    assert v.as_choice("stop", "rms", ("max", "rms")) == "rms"
+    assert v.as_flag("f", np.bool_(True)) is True and v.as_flag("f", 0) is False
+    raises(lambda: v.as_flag("f", "yes"), ilc.ILCValueError, r"^f: expected True or False", "f")
+    np.testing.assert_array_equal(v.as_weight("q", [1.0, 2.0], 2), np.diag([1.0, 2.0]))
+    assert v.as_weight("Q", 0.0, 1, definite=False)[0, 0] == 0.0
+    raises(
+        lambda: v.as_weight("r", 0.0, 1), ilc.ILCValueError, r"^r: expected a positive weight", "r"
+    )
+    big = 1e308 * np.eye(2)  # no overflow in the symmetry and eigenvalue checks
+    np.testing.assert_array_equal(v.as_weight("q", big, 2), big)
+    assert v.as_real("x", np.float64(2.5)) == 2.5
+    raises(lambda: v.as_real("x", 10**400), ilc.ILCValueError, r"^x: expected a finite real", "x")
+    raises(lambda: v.positive("plant.dt", 0.0), ilc.ILCValueError, r"^plant.dt: expected", "plant")
 
 
 # -- the package's own rule: every value error names its argument --------------------------------
