@@ -13,13 +13,12 @@ error on the influenceable samples contracts by ``1 - beta`` per trial (dead-bea
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from ilc import _validate as v
 from ilc.law import LearningLaw, Trial
-from ilc.model import check_finite_model, model_argument, quiet, resolve_model
+from ilc.model import LinearModel, check_finite_model, model_argument, quiet, resolve_model
+from ilc.plant import Plant
 
 
 class ModelInverse(LearningLaw):
@@ -34,18 +33,20 @@ class ModelInverse(LearningLaw):
         model: linear model (:class:`ilc.LinearPlant`); None uses the plant (it must be linear).
     """
 
-    def __init__(self, beta: float = 1.0, rcond: float = 1e-8, model: Any = None) -> None:
+    def __init__(
+        self, beta: float = 1.0, rcond: float = 1e-8, model: LinearModel | None = None
+    ) -> None:
         self.beta = v.positive("beta", beta)
         if not self.beta < 2.0:
             raise v.ILCValueError(f"beta: expected a value in (0, 2), got {beta!r}", "beta")
-        rc = float(rcond)
-        if not (np.isfinite(rc) and 0.0 <= rc < 1.0):
+        rc = v.as_real("rcond", rcond)
+        if not 0.0 <= rc < 1.0:
             raise v.ILCValueError(f"rcond: expected a value in [0, 1), got {rcond!r}", "rcond")
         self.rcond = rc
         self.model_arg = model_argument(model)
 
     @quiet()
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to the plant: resolve the model and form its truncated pseudo-inverse.
 
         Raises:
@@ -64,12 +65,12 @@ class ModelInverse(LearningLaw):
     def step(self, e: np.ndarray) -> np.ndarray:
         """The input change ``beta G^+ e`` ``(N, m)``."""
         self._require_setup()
-        ee = np.asarray(e, dtype=float).reshape(-1)
+        ee = self._error(e).reshape(-1)
         return (self.beta * (self._pinv @ ee)).reshape(self.n_samples, self.n_inputs)
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + step(e)``."""
-        return np.asarray(u, dtype=float) + self.step(e)
+        return self._input(u) + self.step(e)
 
     def __repr__(self) -> str:
         return f"ModelInverse(beta={self.beta}, rcond={self.rcond})"
