@@ -21,7 +21,15 @@ import numpy as np
 from ilc import _validate as v
 from ilc.exceptions import NonFiniteError
 from ilc.law import LearningLaw, Trial
-from ilc.model import check_finite_model, lifted_norm, model_argument, quiet, resolve_model
+from ilc.model import (
+    LinearModel,
+    check_finite_model,
+    lifted_norm,
+    model_argument,
+    quiet,
+    resolve_model,
+)
+from ilc.plant import Plant
 from ilc.riccati import norm_optimal_apply, norm_optimal_gains
 
 METHODS = ("auto", "lifted", "riccati")
@@ -53,19 +61,19 @@ class NormOptimal(LearningLaw):
         self,
         q: Any = 1.0,
         r: Any = None,
-        model: Any = None,
+        model: LinearModel | None = None,
         method: str = "auto",
         lifted_max: int = 2000,
     ) -> None:
-        self._q_raw = v.weight_value("q", q)
-        self._r_raw = None if r is None else v.weight_value("r", r)
+        self._q_raw = v.as_weight("q", q)
+        self._r_raw = None if r is None else v.as_weight("r", r)
         self.model_arg = model_argument(model)
-        self.method = v.choice("method", method, METHODS)
-        self.lifted_max = v.integer("lifted_max", lifted_max, 1)
+        self.method = v.as_choice("method", method, METHODS)
+        self.lifted_max = v.as_int("lifted_max", lifted_max, minimum=1)
         self.used_method = ""
 
     @quiet()
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to the plant: resolve the model and weights; factor the lifted system if used.
 
         Raises:
@@ -75,7 +83,7 @@ class NormOptimal(LearningLaw):
         super().setup(plant, reference, mask)
         self.model = resolve_model(self.model_arg, plant, "NormOptimal")
         m, p = self.n_inputs, self.n_outputs
-        self.Q = v.weight("q", self._q_raw, p)
+        self.Q = v.as_weight("q", self._q_raw, p)
         has_d = bool(np.any(self.model.D))
         fits = self.n_samples * m <= self.lifted_max
         if self._r_raw is None or self.method == "lifted" or (self.method == "auto" and fits):
@@ -86,7 +94,7 @@ class NormOptimal(LearningLaw):
             scale = float(np.linalg.eigvalsh(self.Q).max()) * lifted_norm(self.model) ** 2
             self.R = max(R_REL * scale, np.finfo(float).tiny) * np.eye(m)
         else:
-            self.R = v.weight("r", self._r_raw, m)
+            self.R = v.as_weight("r", self._r_raw, m)
         if self.method == "riccati" and has_d:
             raise v.ILCValueError(
                 "method: expected 'lifted' for a model with feedthrough D != 0, got 'riccati'",
@@ -99,7 +107,9 @@ class NormOptimal(LearningLaw):
         self.used_method = method
         if method == "riccati":
             mdl = self.model
-            self._gains = norm_optimal_gains(mdl.Ad, mdl.Bd, mdl.C, self.Q, self.R, self.n_samples)
+            self._gains = norm_optimal_gains(
+                mdl.Ad, mdl.Bd, mdl.C, self.Q, self.R, self.n_samples, r_name="r"
+            )
             if not all(np.all(np.isfinite(x)) for x in (self._gains.K, self._gains.F)):
                 raise NonFiniteError(
                     f"model: expected a finite Riccati sweep, got NaN/inf gains for {mdl!r} "
@@ -128,7 +138,7 @@ class NormOptimal(LearningLaw):
         """The input change ``du`` ``(N, m)`` for error ``e`` ``(N, p)`` (NaN where it overflows:
         :func:`ilc.run` then reports the run as diverged)."""
         self._require_setup()
-        ee = np.asarray(e, dtype=float).reshape(self.n_samples, self.n_outputs)
+        ee = self._error(e)
         if self.used_method == "lifted":
             import scipy.linalg  # lazy: keeps `import ilc` cheap
 
@@ -141,7 +151,7 @@ class NormOptimal(LearningLaw):
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + du``."""
-        return np.asarray(u, dtype=float) + self.step(e)
+        return self._input(u) + self.step(e)
 
     def __repr__(self) -> str:
         return f"NormOptimal(method={self.method!r}, used={self.used_method!r})"

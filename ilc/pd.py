@@ -37,6 +37,7 @@ import numpy as np
 from ilc import _validate as v
 from ilc.law import LearningLaw, Trial
 from ilc.model import quiet
+from ilc.plant import Plant
 
 DERIVATIVES = ("backward", "forward", "central")
 
@@ -69,13 +70,13 @@ class PDType(LearningLaw):
         # subclasses name their one gain "gain": messages must name the argument the user gave
         self._kp_raw = v.gain_value(self._kp_name, kp)
         self._kd_raw = v.gain_value(self._kd_name, kd)
-        self.derivative = v.choice("derivative", derivative, DERIVATIVES)
-        self.lead = v.integer("lead", lead, 0)
-        self.exclude_uninfluenceable = bool(exclude_uninfluenceable)
+        self.derivative = v.as_choice("derivative", derivative, DERIVATIVES)
+        self.lead = v.as_int("lead", lead, minimum=0)
+        self.exclude_uninfluenceable = v.as_flag("exclude_uninfluenceable", exclude_uninfluenceable)
         self.kp = np.zeros((0, 0))
         self.kd = np.zeros((0, 0))
 
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to the plant; checks the gains' shape ``(m, p)``."""
         super().setup(plant, reference, mask)
         self.kp = v.gain(self._kp_name, self._kp_raw, self.n_inputs, self.n_outputs)
@@ -103,7 +104,7 @@ class PDType(LearningLaw):
     def correction(self, e: np.ndarray) -> np.ndarray:
         """The input change ``K_p e(t_{j+l}) + K_d de/dt(t_{j+l})`` ``(N, m)``."""
         self._require_setup()
-        ee = np.array(e, dtype=float).reshape(self.n_samples, self.n_outputs)
+        ee = self._error(e)
         if self.exclude_uninfluenceable:
             ee[~self.mask] = 0.0
         out = np.zeros((self.n_samples, self.n_inputs))
@@ -115,12 +116,12 @@ class PDType(LearningLaw):
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + correction(e)``."""
-        return np.asarray(u, dtype=float) + self.correction(e)
+        return self._input(u) + self.correction(e)
 
     def frequency_response(self, w: np.ndarray) -> np.ndarray:
         """``L(z) = z^l (K_p + K_d D(z))`` at ``z = e^{j w}``, ``(len(w), m, p)``."""
         self._require_setup()
-        z = np.exp(1j * np.asarray(w, dtype=float))
+        z = np.exp(1j * v.finite_array("w", w, ndim=1))
         if self.derivative == "backward":
             dz = (1 - 1 / z) / self.dt
         elif self.derivative == "forward":
