@@ -26,7 +26,7 @@ or per sample, and weights directly).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -178,7 +178,7 @@ class ModelBasedILC(LearningLaw):
 
     def linearize(self, u: np.ndarray, trial: Trial) -> LTVModel:
         """The model arm's closed-loop LTV model along the trial just run."""
-        return trial_ltv(self.model_arm, trial.plant)
+        return trial_ltv(self.model_arm, cast("ArmPlant", trial.plant))  # checked in setup
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + step * du``, ``du`` the norm-optimal step on the model along ``trial``."""

@@ -21,7 +21,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 
 def gain_table(
-    plant: ilc.Plant | None = None, gains: tuple[float, ...] = GAIN_GRID, max_trials: int = 20000
+    plant: ilc.LinearPlant | None = None,
+    gains: tuple[float, ...] = GAIN_GRID,
+    max_trials: int = 20000,
 ) -> list[dict[str, Any]]:
     """The Arimoto D-type's analysis and its run over a grid of learning factors.
 
@@ -43,7 +45,9 @@ def gain_table(
         return _gain_rows(eq8_plant() if plant is None else plant, gains, max_trials)
 
 
-def _gain_rows(plant: ilc.Plant, gains: tuple[float, ...], max_trials: int) -> list[dict[str, Any]]:
+def _gain_rows(
+    plant: ilc.LinearPlant, gains: tuple[float, ...], max_trials: int
+) -> list[dict[str, Any]]:
     import ilc
 
     r, u0 = reference_and_first_input()

@@ -86,7 +86,7 @@ class PaperLaw:
 
     key: str
     title: str
-    make: Callable[[ilc.Plant, float], Any]
+    make: Callable[[ilc.LinearPlant, float], Any]
     max_trials: int
     note: str
     picks_gain: bool = False
@@ -161,7 +161,7 @@ def paper_laws(dtype_max_trials: int = DTYPE_MAX_TRIALS) -> list[PaperLaw]:
     ]
 
 
-def _picked_dtype(plant: ilc.Plant) -> ilc.GainChoice:
+def _picked_dtype(plant: ilc.LinearPlant) -> ilc.GainChoice:
     """The :class:`ilc.GainChoice` of the D-type law whose error map has the smallest 2-norm on
     ``plant`` (``ilc.pick_gain``; ``monotonic`` False when even that norm is >= 1)."""
     import ilc
@@ -245,7 +245,7 @@ class LawRun:
 
 
 def run_law(
-    plant: ilc.Plant,
+    plant: ilc.LinearPlant,
     spec: PaperLaw,
     gain: float = DEFAULT_GAIN,
     progress: Progress | None = None,
@@ -306,7 +306,7 @@ def run_law(
 
 
 def run_laws(
-    plant: ilc.Plant,
+    plant: ilc.LinearPlant,
     gain: float = DEFAULT_GAIN,
     dtype_max_trials: int = DTYPE_MAX_TRIALS,
     progress: Progress | None = None,
