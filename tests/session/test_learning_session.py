@@ -196,16 +196,18 @@ def test_a_continuous_pd_loop_learns_as_ilc_run_on_that_loop(tmp_path: Path) -> 
     import ilc
     from twolink_pin import ArmPlant, PDFeedback
 
+    session = LearningSession.create(tmp_path / "s", SETUP, feedback_mode="continuous")
+    assert session.plan.feedback.mode == "continuous"
     true, model = SETUP.arms()
     ref = SETUP.make_reference()
-    feedback = PDFeedback(kp=SETUP.kp, kd=SETUP.kd, mode="continuous")
+    kp, kd = session.plan.gains
+    feedback = PDFeedback(kp=kp, kd=kd, mode="continuous")
     plant = ArmPlant(true, SETUP.dt, 250, q0=ref.q[0], feedback=feedback, reference=ref)
     expected = ilc.run(plant, ref.outputs(0), SETUP.law.build(SETUP, model), max_trials=3,
                        tol=1e-12, stop="rms")  # fmt: skip
-    with LearningSession.create(tmp_path / "s", SETUP, feedback_mode="continuous") as session:
-        assert session.plan.feedback.mode == "continuous"
-        robot = _robot(session, log_torque=False)  # tau rebuilt at each sample's start
-        rms = [simulate_next(session, robot).rms_error for _ in range(3)]
+    robot = _robot(session, log_torque=False)  # tau rebuilt at each sample's start
+    rms = [simulate_next(session, robot).rms_error for _ in range(3)]
+    session.close()
     np.testing.assert_allclose(rms, expected.rms_error, rtol=0, atol=1e-9)
     with LearningSession.open(tmp_path / "s", writable=False) as session:
         assert session.plan.feedback_mode == "continuous"
