@@ -211,3 +211,20 @@ def test_a_continuous_pd_loop_learns_as_ilc_run_on_that_loop(tmp_path: Path) -> 
     np.testing.assert_allclose(rms, expected.rms_error, rtol=0, atol=1e-9)
     with LearningSession.open(tmp_path / "s", writable=False) as session:
         assert session.plan.feedback_mode == "continuous"
+
+
+def test_logs_as_npz_files_and_records_are_kept(tmp_path: Path) -> None:
+    from twolink_pin.session.trial_io import read_trial, write_trial
+
+    session = LearningSession.create(tmp_path / "s", SETUP)
+    robot = _robot(session)
+    log = robot.run(session.next_input(), 1)
+    npz = write_trial(tmp_path / "log.npz", log)
+    first = session.record(npz)
+    assert session.store.read_bytes(1, "measured.npz") == npz.read_bytes()  # kept as given
+    log2 = robot.run(first.next_input, 2)
+    session.record(log2)  # a MeasuredTrial: kept as .npz, bit for bit
+    kept = read_trial(session.store.trial(2).file("measured.npz"))
+    np.testing.assert_array_equal(kept.q, log2.q)
+    assert session.store.trial(2).meta["source"] == "stand-in"
+    session.close()
