@@ -34,6 +34,7 @@ import twolink_pin as tp
 
 DT = 1e-3
 HANG = np.array([-np.pi / 2, 0.0])
+PINOCCHIO = tp.RolloutOptions(method="pinocchio")
 
 
 def torques(n: int, b: int | None = None, seed: int = 0) -> np.ndarray:
@@ -148,7 +149,7 @@ def lockstep_aba(model: Any, u: np.ndarray, threads: int) -> np.ndarray:
 
 LABELS = {
     "ours": "ours: `simulate` (compiled)",
-    "ours_pin": "ours: `simulate(method='pinocchio')`",
+    "ours_pin": "ours: `simulate(options=RolloutOptions(method='pinocchio'))`",
     "naive": "Python RK4 loop over `pin.aba` (the naive way)",
     "mujoco": "MuJoCo `rollout`, 1 thread",
     "rtb_rk4": "Robotics Toolbox, RK4 over `accel` (1 run)",
@@ -188,7 +189,7 @@ def main() -> int:
 
     single: dict[str, Callable[[], Any]] = {
         "ours": lambda: tp.simulate(arm, u, DT, q0=HANG),
-        "ours_pin": lambda: tp.simulate(arm, u, DT, q0=HANG, method="pinocchio"),
+        "ours_pin": lambda: tp.simulate(arm, u, DT, q0=HANG, options=PINOCCHIO),
         "naive": lambda: naive_pinocchio(arm.model, u, HANG),
     }
     batched: dict[str, Callable[[], Any]] = {"b_t1": lambda: batch(1), "b_t2": lambda: batch(2)}
@@ -205,7 +206,7 @@ def main() -> int:
     ms.update({k: v / b * 1e3 for k, v in median_times(batched, rounds).items()})
 
     checks = {
-        "pinocchio path": np.abs(first.q - tp.simulate(arm, u, DT, q0=HANG, method="pinocchio").q),
+        "pinocchio path": np.abs(first.q - tp.simulate(arm, u, DT, q0=HANG, options=PINOCCHIO).q),
         "naive loop": np.abs(first.q - naive_pinocchio(arm.model, u, HANG)),
     }
     if peer is not None:

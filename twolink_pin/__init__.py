@@ -30,6 +30,8 @@ _LAZY: dict[str, str] = {
     "SimResult": "twolink_pin.sim.rollout",
     "PDFeedback": "twolink_pin.sim.rollout",
     "Noise": "twolink_pin.sim.rollout",
+    "RolloutOptions": "twolink_pin.sim.options",
+    "TorqueLimit": "twolink_pin.sim.options",
     "simulate_batch": "twolink_pin.sim.batch",
     "ArmPlant": "twolink_pin.learning.arm_plant",
     "Reference": "twolink_pin.sim.references",
@@ -79,9 +81,11 @@ __all__ = [
     "Reference",
     "ReferenceWarning",
     "Replay",
+    "RolloutOptions",
     "SimResult",
     "SimulationError",
     "SweepResult",
+    "TorqueLimit",
     "TwoLinkError",
     "__version__",
     "array_reference",
@@ -121,6 +125,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.example_robots import example_robot_urdf
     from twolink_pin.model.resources import bundled_urdf_path
     from twolink_pin.sim.batch import simulate_batch
+    from twolink_pin.sim.options import RolloutOptions, TorqueLimit
     from twolink_pin.sim.references import (
         Reference,
         ReferenceWarning,

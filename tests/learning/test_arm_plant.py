@@ -13,6 +13,7 @@ from twolink_pin import (
     Noise,
     PDFeedback,
     Reference,
+    RolloutOptions,
     SimulationError,
     quintic_reference,
     simulate,
@@ -73,9 +74,9 @@ def test_the_last_input_has_no_effect_with_offset_zero(arm: Arm) -> None:
 
 
 def test_fresh_noise_every_trial_reproducible_by_seed(arm: Arm, ref: Reference) -> None:
-    noise = Noise(process=0.02, position=1e-3)
-    a = ArmPlant(arm, DT, N, feedback=FB, reference=ref, noise=noise, seed=5)
-    b = ArmPlant(arm, DT, N, feedback=FB, reference=ref, noise=noise, seed=5)
+    noise = RolloutOptions(noise=Noise(process=0.02, position=1e-3))
+    a = ArmPlant(arm, DT, N, feedback=FB, reference=ref, options=noise, seed=5)
+    b = ArmPlant(arm, DT, N, feedback=FB, reference=ref, options=noise, seed=5)
     u = np.zeros((N, 2))
     first, second = a.simulate(u), a.simulate(u)
     assert np.max(np.abs(first - second)) > 1e-4
@@ -92,7 +93,8 @@ def test_ilc_run_learns_on_the_nonlinear_arm(arm: Arm, ref: Reference) -> None:
 
 
 def test_divergence_becomes_an_ilc_diverged_status(arm: Arm) -> None:
-    plant = ArmPlant(arm, DT, N, q0=HANG, max_speed=20.0)
+    guard = RolloutOptions(max_speed=20.0)
+    plant = ArmPlant(arm, DT, N, q0=HANG, options=guard)
     u = np.full((N, 2), 300.0)
     y = plant.simulate(u)
     assert plant.last_result is not None and plant.last_result.status == "diverged"
@@ -102,11 +104,11 @@ def test_divergence_becomes_an_ilc_diverged_status(arm: Arm) -> None:
     assert np.all(np.isfinite(plant.last_result.q))
     result = ilc.run(plant, np.tile(HANG, (N, 1)), ilc.PType(gain=1.0), u0=u, max_trials=3)
     assert result.status == "diverged" and result.n_trials == 0
-    raising = ArmPlant(arm, DT, N, q0=HANG, max_speed=20.0, on_divergence="raise")
+    raising = ArmPlant(arm, DT, N, q0=HANG, options=guard, on_divergence="raise")
     with pytest.raises(SimulationError, match=r"ArmPlant: trial 1 diverged at sample"):
         raising.simulate(u)
     # "flag", the word simulate() uses, is the same policy as "nan"
-    flagging = ArmPlant(arm, DT, N, q0=HANG, max_speed=20.0, on_divergence="flag")
+    flagging = ArmPlant(arm, DT, N, q0=HANG, options=guard, on_divergence="flag")
     np.testing.assert_array_equal(flagging.simulate(u), y)
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import ilc
-from twolink_pin import Arm, ArmPlant, PDFeedback, quintic_reference
+from twolink_pin import Arm, ArmPlant, PDFeedback, RolloutOptions, quintic_reference
 from twolink_pin.exceptions import InputError
 from twolink_pin.learning.ltv import LTVModel
 from twolink_pin.learning.model_based import ModelBasedILC, ltv_norm_optimal_step, trial_ltv
@@ -24,7 +24,8 @@ def _short_plant(
     ref = quintic_reference(q0, [0.0, 1.0], n, dt)
     fb = PDFeedback(kp=[50.0, 20.0], kd=[5.0, 2.0], mode=mode)  # type: ignore[arg-type]
     arm = Arm.from_params(**MISMATCH, damping=(0.1, 0.05))
-    return ArmPlant(arm, dt, n, q0=q0, feedback=fb, reference=ref, substeps=substeps)
+    options = RolloutOptions(substeps=substeps)
+    return ArmPlant(arm, dt, n, q0=q0, feedback=fb, reference=ref, options=options)
 
 
 @pytest.mark.parametrize("mode", ["sampled", "continuous"])

@@ -10,7 +10,9 @@ from twolink_pin import (
     InputError,
     Noise,
     PDFeedback,
+    RolloutOptions,
     SimulationError,
+    TorqueLimit,
     quintic_reference,
     simulate,
     simulate_batch,
@@ -43,8 +45,7 @@ def test_batch_of_one_arm_equals_single_rollouts(
     options = {
         "feedback": PDFeedback([6.0, 3.0], [0.3, 0.1]),
         "reference": ref,
-        "noise": Noise(0.02, 1e-3, 1e-2),
-        "torque_limit": 4.0,
+        "options": RolloutOptions(torque_limit=TorqueLimit(4.0), noise=Noise(0.02, 1e-3, 1e-2)),
     }
     batch = simulate_batch(arms[0], inputs, DT, seed=42, threads=threads, **options)
     assert batch.q.shape == (5, N + 1, 2) and batch.tau.shape == (5, N, 2)
@@ -58,9 +59,10 @@ def test_batch_of_one_arm_equals_single_rollouts(
 
 def test_batch_of_arm_variants_equals_single_rollouts(arms: list[Arm], inputs: np.ndarray) -> None:
     q0 = np.array([HANG, HANG + 0.1, HANG - 0.2])
-    batch = simulate_batch(arms, inputs[:3], DT, q0=q0, substeps=2)
+    two_steps = RolloutOptions(substeps=2)
+    batch = simulate_batch(arms, inputs[:3], DT, q0=q0, options=two_steps)
     for b, arm in enumerate(arms):
-        single = simulate(arm, inputs[b], DT, q0=q0[b], substeps=2)
+        single = simulate(arm, inputs[b], DT, q0=q0[b], options=two_steps)
         np.testing.assert_allclose(batch.q[b], single.q, rtol=0, atol=1e-12)
     assert np.max(np.abs(batch.q[0] - batch.q[2])) > 1e-3  # the variants do differ
 
@@ -68,7 +70,9 @@ def test_batch_of_arm_variants_equals_single_rollouts(arms: list[Arm], inputs: n
 def test_threads_and_paths_agree(arms: list[Arm], inputs: np.ndarray) -> None:
     one = simulate_batch(arms[1], inputs, DT, q0=HANG, threads=1)
     two = simulate_batch(arms[1], inputs, DT, q0=HANG, threads=2)
-    slow = simulate_batch(arms[1], inputs[:2], DT, q0=HANG, method="pinocchio")
+    slow = simulate_batch(
+        arms[1], inputs[:2], DT, q0=HANG, options=RolloutOptions(method="pinocchio")
+    )
     np.testing.assert_array_equal(one.q, two.q)
     np.testing.assert_allclose(slow.q, one.q[:2], rtol=0, atol=1e-12)
     assert (one.method, slow.method) == ("numba", "pinocchio")
@@ -87,7 +91,8 @@ def test_per_trial_references(arms: list[Arm]) -> None:
 def test_a_diverging_trial_does_not_stop_the_others(arms: list[Arm], inputs: np.ndarray) -> None:
     u = inputs.copy()
     u[2] = 400.0
-    batch = simulate_batch(arms[0], u, DT, q0=HANG, max_speed=50.0)
+    guard = RolloutOptions(max_speed=50.0)
+    batch = simulate_batch(arms[0], u, DT, q0=HANG, options=guard)
     assert batch.status[2] == "diverged" and batch.diverged
     assert batch.status[:2] + batch.status[3:] == ("ok",) * 4
     np.testing.assert_array_equal(batch.diverged_mask, [False, False, True, False, False])
@@ -95,15 +100,15 @@ def test_a_diverging_trial_does_not_stop_the_others(arms: list[Arm], inputs: np.
     single = simulate(arms[0], u[4], DT, q0=HANG)
     np.testing.assert_allclose(batch.q[4], single.q, rtol=0, atol=1e-12)
     with pytest.raises(SimulationError, match=r"1 of 5 trials diverged \(first: trial 2"):
-        simulate_batch(arms[0], u, DT, q0=HANG, max_speed=50.0, on_divergence="raise")
+        simulate_batch(arms[0], u, DT, q0=HANG, options=guard, on_divergence="raise")
 
 
 def test_seed_sequence_per_trial(arms: list[Arm], inputs: np.ndarray) -> None:
-    noise = Noise(position=0.01)
-    a = simulate_batch(arms[0], inputs[:2], DT, noise=noise, seed=[1, 2])
-    b = simulate_batch(arms[0], inputs[:2], DT, noise=noise, seed=[1, 2])
+    noise = RolloutOptions(noise=Noise(position=0.01))
+    a = simulate_batch(arms[0], inputs[:2], DT, options=noise, seed=[1, 2])
+    b = simulate_batch(arms[0], inputs[:2], DT, options=noise, seed=[1, 2])
     np.testing.assert_array_equal(a.q_meas, b.q_meas)
-    single = simulate(arms[0], inputs[1], DT, noise=noise, seed=2)
+    single = simulate(arms[0], inputs[1], DT, options=noise, seed=2)
     np.testing.assert_array_equal(a.q_meas[1], single.q_meas)
 
 

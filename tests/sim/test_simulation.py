@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -10,13 +12,22 @@ from twolink_pin import (
     Arm,
     Noise,
     PDFeedback,
+    RolloutOptions,
     SimulationError,
+    TorqueLimit,
     array_reference,
     quintic_reference,
     simulate,
 )
 
 HANG = np.array([-np.pi / 2, 0.0])
+PINOCCHIO = RolloutOptions(method="pinocchio")
+
+
+def _on_pinocchio(kwargs: dict) -> dict:
+    """``kwargs`` of a rollout with its options on the Pinocchio path."""
+    options = kwargs.get("options", RolloutOptions())
+    return {**kwargs, "options": replace(options, method="pinocchio")}
 
 
 @pytest.fixture(scope="module")
@@ -39,10 +50,20 @@ def _energy(arm: Arm, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     "options",
     [
         {},
-        {"substeps": 3},
-        {"feedback": PDFeedback([8.0, 4.0], [0.4, 0.2]), "torque_limit": 3.0},
-        {"feedback": PDFeedback(8.0, 0.4, mode="continuous"), "torque_limit": [3.0, 2.0]},
-        {"feedback": PDFeedback(8.0, 0.4), "noise": Noise(0.05, 1e-3, 1e-2), "seed": 11},
+        {"options": RolloutOptions(substeps=3)},
+        {
+            "feedback": PDFeedback([8.0, 4.0], [0.4, 0.2]),
+            "options": RolloutOptions(torque_limit=TorqueLimit(3.0)),
+        },
+        {
+            "feedback": PDFeedback(8.0, 0.4, mode="continuous"),
+            "options": RolloutOptions(torque_limit=TorqueLimit([3.0, 2.0])),
+        },
+        {
+            "feedback": PDFeedback(8.0, 0.4),
+            "options": RolloutOptions(noise=Noise(0.05, 1e-3, 1e-2)),
+            "seed": 11,
+        },
     ],
     ids=["open_loop", "substeps", "pd_sampled", "pd_continuous", "noise"],
 )
@@ -54,7 +75,7 @@ def test_compiled_rollout_equals_pinocchio_reference(arm: Arm, options: dict) ->
     if "feedback" in options:
         options = {**options, "reference": ref}
     fast = simulate(arm, u, dt, q0=HANG, **options)
-    slow = simulate(arm, u, dt, q0=HANG, method="pinocchio", **options)
+    slow = simulate(arm, u, dt, q0=HANG, **_on_pinocchio(options))
     assert (fast.method, slow.method) == ("numba", "pinocchio")
     for name in ("q", "v", "tau", "q_meas", "v_meas"):
         np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=0, atol=1e-12)
@@ -70,7 +91,7 @@ def test_full_stable_trial_compiled_equals_pinocchio(arm: Arm, mode: str) -> Non
     fb = PDFeedback([50.0, 20.0], [5.0, 2.0], mode=mode)  # type: ignore[arg-type]
     u = np.random.default_rng(2).normal(0.0, 0.2, (n, 2))
     fast = simulate(arm, u, dt, q0=HANG, feedback=fb, reference=ref)
-    slow = simulate(arm, u, dt, q0=HANG, feedback=fb, reference=ref, method="pinocchio")
+    slow = simulate(arm, u, dt, q0=HANG, feedback=fb, reference=ref, options=PINOCCHIO)
     assert (fast.method, slow.method) == ("numba", "pinocchio")
     assert fast.status == slow.status == "ok"
     for name in ("q", "v", "tau"):
@@ -115,11 +136,13 @@ def test_energy_conserved_without_damping_and_dissipated_with_it() -> None:
 def test_rk4_is_fourth_order(arm: Arm) -> None:
     n, dt = 100, 1e-2
     u = np.tile([0.5, -0.3], (n, 1))
-    finest = simulate(arm, u, dt, q0=[0.2, 0.4], substeps=64).q[-1]
-    errs = [
-        np.max(np.abs(simulate(arm, u, dt, q0=[0.2, 0.4], substeps=s).q[-1] - finest))
-        for s in (1, 2, 4)
-    ]
+
+    def final(substeps: int) -> np.ndarray:
+        options = RolloutOptions(substeps=substeps)
+        return simulate(arm, u, dt, q0=[0.2, 0.4], options=options).q[-1]
+
+    finest = final(64)
+    errs = [np.max(np.abs(final(s) - finest)) for s in (1, 2, 4)]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 3.5), orders
 
@@ -128,7 +151,7 @@ def test_input_is_held_over_each_sample(arm: Arm) -> None:
     """Splitting a sample's constant input over sub-samples changes nothing but the step size."""
     rng = np.random.default_rng(2)
     u = rng.normal(0.0, 1.0, (50, 2))
-    coarse = simulate(arm, u, 2e-3, q0=HANG, substeps=2)
+    coarse = simulate(arm, u, 2e-3, q0=HANG, options=RolloutOptions(substeps=2))
     fine = simulate(arm, np.repeat(u, 2, axis=0), 1e-3, q0=HANG)
     np.testing.assert_allclose(fine.q[::2], coarse.q, atol=1e-12)
 
@@ -170,7 +193,7 @@ def test_torque_limits_clip_the_applied_torque(arm: Arm) -> None:
         None,
         PDFeedback(100.0, 1.0),
         ref,
-        torque_limit=[2.0, 0.5],
+        options=RolloutOptions(torque_limit=TorqueLimit([2.0, 0.5])),
     )
     assert np.max(np.abs(res.tau[:, 0])) == pytest.approx(2.0)
     assert np.max(np.abs(res.tau[:, 1])) == pytest.approx(0.5)
@@ -180,22 +203,26 @@ def test_noise_is_seeded_and_separates_measured_from_true_state(arm: Arm) -> Non
     n = 2000
     u = np.zeros((n, 2))
     noise = Noise(position=0.01, velocity=0.1)
-    a = simulate(arm, u, 1e-3, q0=HANG, noise=noise, seed=3)
-    b = simulate(arm, u, 1e-3, q0=HANG, noise=noise, seed=3)
-    c = simulate(arm, u, 1e-3, q0=HANG, noise=noise, seed=4)
+    noisy = RolloutOptions(noise=noise)
+    a = simulate(arm, u, 1e-3, q0=HANG, options=noisy, seed=3)
+    b = simulate(arm, u, 1e-3, q0=HANG, options=noisy, seed=3)
+    c = simulate(arm, u, 1e-3, q0=HANG, options=noisy, seed=4)
     np.testing.assert_array_equal(a.q_meas, b.q_meas)
     assert np.max(np.abs(a.q_meas - c.q_meas)) > 1e-3
     np.testing.assert_allclose(a.q, HANG + 0 * a.q, atol=1e-12)  # open loop: noise only measured
     assert np.std(a.q_meas - a.q) == pytest.approx(0.01, rel=0.1)
     assert np.std(a.v_meas - a.v) == pytest.approx(0.1, rel=0.1)
-    pushed = simulate(arm, u, 1e-3, q0=HANG, noise=Noise(process=0.5), seed=3)
+    pushed = simulate(
+        arm, u, 1e-3, q0=HANG, options=RolloutOptions(noise=Noise(process=0.5)), seed=3
+    )
     assert np.max(np.abs(pushed.q - HANG)) > 1e-3  # process noise moves the arm
     np.testing.assert_array_equal(pushed.tau, 0.0)  # and is not part of the commanded torque
 
 
 def test_divergence_is_flagged_with_finite_held_states(arm: Arm) -> None:
     u = np.full((300, 2), 500.0)
-    res = simulate(arm, u, 1e-3, q0=HANG, on_divergence="flag", max_speed=50.0)
+    guard = RolloutOptions(max_speed=50.0)
+    res = simulate(arm, u, 1e-3, q0=HANG, on_divergence="flag", options=guard)
     assert res.status == "diverged" and res.diverged
     at = res.diverged_at
     assert isinstance(at, int) and 0 < at < 300
@@ -203,14 +230,17 @@ def test_divergence_is_flagged_with_finite_held_states(arm: Arm) -> None:
     np.testing.assert_array_equal(res.q[at:], np.tile(res.q[at - 1], (301 - at, 1)))
     np.testing.assert_array_equal(res.tau[at:], 0.0)
     assert np.all(np.abs(res.v[:at]) <= 50.0)
-    slow = simulate(arm, u, 1e-3, q0=HANG, on_divergence="flag", max_speed=50.0, method="pinocchio")
+    slow = simulate(
+        arm, u, 1e-3, q0=HANG, on_divergence="flag", options=replace(guard, method="pinocchio")
+    )
     assert slow.diverged_at == at
     with pytest.raises(SimulationError, match=f"diverged at sample {at}") as info:
-        simulate(arm, u, 1e-3, q0=HANG, max_speed=50.0)
+        simulate(arm, u, 1e-3, q0=HANG, options=guard)
     assert info.value.step == at
 
 
 def test_non_finite_blow_up_is_caught_without_nan(arm: Arm) -> None:
-    res = simulate(arm, np.full((50, 2), 1e300), 1e-3, on_divergence="flag", max_speed=np.inf)
+    unguarded = RolloutOptions(max_speed=np.inf)
+    res = simulate(arm, np.full((50, 2), 1e300), 1e-3, on_divergence="flag", options=unguarded)
     assert res.diverged_at == 1
     assert np.all(np.isfinite(res.q)) and np.all(np.isfinite(res.v))

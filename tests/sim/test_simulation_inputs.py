@@ -15,7 +15,9 @@ from twolink_pin import (
     Noise,
     PDFeedback,
     ReferenceWarning,
+    RolloutOptions,
     SimResult,
+    TorqueLimit,
     quintic_reference,
     simulate,
     simulate_batch,
@@ -36,6 +38,21 @@ def ref() -> object:
 
 
 U0 = np.zeros((N, 2))
+OPTION_FIELDS = ("torque_limit", "noise", "substeps", "max_speed", "method", "strict")
+
+
+def _with_options(kwargs: dict) -> dict:
+    """``kwargs`` with the rollout options among them moved into ``options=RolloutOptions(...)``.
+
+    Call it inside ``pytest.raises``: building the record checks its fields.
+    """
+    fields = {k: kwargs[k] for k in OPTION_FIELDS if k in kwargs}
+    if not fields:
+        return kwargs
+    if "torque_limit" in fields:
+        fields["torque_limit"] = TorqueLimit(fields["torque_limit"])
+    rest = {k: v for k, v in kwargs.items() if k not in fields}
+    return {**rest, "options": RolloutOptions(**fields)}
 
 
 @pytest.mark.parametrize(
@@ -65,7 +82,7 @@ U0 = np.zeros((N, 2))
 def test_bad_arguments_name_themselves(arm: Arm, kwargs: dict, match: str) -> None:
     args = {"U": U0, "dt": DT, **kwargs}
     with pytest.raises(InputError, match=match):
-        simulate(arm, **args)
+        simulate(arm, **_with_options(args))
 
 
 @pytest.mark.parametrize(
@@ -80,7 +97,7 @@ def test_bad_gains_and_deviations(
     arm: Arm, ref: object, feedback: Any, noise: Any, match: str
 ) -> None:
     with pytest.raises(InputError, match=match):
-        simulate(arm, U0, DT, feedback=feedback, reference=ref, noise=noise)
+        simulate(arm, U0, DT, feedback=feedback, reference=ref, options=RolloutOptions(noise=noise))
 
 
 def test_bad_feedback_mode() -> None:
@@ -113,13 +130,14 @@ def test_bad_reference(arm: Arm, reference: np.ndarray, match: str) -> None:
 
 def test_reference_away_from_the_initial_state_warns_or_raises(arm: Arm, ref: object) -> None:
     fb = PDFeedback(1.0, 0.1)
+    strict = RolloutOptions(strict=True)
     with pytest.warns(ReferenceWarning, match=r"reference: starts 1.57 rad away from the initial"):
         simulate(arm, U0, DT, [0.0, 0.0], feedback=fb, reference=ref)
     with pytest.raises(InputError, match=r"reference: starts 1.57 rad away.*strict=True"):
-        simulate(arm, U0, DT, [0.0, 0.0], feedback=fb, reference=ref, strict=True)
+        simulate(arm, U0, DT, [0.0, 0.0], feedback=fb, reference=ref, options=strict)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        res = simulate(arm, U0, DT, HANG, feedback=fb, reference=ref, strict=True)
+        res = simulate(arm, U0, DT, HANG, feedback=fb, reference=ref, options=strict)
     assert isinstance(res, SimResult)
 
 
@@ -148,9 +166,10 @@ def test_bad_feedback_and_noise_fail_at_construction(make: Any, message: str) ->
 
 def test_a_negative_seed_is_named() -> None:
     arm = Arm.paper()
+    noisy = RolloutOptions(noise=Noise(0.1))
     with pytest.raises(InputError, match="seed: expected an integer >= 0"):
-        simulate(arm, np.zeros((5, 2)), 1e-3, noise=Noise(0.1), seed=-1)
+        simulate(arm, np.zeros((5, 2)), 1e-3, options=noisy, seed=-1)
     with pytest.raises(InputError, match="seed: expected an integer >= 0"):
-        simulate_batch(arm, np.zeros((2, 5, 2)), 1e-3, noise=Noise(0.1), seed=-1)
+        simulate_batch(arm, np.zeros((2, 5, 2)), 1e-3, options=noisy, seed=-1)
     with pytest.raises(InputError, match="seed: expected an integer >= 0"):
-        ArmPlant(arm, 1e-3, 5, noise=Noise(0.1), seed=-1)
+        ArmPlant(arm, 1e-3, 5, options=noisy, seed=-1)

@@ -85,7 +85,9 @@ def test_unsupported_models_fall_back_to_pinocchio() -> None:
     np.testing.assert_allclose(np.linalg.norm(cos_sin, axis=2), 1.0, atol=1e-12)
     assert np.all(result.v[-1] != 0.0)
     with pytest.raises(InputError, match=r"method: 'numba' cannot take this model \(nq"):
-        twolink_pin.simulate(continuous, np.zeros((n, 2)), 1e-3, method="numba")
+        twolink_pin.simulate(
+            continuous, np.zeros((n, 2)), 1e-3, options=twolink_pin.RolloutOptions(method="numba")
+        )
 
 
 def test_importing_the_package_does_not_import_numba() -> None:

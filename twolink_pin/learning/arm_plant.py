@@ -33,15 +33,8 @@ from numpy.typing import ArrayLike
 
 from twolink_pin._validation import FloatArray, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError, SimulationError
-from twolink_pin.sim.records import (
-    MAX_SPEED,
-    Method,
-    Noise,
-    PDFeedback,
-    SimResult,
-    check_on_divergence,
-    check_seed,
-)
+from twolink_pin.sim.options import RolloutOptions, as_options
+from twolink_pin.sim.records import PDFeedback, SimResult, check_on_divergence, check_seed
 from twolink_pin.sim.references import Reference, ReferenceWarning, array_reference
 from twolink_pin.sim.rollout import simulate
 
@@ -58,22 +51,20 @@ class ArmPlant:
         feedback: PD feedback inside each trial, or ``None`` (then ``reference`` is optional).
         reference: a :class:`~twolink_pin.sim.references.Reference` or positions ``(N+1, nq)``
             [rad] for the feedback; :attr:`output_reference` gives the ILC reference from it.
-        substeps: RK4 steps per sample.
-        torque_limit: symmetric torque limit [N m], scalar or ``(nv,)``.
-        noise: process / measurement noise; fresh draws every trial from one stream of ``seed``.
+        options: the :class:`~twolink_pin.sim.options.RolloutOptions` of every trial (torque
+            limit, noise, sub-steps, speed guard, path, strictness); ``None`` for the defaults.
+            With noise, every trial draws fresh from one stream of ``seed``.
         seed: seed of the noise stream.
         offset: 0 (default, ``y_j = q(t_j)``) or 1 (``y_j = q(t_{j+1})``).
-        max_speed: divergence bound on the joint speeds [rad/s].
         on_divergence: ``"nan"`` (NaN outputs from the divergence on; ``"flag"`` is the same,
             the word :func:`~twolink_pin.simulate` uses) or ``"raise"``.
-        method: simulation path, as :func:`~twolink_pin.simulate`.
-        strict: raise (instead of warning) when the reference starts away from ``q0``.
 
     Attributes:
         last_result: the :class:`~twolink_pin.SimResult` of the last trial (``None`` before the
             first): its ``q``, ``v`` and ``tau`` are what a model-based law linearises along.
         trials_run: number of trials simulated so far.
         q0: the initial positions every trial starts from [rad]; ``v0`` the velocities.
+        options: the rollout options of every trial.
     """
 
     def __init__(
@@ -86,15 +77,10 @@ class ArmPlant:
         feedback: PDFeedback | None = None,
         reference: Reference | ArrayLike | None = None,
         *,
-        substeps: int = 1,
-        torque_limit: ArrayLike | None = None,
-        noise: Noise | None = None,
+        options: RolloutOptions | None = None,
         seed: int | np.random.SeedSequence | np.random.Generator | None = None,
         offset: Literal[0, 1] = 0,
-        max_speed: float = MAX_SPEED,
         on_divergence: Literal["nan", "flag", "raise"] = "nan",
-        method: Method = "auto",
-        strict: bool = False,
     ) -> None:
         from twolink_pin.sim.prepare import arm_parts, prepare
 
@@ -123,11 +109,7 @@ class ArmPlant:
                 )
             self.reference = ref
         self.feedback = feedback
-        self.substeps = substeps
-        self.torque_limit = torque_limit
-        self.noise = noise
-        self.max_speed = max_speed
-        self.method: Method = method
+        self.options = as_options(options)
         self._rng = (
             np.random.default_rng(seed) if not isinstance(seed, np.random.Generator) else seed
         )
@@ -136,11 +118,10 @@ class ArmPlant:
         # check every option once (errors name the argument) and fix q0 / v0
         problem = prepare(
             [arm], np.zeros((self._n, self._nv)), self._dt, q0, v0, feedback, self.reference,
-            torque_limit=torque_limit, noise=noise, seeds=[0], substeps=substeps,
-            max_speed=max_speed, method=method, strict=strict, batched=False,
+            self.options, seeds=[0], batched=False,
         )  # fmt: skip
-        self.q0: FloatArray = problem.q0[0].copy()
-        self.v0: FloatArray = problem.v0[0].copy()
+        self.q0: FloatArray = problem.inputs.q0[0].copy()
+        self.v0: FloatArray = problem.inputs.v0[0].copy()
 
     @classmethod
     def from_reference(cls, arm: Any, reference: Reference, **kwargs: Any) -> ArmPlant:
@@ -211,9 +192,7 @@ class ArmPlant:
             warnings.simplefilter("ignore", ReferenceWarning)
             result = simulate(
                 self.arm, u_, self._dt, self.q0, self.v0, self.feedback, self.reference,
-                torque_limit=self.torque_limit, noise=self.noise, seed=self._rng,
-                substeps=self.substeps, max_speed=self.max_speed, on_divergence="flag",
-                method=self.method,
+                options=self.options, seed=self._rng, on_divergence="flag",
             )  # fmt: skip
         self.last_result = result
         self.trials_run += 1

@@ -274,11 +274,12 @@ def trial_ltv(model_arm: Any, plant: Any) -> LTVModel:
         kp, kd = feedback.gains(nv)
         k_fb, mode = feedback_matrix(kp, kd, nv), feedback.mode
     saturated = None
-    limit = getattr(plant, "torque_limit", None)
+    options = getattr(plant, "options", None)
+    limit = getattr(options, "torque_limit", None)
     if limit is not None:
-        lim = np.broadcast_to(np.asarray(limit, dtype=float), (nv,))
+        lim = np.broadcast_to(np.asarray(limit.peak, dtype=float), (nv,))
         saturated = np.abs(tau) >= lim * (1.0 - 1e-12)
     return linearize_trial(
         model_arm, q, v, tau, float(plant.dt), feedback=k_fb, feedback_mode=mode,
-        saturated=saturated, substeps=int(getattr(plant, "substeps", 1)),
+        saturated=saturated, substeps=int(getattr(options, "substeps", 1)),
     )  # fmt: skip

@@ -18,10 +18,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from twolink_pin.exceptions import InputError, SimulationError
+from twolink_pin.sim.options import RolloutOptions
 from twolink_pin.sim.records import (
-    MAX_SPEED,
-    Method,
-    Noise,
     OnDivergence,
     PDFeedback,
     SimResult,
@@ -52,7 +50,9 @@ def trial_seeds(seed: Any, n_trials: int) -> list[Any]:
     """
     if isinstance(seed, (list, tuple)):
         if len(seed) != n_trials:
-            raise InputError(f"seed: expected {n_trials} seeds (one per trial), got {len(seed)}")
+            raise InputError(
+                f"seed: expected {n_trials} seeds (one per trial), got {len(seed)}", "seed"
+            )
         for b, s in enumerate(seed):
             check_seed(s, f"seed[{b}]")
         return list(seed)
@@ -72,14 +72,9 @@ def simulate_batch(
     feedback: PDFeedback | None = None,
     reference: Any = None,
     *,
-    torque_limit: ArrayLike | None = None,
-    noise: Noise | None = None,
+    options: RolloutOptions | None = None,
     seed: Any = None,
-    substeps: int = 1,
-    max_speed: float = MAX_SPEED,
     on_divergence: OnDivergence = "flag",
-    method: Method = "auto",
-    strict: bool = False,
     threads: int | None = None,
 ) -> SimResult:
     """Roll B trials in parallel; arguments as :func:`~twolink_pin.simulate`, with a batch axis.
@@ -93,14 +88,10 @@ def simulate_batch(
         v0: initial velocities ``(nv,)`` or ``(B, nv)`` [rad/s].
         feedback: PD feedback shared by the trials.
         reference: a reference shared by the trials, or positions ``(B, N+1, nq)`` [rad].
-        torque_limit: symmetric torque limit [N m].
-        noise: noise deviations; each trial draws from its own stream (see :func:`trial_seeds`).
+        options: the :class:`~twolink_pin.sim.options.RolloutOptions` of every trial; with
+            noise, each trial draws from its own stream (see :func:`trial_seeds`).
         seed: the batch seed, or a sequence of B seeds.
-        substeps: RK4 steps per sample.
-        max_speed: divergence bound on joint speeds [rad/s].
         on_divergence: ``"flag"`` (default: the other trials complete) or ``"raise"``.
-        method: ``"auto"``, ``"numba"`` or ``"pinocchio"``.
-        strict: raise when a reference starts away from ``q0``.
         threads: worker threads, >= 1 (at most B are used); default every core.
 
     Returns:
@@ -138,11 +129,10 @@ def simulate_batch(
             f"got {len(arms)}",
             "arm_or_arms",
         )
+    seeds = trial_seeds(seed, n_trials)
     problem = setup.prepare(
-        arms, U, dt, q0, v0, feedback, reference, torque_limit=torque_limit, noise=noise,
-        seeds=trial_seeds(seed, n_trials), substeps=substeps, max_speed=max_speed,
-        method=method, strict=strict, batched=True,
-    )  # fmt: skip
+        arms, U, dt, q0, v0, feedback, reference, options, seeds=seeds, batched=True
+    )
     result = setup.run(problem, threads=n_threads)
     if result.diverged and on_divergence == "raise":
         assert isinstance(result.diverged_at, tuple)

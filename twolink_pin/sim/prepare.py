@@ -1,5 +1,6 @@
 """Checking the arguments of :func:`~twolink_pin.simulate` / :func:`~twolink_pin.simulate_batch`
-into kernel-ready arrays (:class:`Problem`, always with a leading trial axis B), and running it
+(and their :class:`~twolink_pin.sim.options.RolloutOptions`) into the kernels' packed inputs
+(:class:`Problem`, always with a leading trial axis B; :mod:`._kernels.inputs`), and running it
 on the compiled or the Pinocchio path (:func:`run`).
 """
 
@@ -15,8 +16,23 @@ from numpy.typing import ArrayLike
 
 from twolink_pin._validation import FloatArray, as_scalar, check_finite
 from twolink_pin.exceptions import InputError
+from twolink_pin.sim._kernels.inputs import (
+    FB_CONTINUOUS,
+    FB_NONE,
+    FB_SAMPLED,
+    JOINT_FIELDS,
+    KD,
+    KP,
+    TAU_HI,
+    TAU_LO,
+    KernelInputs,
+    KernelOutputs,
+    KernelSettings,
+    trials,
+)
 from twolink_pin.sim._kernels.packed_model import PackedModel, pack_model, unsupported_reason
-from twolink_pin.sim.records import Noise, PDFeedback, SimResult
+from twolink_pin.sim.options import RolloutOptions, as_options
+from twolink_pin.sim.records import PDFeedback, SimResult
 
 #: a reference may start this far [rad] from q0 before it warns (or raises with ``strict``)
 START_ATOL = 1e-9
@@ -24,27 +40,13 @@ START_ATOL = 1e-9
 
 @dataclass(frozen=True)
 class Problem:
-    """B trials ready for a kernel: per-trial arrays with a leading axis B."""
+    """B trials ready for a kernel: the models and the packed kernel inputs (leading axis B)."""
 
     models: list[Any]  # one pin.Model per arm (1 or B)
     dampings: list[FloatArray]
     packed: list[PackedModel] | None  # None: the Pinocchio path
-    u: FloatArray  # (B, N, nv)
-    dt: float
-    substeps: int
-    mode: int  # 0 none, 1 sampled, 2 continuous
-    kp: FloatArray  # (nv,)
-    kd: FloatArray
-    qref: FloatArray  # (B, N, nq)
-    vref: FloatArray  # (B, N, nv)
-    lo: FloatArray  # (nv,)
-    hi: FloatArray
-    w: FloatArray  # (B, N, nv)
-    noise_q: FloatArray  # (B, N+1, nv)
-    noise_v: FloatArray
-    q0: FloatArray  # (B, nq)
-    v0: FloatArray  # (B, nv)
-    max_speed: float
+    inputs: KernelInputs
+    settings: KernelSettings
 
 
 def arm_parts(arm: Any, name: str = "arm") -> tuple[Any, FloatArray]:
@@ -148,13 +150,36 @@ def _check_structure(models: Sequence[Any]) -> None:
             )
 
 
+def _joint_table(
+    feedback: PDFeedback | None, options: RolloutOptions, b: int, nv: int
+) -> FloatArray:
+    """The kernels' per-joint parameters ``(B, nv, JOINT_FIELDS)`` (:mod:`._kernels.inputs`)."""
+    joints = np.zeros((b, nv, JOINT_FIELDS))
+    if feedback is not None:
+        joints[:, :, KP], joints[:, :, KD] = feedback.gains(nv)
+    limit = options.torque_limit
+    if limit is None:
+        joints[:, :, TAU_LO], joints[:, :, TAU_HI] = -np.inf, np.inf
+    else:
+        joints[:, :, TAU_LO], joints[:, :, TAU_HI] = limit.bounds(nv)
+    return joints
+
+
 def prepare(
-    arms: Sequence[Any], U: ArrayLike, dt: float, q0: ArrayLike | None, v0: ArrayLike | None,
-    feedback: PDFeedback | None, reference: Any, *, torque_limit: ArrayLike | None,
-    noise: Noise | None, seeds: Sequence[Any], substeps: int, max_speed: float, method: str,
-    strict: bool, batched: bool,
-) -> Problem:  # fmt: skip
+    arms: Sequence[Any],
+    U: ArrayLike,
+    dt: float,
+    q0: ArrayLike | None,
+    v0: ArrayLike | None,
+    feedback: PDFeedback | None,
+    reference: Any,
+    options: RolloutOptions | None,
+    *,
+    seeds: Sequence[Any],
+    batched: bool,
+) -> Problem:
     """Check every argument (errors name it) and build the :class:`Problem`."""
+    opts = as_options(options)
     parts = [arm_parts(a, "arm" if len(arms) == 1 else f"arms[{i}]") for i, a in enumerate(arms)]
     models = [p[0] for p in parts]
     _check_structure(models)
@@ -171,17 +196,14 @@ def prepare(
     if len(arms) not in (1, b):
         raise InputError(f"arms: expected 1 or B = {b} arms (one per trial), got {len(arms)}", "U")
     dt_ = as_scalar("dt", dt, low=0.0, strict=True)
-    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise InputError(f"substeps: expected an integer >= 1, got {substeps!r}", "substeps")
-    speed = (
-        np.inf if max_speed == np.inf else as_scalar("max_speed", max_speed, low=0.0, strict=True)
-    )
-    if method not in ("auto", "numba", "pinocchio"):
-        raise InputError(f"method: expected 'auto', 'numba' or 'pinocchio', got {method!r}")
     if feedback is not None and not isinstance(feedback, PDFeedback):
-        raise InputError(f"feedback: expected a PDFeedback, got {type(feedback).__name__}")
+        raise InputError(
+            f"feedback: expected a PDFeedback, got {type(feedback).__name__}", "feedback"
+        )
     if feedback is not None and reference is None:
-        raise InputError("reference: required with feedback (what should the PD loop track?)")
+        raise InputError(
+            "reference: required with feedback (what should the PD loop track?)", "reference"
+        )
     if reference is not None:
         qref, vref = _reference(reference, n, nq, nv, dt_, b, batched)
     else:
@@ -194,33 +216,34 @@ def prepare(
     else:
         q0_ = _per_trial("q0", q0, (nq,), b, batched)
         if reference is not None and nq == nv:
-            _check_start(qref, q0_, strict)
+            _check_start(qref, q0_, opts.strict)
     v0_ = np.zeros((b, nv)) if v0 is None else _per_trial("v0", v0, (nv,), b, batched)
-    kp, kd = feedback.gains(nv) if feedback is not None else (np.zeros(nv), np.zeros(nv))
-    mode = 0 if feedback is None else (1 if feedback.mode == "sampled" else 2)
-    if torque_limit is None:
-        hi = np.full(nv, np.inf)
-    else:
-        hi = _float_array("torque_limit", torque_limit)
-        hi = np.full(nv, float(hi)) if hi.ndim == 0 else hi
-        if hi.shape != (nv,) or not np.all(hi > 0):
-            raise InputError(
-                f"torque_limit: expected a scalar or ({nv},) of values > 0, got {torque_limit!r}",
-                "torque_limit",
-            )
+    joints = _joint_table(feedback, opts, b, nv)
+    mode = FB_NONE
+    if feedback is not None:
+        mode = FB_SAMPLED if feedback.mode == "sampled" else FB_CONTINUOUS
     w, noise_q, noise_v = np.zeros((b, n, nv)), np.zeros((b, n + 1, nv)), np.zeros((b, n + 1, nv))
-    if noise is not None:
-        if not isinstance(noise, Noise):
-            raise InputError(f"noise: expected a Noise, got {type(noise).__name__}", "noise")
+    if opts.noise is not None:
         for i in range(b):
             seed = seeds[i]
             rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-            w[i], noise_q[i], noise_v[i] = noise.draw(rng, n, nv)
-    packed = _pack(models, [p[1] for p in parts], method)
-    return Problem(
-        models, [p[1] for p in parts], packed, u, dt_, int(substeps), mode, kp, kd, qref, vref,
-        -hi, hi, w, noise_q, noise_v, q0_, v0_, speed,
-    )  # fmt: skip
+            w[i], noise_q[i], noise_v[i] = opts.noise.draw(rng, n, nv)
+    packed = _pack(models, [p[1] for p in parts], opts.method)
+    inputs = KernelInputs(
+        joints=joints,
+        q0=_kernel_array(q0_),
+        v0=_kernel_array(v0_),
+        u=u,
+        q_ref=qref,
+        v_ref=vref,
+        w=w,
+        noise_q=noise_q,
+        noise_v=noise_v,
+    )
+    settings = KernelSettings(
+        dt=dt_, substeps=opts.substeps, feedback=mode, max_speed=float(opts.max_speed)
+    )
+    return Problem(models, [p[1] for p in parts], packed, inputs, settings)
 
 
 def _pack(models: list[Any], dampings: list[FloatArray], method: str) -> list[PackedModel] | None:
@@ -235,29 +258,25 @@ def _pack(models: list[Any], dampings: list[FloatArray], method: str) -> list[Pa
     return [p for p in packed if p is not None]
 
 
-def _run_compiled(
-    p: Problem, threads: int, q: FloatArray, v: FloatArray, tau: FloatArray, status: Any
-) -> None:
+def _run_compiled(p: Problem, threads: int, outputs: KernelOutputs) -> None:
     """The compiled kernel over all trials: chunks of trials in ``threads`` Python threads."""
     from twolink_pin.sim._kernels import rk4_numba as kernel
 
     assert p.packed is not None
     ints = p.packed[0].ints
-    b, _, nv = p.u.shape
+    b = p.inputs.u.shape[0]
     params = _kernel_array(
         np.broadcast_to(np.stack([pk.params for pk in p.packed]), (b, p.packed[0].params.size))
     )
-    kp, kd, lo, hi = (_kernel_array(np.broadcast_to(x, (b, nv))) for x in (p.kp, p.kd, p.lo, p.hi))
-    per_trial = (params, p.u, p.q0, p.v0, kp, kd, p.qref, p.vref, lo, hi, p.w, p.noise_q, p.noise_v)
-    outputs = (q, v, tau, status)
 
-    def chunk(lo_b: int, hi_b: int) -> None:
-        a = [x[lo_b:hi_b] for x in per_trial]
-        o = [x[lo_b:hi_b] for x in outputs]
-        kernel.rollout_serial(
-            ints, a[0], a[1], p.dt, p.substeps, a[2], a[3], p.mode, a[4], a[5], a[6],
-            a[7], a[8], a[9], a[10], a[11], a[12], p.max_speed, o[0], o[1], o[2], o[3],
-        )  # fmt: skip
+    def chunk(start: int, stop: int) -> None:
+        kernel.rollout_trials(
+            ints,
+            params[start:stop],
+            trials(p.inputs, start, stop),
+            p.settings,
+            trials(outputs, start, stop),
+        )
 
     workers = min(threads, b)
     if workers == 1:
@@ -272,36 +291,35 @@ def _run_compiled(
 
 def run(problem: Problem, threads: int) -> SimResult:
     """Roll every trial of ``problem`` (``threads`` for the compiled path) into a batch result."""
-    p = problem
-    b, n, nv = p.u.shape
-    nq = p.q0.shape[1]
-    q, v, tau = np.empty((b, n + 1, nq)), np.empty((b, n + 1, nv)), np.empty((b, n, nv))
-    status = np.full(b, -1, dtype=np.int64)
+    p, x = problem, problem.inputs
+    b, n, nv = x.u.shape
+    nq = x.q0.shape[1]
+    out = KernelOutputs(
+        q=np.empty((b, n + 1, nq)),
+        v=np.empty((b, n + 1, nv)),
+        tau=np.empty((b, n, nv)),
+        status=np.full(b, -1, dtype=np.int64),
+    )
     if p.packed is not None:
-        _run_compiled(p, threads, q, v, tau, status)
+        _run_compiled(p, threads, out)
     else:
-        from twolink_pin.sim._kernels import rk4_pinocchio as _rk4_pinocchio
+        from twolink_pin.sim._kernels import rk4_pinocchio
 
-        for i in range(b):
-            j = i if len(p.models) > 1 else 0
-            status[i] = _rk4_pinocchio.rollout(
-                p.models[j], p.dampings[j], p.u[i], p.dt, p.substeps, p.q0[i], p.v0[i], p.mode,
-                p.kp, p.kd, p.qref[i], p.vref[i], p.lo, p.hi, p.w[i], p.noise_q[i],
-                p.noise_v[i], p.max_speed, q[i], v[i], tau[i],
-            )  # fmt: skip
+        rk4_pinocchio.rollout_trials(p.models, p.dampings, x, p.settings, out)
+    q, v = out.q, out.v
     if nq == nv:
-        q_meas = q + p.noise_q
+        q_meas = q + x.noise_q
     else:
         model = p.models[0]
         q_meas = np.array(
             [
                 [pin.integrate(model, qi, ni) for qi, ni in zip(qb, nb, strict=True)]
-                for qb, nb in zip(q, p.noise_q, strict=True)
+                for qb, nb in zip(q, x.noise_q, strict=True)
             ]
         ).reshape(q.shape)
-    at = tuple(None if s < 0 else int(s) for s in status)
+    at = tuple(None if s < 0 else int(s) for s in out.status)
     return SimResult(
-        t=np.arange(n + 1) * p.dt, q=q, v=v, tau=tau, q_meas=q_meas, v_meas=v + p.noise_v,
-        status=tuple("ok" if a is None else "diverged" for a in at), diverged_at=at,
-        method="pinocchio" if p.packed is None else "numba", dt=p.dt,
+        t=np.arange(n + 1) * p.settings.dt, q=q, v=v, tau=out.tau, q_meas=q_meas,
+        v_meas=v + x.noise_v, status=tuple("ok" if a is None else "diverged" for a in at),
+        diverged_at=at, method="pinocchio" if p.packed is None else "numba", dt=p.settings.dt,
     )  # fmt: skip

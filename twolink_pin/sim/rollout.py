@@ -15,14 +15,21 @@ with the feedforward :math:`u_k` (the ILC input), optional PD feedback on a refe
 ``PDFeedback(mode="continuous")`` the PD term is evaluated on the state at every RK4 stage
 instead of once per sample.
 
+Arguments: the everyday ones (arm, input, sample time, initial state, feedback, reference) are
+arguments of :func:`simulate`; the rest (torque limit, noise, ``substeps``, ``max_speed``,
+``method``, ``strict``) is one frozen :class:`~twolink_pin.sim.options.RolloutOptions`, shared
+by :func:`simulate`, :func:`~twolink_pin.simulate_batch` and :class:`~twolink_pin.ArmPlant`.
+``seed`` and ``on_divergence`` stay arguments of each entry point: their meaning and default
+differ (a seed of one rollout, of a batch or of a stream of trials; see the policy below).
+
 Fast path: a compiled (numba) rollout for trees of revolute/prismatic joints, the same
-algorithm as the reference Python RK4 over ``pin.aba`` (``method="pinocchio"``), equal to it to
-rounding in each step; any other model falls back to Pinocchio. Over a whole rollout the two
-agree to 1e-12 when the motion is stable (under PD feedback or damping; tested on a full 8 s
-trial at 1 ms), but an undamped open-loop swing of the double pendulum is chaotic: a 1e-15
-difference grows to about 3e-9 over 8000 steps, for either path against a perturbed copy of
-itself. Divergence (a non-finite state or a joint speed past ``max_speed``)
-gives ``status == "diverged"`` with the states from the first invalid sample on held at the last
+algorithm as the reference Python RK4 over ``pin.aba`` (``RolloutOptions(method="pinocchio")``),
+equal to it to rounding in each step; any other model falls back to Pinocchio. Over a whole
+rollout the two agree to 1e-12 when the motion is stable (under PD feedback or damping; tested
+on a full 8 s trial at 1 ms), but an undamped open-loop swing of the double pendulum is chaotic:
+a 1e-15 difference grows to about 3e-9 over 8000 steps, for either path against a perturbed copy
+of itself. Divergence (a non-finite state or a joint speed past ``max_speed``) gives
+``status == "diverged"`` with the states from the first invalid sample on held at the last
 valid one (never NaN), or a :class:`~twolink_pin.exceptions.SimulationError` with
 ``on_divergence="raise"`` (the default of :func:`simulate`).
 
@@ -49,11 +56,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from twolink_pin._validation import as_scalar
 from twolink_pin.exceptions import SimulationError
+from twolink_pin.sim.options import RolloutOptions, as_options
 from twolink_pin.sim.records import (
-    MAX_SPEED,
-    Method,
     Noise,
     OnDivergence,
     PDFeedback,
@@ -61,6 +66,8 @@ from twolink_pin.sim.records import (
     check_on_divergence,
     check_seed,
 )
+
+__all__ = ["Noise", "PDFeedback", "RolloutOptions", "SimResult", "simulate"]
 
 
 def simulate(
@@ -72,14 +79,9 @@ def simulate(
     feedback: PDFeedback | None = None,
     reference: Any = None,
     *,
-    torque_limit: ArrayLike | None = None,
-    noise: Noise | None = None,
+    options: RolloutOptions | None = None,
     seed: int | np.random.SeedSequence | np.random.Generator | None = None,
-    substeps: int = 1,
-    max_speed: float = MAX_SPEED,
     on_divergence: OnDivergence = "raise",
-    method: Method = "auto",
-    strict: bool = False,
 ) -> SimResult:
     """Roll the nonlinear arm over ``N = len(U)`` samples (RK4, ZOH input, damping included).
 
@@ -95,15 +97,10 @@ def simulate(
         reference: a :class:`~twolink_pin.sim.references.Reference` or positions ``(N+1, nq)``
             (or ``(N, nq)``) [rad] on the sample times; velocities by finite differences when
             only positions are given. Required with ``feedback``.
-        torque_limit: symmetric limit on the applied torque [N m], scalar or ``(nv,)``, > 0.
-        noise: process and measurement noise deviations, drawn from ``seed``.
+        options: torque limit, noise, RK4 sub-steps, speed guard, path and strictness (a
+            :class:`~twolink_pin.sim.options.RolloutOptions`); ``None`` for the defaults.
         seed: seed of the noise (an int, a ``SeedSequence`` or a ``Generator``).
-        substeps: RK4 steps per sample, >= 1.
-        max_speed: joint speed [rad/s] past which the rollout has diverged.
         on_divergence: ``"raise"`` a :class:`SimulationError`, or ``"flag"`` it in the result.
-        method: ``"auto"`` (compiled when the model allows, else Pinocchio), ``"numba"`` or
-            ``"pinocchio"`` (the reference Python RK4 over ``pin.aba``).
-        strict: raise instead of warning when the reference starts away from ``q0``.
 
     Returns:
         A :class:`SimResult`.
@@ -117,17 +114,16 @@ def simulate(
 
     check_on_divergence(on_divergence, ("raise", "flag"))
     check_seed(seed)
+    opts = as_options(options)
     problem = setup.prepare(
-        [arm], U, dt, q0, v0, feedback, reference, torque_limit=torque_limit, noise=noise,
-        seeds=[seed], substeps=substeps, max_speed=max_speed, method=method, strict=strict,
-        batched=False,
-    )  # fmt: skip
+        [arm], U, dt, q0, v0, feedback, reference, opts, seeds=[seed], batched=False
+    )
     result = setup.run(problem, threads=1).trial(0)
     step = result.diverged_at
     if isinstance(step, int) and on_divergence == "raise":
         raise SimulationError(
             f"simulation diverged at sample {step} (t = {result.t[step]:g} s): non-finite state "
-            f"or a joint speed above max_speed = {as_scalar('max_speed', max_speed):g}; pass "
+            f"or a joint speed above max_speed = {opts.max_speed:g}; pass "
             "on_divergence='flag' to get the truncated result",
             step,
         )

@@ -4,7 +4,7 @@ Imported lazily by :mod:`twolink_pin.sim.rollout` and :mod:`twolink_pin.sim.batc
 :mod:`twolink_pin` never imports numba. Kernels are compiled on first use and cached on disk
 (``cache=True``), so the compile cost (a few seconds) is paid once per machine and source version.
 
-Forward dynamics. For the packed tree of 1-DoF joints (see :mod:`._kernel_model`) the kernel
+Forward dynamics. For the packed tree of 1-DoF joints (see :mod:`.packed_model`) the kernel
 computes the joint-space inertia by the composite-rigid-body algorithm and the bias forces
 (Coriolis, centrifugal, gravity) by the recursive Newton-Euler algorithm, both in local joint
 frames with Pinocchio's conventions (spatial vectors linear part first), then solves
@@ -31,9 +31,6 @@ import numpy as np
 from numba import njit
 
 from twolink_pin.sim._kernels.packed_model import JOINT_RECORD as _JR
-
-#: feedback modes of :func:`rollout`
-FB_NONE, FB_SAMPLED, FB_CONTINUOUS = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})

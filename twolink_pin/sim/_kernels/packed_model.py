@@ -1,4 +1,4 @@
-"""A Pinocchio model packed into flat arrays for the compiled dynamics in :mod:`._rk4_numba`.
+"""A Pinocchio model packed into flat arrays for the compiled dynamics in :mod:`.rk4_numba`.
 
 The compiled path handles kinematic trees of one-degree-of-freedom joints that Pinocchio builds
 from URDF: revolute joints about any fixed axis (``JointModelRX/RY/RZ``,

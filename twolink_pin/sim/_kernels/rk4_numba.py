@@ -1,4 +1,4 @@
-"""Compiled fixed-step RK4 rollouts (numba): one trial, and a batch of them.
+"""Compiled fixed-step RK4 rollouts (numba): one trial, and the trials of a batch.
 
 Imported lazily by :mod:`twolink_pin.sim.rollout` and :mod:`twolink_pin.sim.batch`; importing
 :mod:`twolink_pin` never imports numba. The kernels are compiled on first use and cached on
@@ -17,7 +17,10 @@ in ``continuous`` mode the same law is evaluated at every RK4 stage on the stage
 sample's measurement noise). The returned torque of sample ``k`` is the clipped command at the
 start of the sample, without :math:`w_k`.
 
-The entry point releases the GIL (``nogil``), so rollouts in Python threads run in parallel.
+The inputs come packed (:mod:`.inputs`): per-joint parameters in one table, the per-sample
+signals and initial states in :class:`~.inputs.KernelInputs`, the scalars in
+:class:`~.inputs.KernelSettings`. The entry point :func:`rollout_trials` releases the GIL
+(``nogil``), so rollouts in Python threads run in parallel.
 
 Divergence: after every step the state must be finite with :math:`|v_i| \\le` ``max_speed``. If
 it is not, the rollout stops at that sample ``k + 1``; all later samples hold the last valid
@@ -33,38 +36,43 @@ import numpy as np
 from numba import njit
 
 from twolink_pin.sim._kernels.dynamics_numba import forward_dynamics, make_work
-
-#: feedback modes of :func:`rollout`
-FB_SAMPLED, FB_CONTINUOUS = 1, 2
+from twolink_pin.sim._kernels.inputs import FB_CONTINUOUS, KD, KP, TAU_HI, TAU_LO
 
 
 @njit(cache=True)
 def _command(
-    u: Any, kp: Any, kd: Any, rq: Any, rv: Any, q: Any, v: Any, nq: Any, nv: Any, lo: Any,
-    hi: Any, out: Any,
-) -> None:  # fmt: skip
-    """``out = clip(u + kp (rq - q - nq) + kd (rv - v - nv), lo, hi)``."""
+    u: Any, joints: Any, rq: Any, rv: Any, q: Any, v: Any, nq: Any, nv: Any, out: Any
+) -> None:
+    """``out = clip(u + kp (rq - q - nq) + kd (rv - v - nv), lo, hi)``, gains from ``joints``."""
     for i in range(u.shape[0]):
-        t = u[i] + kp[i] * (rq[i] - q[i] - nq[i]) + kd[i] * (rv[i] - v[i] - nv[i])
-        out[i] = min(max(t, lo[i]), hi[i])
+        t = u[i] + joints[i, KP] * (rq[i] - q[i] - nq[i]) + joints[i, KD] * (rv[i] - v[i] - nv[i])
+        out[i] = min(max(t, joints[i, TAU_LO]), joints[i, TAU_HI])
 
 
 @njit(cache=True)
-def rollout(
-    ints: Any, params: Any, u: Any, dt: float, substeps: int, q0: Any, v0: Any, mode: int,
-    kp: Any, kd: Any, qref: Any, vref: Any, lo: Any, hi: Any, w: Any, noise_q: Any,
-    noise_v: Any, max_speed: float, q_out: Any, v_out: Any, tau_out: Any,
-) -> int:  # fmt: skip
-    """One RK4 rollout into the preallocated ``q_out``, ``v_out`` (N+1, nv), ``tau_out`` (N, nv).
+def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b: int) -> int:
+    """Trial ``b`` of ``inputs`` (a :class:`~.inputs.KernelInputs`) into row ``b`` of ``outputs``.
+
+    Args:
+        ints: the packed model's integer table ``(nj, 4)``.
+        params: the packed model's float vector of this trial.
+        inputs: the :class:`~.inputs.KernelInputs` of the call.
+        settings: its :class:`~.inputs.KernelSettings`.
+        outputs: its :class:`~.inputs.KernelOutputs` (``status`` is not written here).
+        b: the trial.
 
     Returns:
         -1 if the rollout stayed valid, else the index of the first invalid sample.
     """
+    u, joints, q_ref, v_ref = inputs.u[b], inputs.joints[b], inputs.q_ref[b], inputs.v_ref[b]
+    w, noise_q, noise_v = inputs.w[b], inputs.noise_q[b], inputs.noise_v[b]
+    q_out, v_out, tau_out = outputs.q[b], outputs.v[b], outputs.tau[b]
     n_samples, nv = u.shape
     work = make_work(ints.shape[0], nv)
-    h = dt / substeps
-    q = q0.copy()
-    v = v0.copy()
+    h = settings.dt / settings.substeps
+    max_speed = settings.max_speed
+    q = inputs.q0[b].copy()
+    v = inputs.v0[b].copy()
     qs = np.empty(nv)
     vs = np.empty(nv)
     tau = np.empty(nv)  # command
@@ -74,11 +82,11 @@ def rollout(
     q_out[0] = q
     v_out[0] = v
     for k in range(n_samples):
-        _command(u[k], kp, kd, qref[k], vref[k], q, v, noise_q[k], noise_v[k], lo, hi, tau)
+        _command(u[k], joints, q_ref[k], v_ref[k], q, v, noise_q[k], noise_v[k], tau)
         tau_out[k] = tau
         for i in range(nv):
             tau_w[i] = tau[i] + w[k, i]
-        for _ in range(substeps):
+        for _ in range(settings.substeps):
             for s in range(4):
                 c = 0.5 * h if s < 3 else h
                 for i in range(nv):
@@ -89,10 +97,8 @@ def rollout(
                         qs[i] = q[i] + c * kv[s - 1, i]
                         vs[i] = v[i] + c * ka[s - 1, i]
                     kv[s, i] = vs[i]
-                if mode == FB_CONTINUOUS:
-                    _command(
-                        u[k], kp, kd, qref[k], vref[k], qs, vs, noise_q[k], noise_v[k], lo, hi, tau
-                    )
+                if settings.feedback == FB_CONTINUOUS:
+                    _command(u[k], joints, q_ref[k], v_ref[k], qs, vs, noise_q[k], noise_v[k], tau)
                     for i in range(nv):
                         tau_w[i] = tau[i] + w[k, i]
                 forward_dynamics(ints, params, qs, vs, tau_w, work, ka[s])
@@ -115,19 +121,18 @@ def rollout(
 
 
 @njit(cache=True, nogil=True)
-def rollout_serial(
-    ints: Any, params: Any, u: Any, dt: float, substeps: int, q0: Any, v0: Any, mode: int,
-    kp: Any, kd: Any, qref: Any, vref: Any, lo: Any, hi: Any, w: Any, noise_q: Any,
-    noise_v: Any, max_speed: float, q_out: Any, v_out: Any, tau_out: Any, status: Any,
-) -> None:  # fmt: skip
-    """:func:`rollout` for each trial ``b`` (the leading axis of every per-trial array).
+def rollout_trials(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any) -> None:
+    """:func:`rollout` of every trial ``b``, its status into ``outputs.status[b]``.
+
+    Args:
+        ints: the packed model's integer table ``(nj, 4)``, shared by the trials.
+        params: the packed model's float vectors, ``(B, n_params)``.
+        inputs: a :class:`~.inputs.KernelInputs` of B trials.
+        settings: a :class:`~.inputs.KernelSettings`.
+        outputs: a :class:`~.inputs.KernelOutputs` of B trials, written in place.
 
     It releases the GIL: :func:`twolink_pin.sim.prepare.run` runs chunks of a batch in parallel
     Python threads.
     """
-    for b in range(u.shape[0]):
-        status[b] = rollout(
-            ints, params[b], u[b], dt, substeps, q0[b], v0[b], mode, kp[b], kd[b], qref[b],
-            vref[b], lo[b], hi[b], w[b], noise_q[b], noise_v[b], max_speed, q_out[b],
-            v_out[b], tau_out[b],
-        )  # fmt: skip
+    for b in range(inputs.u.shape[0]):
+        outputs.status[b] = rollout(ints, params[b], inputs, settings, outputs, b)

@@ -1,10 +1,11 @@
 """The reference rollout: a Python RK4 loop over ``pin.aba`` (``method="pinocchio"``).
 
 Same algorithm, same order of floating-point operations and same divergence rule as the compiled
-kernel (:mod:`._rk4_numba`, whose docstring defines them). The two differ by rounding in each
-step; the tests hold whole rollouts equal to 1e-12 where the motion is stable (feedback or
-damping: a full 8 s trial at 1 ms under the default PD loop), not for chaotic open-loop swings,
-where the rounding differences grow (about 3e-9 after 8000 steps).
+kernel (:mod:`.rk4_numba`, whose docstring defines them), on the same packed inputs
+(:mod:`.inputs`). The two differ by rounding in each step; the tests hold whole rollouts equal
+to 1e-12 where the motion is stable (feedback or damping: a full 8 s trial at 1 ms under the
+default PD loop), not for chaotic open-loop swings, where the rounding differences grow (about
+3e-9 after 8000 steps).
 It is also the fallback for models the kernel does not take. For models with ``nq != nv``
 (continuous joints stored as cos/sin) positions are advanced with ``pin.integrate`` and position
 errors taken with ``pin.difference`` (RK4 on the Lie group in the usual "frozen base point"
@@ -19,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from twolink_pin._validation import FloatArray
+from twolink_pin.sim._kernels.inputs import FB_CONTINUOUS, KD, KP, TAU_HI, TAU_LO
 
 
 def _command(
@@ -30,23 +32,24 @@ def _command(
 
 
 def rollout(
-    model: Any, damping: FloatArray, u: FloatArray, dt: float, substeps: int, q0: FloatArray,
-    v0: FloatArray, mode: int, kp: FloatArray, kd: FloatArray, qref: FloatArray,
-    vref: FloatArray, lo: FloatArray, hi: FloatArray, w: FloatArray, noise_q: FloatArray,
-    noise_v: FloatArray, max_speed: float, q_out: FloatArray, v_out: FloatArray,
-    tau_out: FloatArray,
-) -> int:  # fmt: skip
-    """One rollout into ``q_out`` (N+1, nq), ``v_out`` (N+1, nv), ``tau_out`` (N, nv).
+    model: Any, damping: FloatArray, inputs: Any, settings: Any, outputs: Any, b: int
+) -> int:
+    """Trial ``b`` of ``inputs`` into row ``b`` of ``outputs``: ``q`` (N+1, nq), ``v``, ``tau``.
 
-    Arguments as :func:`twolink_pin.sim._kernels.rk4_numba.rollout`; ``model`` a ``pin.Model`` and
-    ``damping`` its ``(nv,)`` viscous damping.
+    Arguments as :func:`twolink_pin.sim._kernels.rk4_numba.rollout`, the packed model replaced
+    by ``model`` (a ``pin.Model``) and ``damping``, its ``(nv,)`` viscous damping.
 
     Returns:
         -1 if the rollout stayed valid, else the index of the first invalid sample.
     """
+    u, qref, vref = inputs.u[b], inputs.q_ref[b], inputs.v_ref[b]
+    kp, kd, lo, hi = (inputs.joints[b, :, c].copy() for c in (KP, KD, TAU_LO, TAU_HI))
+    w, noise_q, noise_v = inputs.w[b], inputs.noise_q[b], inputs.noise_v[b]
+    q_out, v_out, tau_out = outputs.q[b], outputs.v[b], outputs.tau[b]
     data = model.createData()
     euclidean = model.nq == model.nv
-    h = dt / substeps
+    substeps, max_speed = settings.substeps, settings.max_speed
+    h = settings.dt / substeps
 
     def add(q: FloatArray, dq: FloatArray) -> FloatArray:
         return q + dq if euclidean else pin.integrate(model, q, dq)
@@ -60,7 +63,7 @@ def rollout(
         return np.asarray(pin.aba(model, data, qs, vs, tau - damping * vs))
 
     with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is the status, not a warning
-        q, v = q0.copy(), v0.copy()
+        q, v = inputs.q0[b].copy(), inputs.v0[b].copy()
         q_out[0], v_out[0] = q, v
         for k in range(u.shape[0]):
             tau = _command(u[k], kp, kd, error(q, k), vref[k] - v - noise_v[k], lo, hi)
@@ -73,7 +76,7 @@ def rollout(
                     c = 0.5 * h if s < 3 else h
                     qs = q if s == 0 else add(q, c * kv[-1])
                     vs = v if s == 0 else v + c * ka[-1]
-                    if mode == 2:
+                    if settings.feedback == FB_CONTINUOUS:
                         tau = _command(
                             u[k], kp, kd, error(qs, k), vref[k] - vs - noise_v[k], lo, hi
                         )
@@ -93,3 +96,20 @@ def rollout(
                     return k + 1
             q_out[k + 1], v_out[k + 1] = q, v
         return -1
+
+
+def rollout_trials(
+    models: list[Any], dampings: list[FloatArray], inputs: Any, settings: Any, outputs: Any
+) -> None:
+    """:func:`rollout` of every trial ``b``, its status into ``outputs.status[b]``.
+
+    Args:
+        models: one ``pin.Model`` for every trial, or one per trial.
+        dampings: their ``(nv,)`` viscous dampings.
+        inputs: a :class:`~.inputs.KernelInputs` of B trials.
+        settings: a :class:`~.inputs.KernelSettings`.
+        outputs: a :class:`~.inputs.KernelOutputs` of B trials, written in place.
+    """
+    for b in range(inputs.u.shape[0]):
+        j = b if len(models) > 1 else 0
+        outputs.status[b] = rollout(models[j], dampings[j], inputs, settings, outputs, b)

@@ -1,0 +1,97 @@
+"""The packed inputs of a rollout kernel: :class:`KernelInputs`, :class:`KernelSettings`,
+:class:`KernelOutputs`, and the column layout of the per-joint table.
+
+Both kernels (:mod:`.rk4_numba`, compiled, and :mod:`.rk4_pinocchio`, the reference) take
+these three named tuples (numba compiles named tuples of arrays and scalars), each array with
+a leading trial axis ``B``; trial ``b`` of a kernel call reads row ``b`` of every array.
+
+Per-joint parameters sit in one table ``joints`` of shape ``(B, nv, JOINT_FIELDS)``, a column
+per parameter (:data:`KP`, :data:`KD`, :data:`TAU_LO`, :data:`TAU_HI`): a new per-joint effect
+is a new column (and a larger :data:`JOINT_FIELDS`), not a new kernel argument. Scalars of the
+whole call are :class:`KernelSettings`. Only numpy is imported here.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+#: columns of :attr:`KernelInputs.joints`: proportional gain [N m/rad], derivative gain
+#: [N m s/rad], lower and upper clip bound of the applied torque [N m]
+KP, KD, TAU_LO, TAU_HI = 0, 1, 2, 3
+#: number of columns of :attr:`KernelInputs.joints`
+JOINT_FIELDS = 4
+
+#: :attr:`KernelSettings.feedback` values: no feedback, sampled PD, PD at every RK4 stage
+FB_NONE, FB_SAMPLED, FB_CONTINUOUS = 0, 1, 2
+
+Array = NDArray[np.float64]
+
+
+class KernelInputs(NamedTuple):
+    """Every array a rollout reads; leading axis B (one row per trial), C-contiguous float64.
+
+    Attributes:
+        joints: per-joint parameters ``(B, nv, JOINT_FIELDS)`` (columns :data:`KP` ...).
+        q0: initial positions ``(B, nq)`` [rad].
+        v0: initial velocities ``(B, nv)`` [rad/s].
+        u: feedforward torques ``(B, N, nv)`` [N m], held over each sample.
+        q_ref: reference positions on ``t_0 .. t_{N-1}``, ``(B, N, nq)`` [rad].
+        v_ref: reference velocities ``(B, N, nv)`` [rad/s].
+        w: process noise (a torque disturbance) ``(B, N, nv)`` [N m].
+        noise_q: position measurement noise ``(B, N+1, nv)`` [rad].
+        noise_v: velocity measurement noise ``(B, N+1, nv)`` [rad/s].
+    """
+
+    joints: Array
+    q0: Array
+    v0: Array
+    u: Array
+    q_ref: Array
+    v_ref: Array
+    w: Array
+    noise_q: Array
+    noise_v: Array
+
+
+class KernelSettings(NamedTuple):
+    """The scalars of a kernel call, shared by its trials.
+
+    Attributes:
+        dt: sample time [s].
+        substeps: RK4 steps per sample.
+        feedback: :data:`FB_NONE`, :data:`FB_SAMPLED` or :data:`FB_CONTINUOUS`.
+        max_speed: divergence bound on every joint speed [rad/s].
+    """
+
+    dt: float
+    substeps: int
+    feedback: int
+    max_speed: float
+
+
+class KernelOutputs(NamedTuple):
+    """Preallocated results, filled by the kernel; leading axis B.
+
+    Attributes:
+        q: positions ``(B, N+1, nq)`` [rad].
+        v: velocities ``(B, N+1, nv)`` [rad/s].
+        tau: applied torque of each sample ``(B, N, nv)`` [N m].
+        status: int64 ``(B,)``: -1 for a valid rollout, else the first invalid sample.
+    """
+
+    q: Array
+    v: Array
+    tau: Array
+    status: NDArray[np.int64]
+
+
+_Packed = TypeVar("_Packed", KernelInputs, KernelOutputs)
+
+
+def trials(x: _Packed, start: int, stop: int) -> _Packed:
+    """Trials ``start:stop`` of every array of ``x`` (views, for a chunk of a batch)."""
+    parts: list[Any] = [a[start:stop] for a in x]
+    return type(x)(*parts)
