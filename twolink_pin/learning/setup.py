@@ -1,17 +1,24 @@
-r"""One ILC experiment on the arm, as data: :class:`ILCSetup` (behind ``twolink-ilc run`` and
+r"""One ILC experiment on an arm, as data: :class:`ILCSetup` (behind ``twolink-ilc run`` and
 :func:`twolink_pin.learning.sweeps`).
 
-A set-up names the true arm (``true_params`` for :meth:`Arm.from_params
-<twolink_pin.Arm.from_params>`), the model arm the laws learn with (``model_params``, the paper's
-arm by default), the plant, the reference, the feedback and the law (:class:`LawSpec`). It is a
-frozen, picklable dataclass, so a sweep ships it to worker processes or a Dask cluster.
+A set-up names the robot (:mod:`~twolink_pin.learning.robot_spec`: the bundled paper arm by
+default, an example-robot-data name or a URDF path, with locked joints), the edits that make the
+true arm (``true_params``) and the model arm the laws learn with (``model_params``, the unedited
+robot by default; :mod:`~twolink_pin.learning.edit_spec`), the plant, the reference, the feedback
+and the law (:class:`LawSpec`). It is a frozen, picklable dataclass of plain values, so a sweep
+ships it to worker processes or a Dask cluster. Every arm goes through the same code path.
 
-Defaults (they work on the bundled arm, see ``docs/nonlinear-ilc.md``): the arm starts at rest
-hanging down, :math:`q_0 = (-\pi/2, 0)`, and follows a quintic (minimum-jerk) move to
+Defaults on the paper's arm (see ``docs/nonlinear-ilc.md``): the arm starts at rest hanging
+down, :math:`q_0 = (-\pi/2, 0)`, and follows a quintic (minimum-jerk) move to
 :math:`(0, \pi/2)` over the first 6 s of an 8 s trial at 1 ms, under PD feedback
-:math:`K_p = (50, 20)` N m/rad, :math:`K_d = (5, 2)` N m s/rad. ``plant="linear"`` swaps the
-nonlinear arm for its LTI linearisation at :math:`q_0` (deviation coordinates, the same PD loop);
-the step reference then moves both joints by 0.5 rad.
+:math:`K_p = (50, 20)` N m/rad, :math:`K_d = (5, 2)` N m s/rad. On any other robot the move
+starts at mid-limits and moves every joint by up to 0.5 rad
+(:func:`~twolink_pin.learning.robot_spec.default_move`), and the PD gains are designed per joint
+from the model arm's mass matrix at the start (:func:`~twolink_pin.learning.feedback_design.
+design_pd`; asked for on the paper's arm by giving ``wn`` or ``zeta``). The reference may also
+come from a waypoint or trajectory file (:mod:`~twolink_pin.learning.reference_file`).
+``plant="linear"`` swaps the nonlinear arm for its LTI linearisation at the start (deviation
+coordinates, the same PD loop); the step reference moves each joint by up to 0.5 rad.
 """
 
 from __future__ import annotations
@@ -23,128 +30,38 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twolink_pin._validation import as_choice, as_int
+from twolink_pin._validation import FloatArray, as_choice, as_int, as_scalar
 from twolink_pin.exceptions import InputError
+from twolink_pin.learning.edit_spec import TEMPLATE_KEYS, apply_edits, check_edits
+from twolink_pin.learning.law_spec import DEFAULT_GAINS, LAWS, LawSpec
+from twolink_pin.learning.robot_spec import (
+    PAPER,
+    as_numbers,
+    check_in_limits,
+    default_move,
+    per_joint,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
     from twolink_pin.model.arm import Arm
     from twolink_pin.sim.references import Reference
 
-#: Initial configuration [rad]: at rest, hanging down.
+__all__ = ["ARM_KEYS", "DEFAULT_GAINS", "GOAL", "LAWS", "Q0", "STEP", "ILCSetup", "LawSpec"]
+
+#: Initial configuration of the paper's arm [rad]: at rest, hanging down.
 Q0 = (-math.pi / 2, 0.0)
-#: Goal of the quintic reference [rad].
+#: Goal of the paper arm's quintic reference [rad].
 GOAL = (0.0, math.pi / 2)
-#: Step height of the step reference [rad].
+#: Step height of the paper arm's step reference [rad].
 STEP = (0.5, 0.5)
+#: PD feedback gains of the paper's arm: [N m/rad], [N m s/rad].
+PAPER_KP, PAPER_KD = (50.0, 20.0), (5.0, 2.0)
 PLANTS = ("nonlinear", "linear")
-REFERENCES = ("quintic", "step")
+REFERENCES = ("quintic", "step", "file")
 U0S = ("zero", "model")
-ARM_KEYS = ("m1", "m2", "l1", "l2", "g", "payload")
-
-
-@dataclass(frozen=True)
-class LawSpec:
-    """A learning law by name, with its options.
-
-    Gains of the model-free laws scale the feedback gains: ``p`` learns with
-    :math:`L = \\text{gain}\\,\\mathrm{diag}(K_p)`, ``d`` with :math:`\\text{gain}\\,
-    \\mathrm{diag}(K_d)`, ``pd`` with both (or absolute ``kp``/``kd`` when given).
-
-    Attributes:
-        name: ``"p"``, ``"d"``, ``"pd"``, ``"norm-optimal"`` or ``"model-based"`` (nonlinear
-            plant only).
-        gain: scale of the feedback gains for p/d/pd [-]; ``None``: :data:`DEFAULT_GAINS`.
-        kp: absolute proportional learning gain [N m/rad] (overrides ``gain`` for p/pd).
-        kd: absolute derivative learning gain [N m s/rad] (overrides ``gain`` for d/pd).
-        q_cutoff: Q-filter cut-off [Hz] for p/d/pd; 0 for none.
-        q_order: Butterworth order of one Q-filter pass.
-        lead: samples the error leads the input (p/d/pd).
-        r_weight: input-change weight of norm-optimal/model-based [1/(N m)^2]; ``None``: the
-            law's default.
-    """
-
-    name: str = "model-based"
-    gain: float | None = None
-    kp: float | None = None
-    kd: float | None = None
-    q_cutoff: float = 2.0
-    q_order: int = 2
-    lead: int = 1
-    r_weight: float | None = None
-
-    def __post_init__(self) -> None:
-        as_choice("law", self.name, LAWS)
-        if not self.q_cutoff >= 0:
-            raise InputError(f"q_cutoff: expected >= 0 [Hz], got {self.q_cutoff!r}", "q_cutoff")
-        for name in ("gain", "kp", "kd", "r_weight"):
-            value = getattr(self, name)
-            low_ok = value is None or (value > 0 if name == "r_weight" else value >= 0)
-            if value is not None and not (math.isfinite(value) and low_ok):
-                bound = "> 0" if name == "r_weight" else ">= 0"
-                raise InputError(f"{name}: expected a finite number {bound}, got {value!r}", name)
-
-    def check_plant(self, plant: str) -> None:
-        """Raise unless this law runs on ``plant`` (the model-based law needs ``"nonlinear"``).
-
-        Raises:
-            InputError: the model-based law on the linear plant, which has no trajectory to
-                relinearise along (the message names the law, the plant and what to use).
-        """
-        if self.name == "model-based" and plant != "nonlinear":
-            raise InputError(
-                "law: 'model-based' needs plant 'nonlinear' (it relinearises the model arm "
-                f"along each trial), got plant {plant!r}; on the linear plant use law "
-                "'norm-optimal', the LTI law on the model arm's linearisation",
-                "law",
-            )
-
-    def build(self, setup: ILCSetup, model_arm: Arm) -> ilc.LearningLaw:
-        """The :class:`ilc.LearningLaw` for ``setup``, learning with ``model_arm``.
-
-        Raises:
-            InputError: a law that cannot run on ``setup.plant`` (:meth:`check_plant`).
-        """
-        import ilc
-
-        self.check_plant(setup.plant)
-        kp_fb, kd_fb = np.diag(setup.kp), np.diag(setup.kd)
-        if self.name == "model-based":
-            from twolink_pin.learning.model_based import ModelBasedILC
-
-            r = 1e-8 if self.r_weight is None else self.r_weight
-            return ModelBasedILC(model_arm, r_weight=r)
-        if self.name == "norm-optimal":
-            # the model arm linearised at q0 with the PD loop: an LTI model (O(N) Riccati path)
-            return ilc.NormOptimal(r=self.r_weight, model=setup.linear_model(model_arm))
-        gain = DEFAULT_GAINS.get(self.name, 1.0) if self.gain is None else self.gain
-        kp = gain * kp_fb if self.kp is None else self.kp
-        kd = gain * kd_fb if self.kd is None else self.kd
-        law: Any
-        if self.name == "p":
-            law = ilc.PType(kp, lead=self.lead)
-        elif self.name == "d":
-            law = ilc.DType(kd, lead=self.lead)
-        else:
-            law = ilc.PDType(kp=kp, kd=kd, lead=self.lead)
-        if self.q_cutoff > 0:
-            law = ilc.QFilter(law, cutoff=self.q_cutoff, order=self.q_order)
-        return law
-
-
-LAWS = ("p", "d", "pd", "norm-optimal", "model-based")
-#: Default ``gain`` per model-free law (tuned on the default set-up, docs/nonlinear-ilc.md).
-DEFAULT_GAINS = {"p": 1.0, "d": 2.0, "pd": 1.0}
-
-
-def _arm_params(name: str, params: Mapping[str, float]) -> dict[str, float]:
-    bad = sorted(set(params) - set(ARM_KEYS))
-    if bad:
-        raise InputError(
-            f"{name}: unknown arm parameter {bad[0]!r}; expected some of {', '.join(ARM_KEYS)}",
-            name,
-        )
-    return {k: float(v) for k, v in params.items()}
+#: Keys of the paper arm's template (more edit keys: :mod:`twolink_pin.learning.edit_spec`).
+ARM_KEYS = TEMPLATE_KEYS
 
 
 @dataclass(frozen=True)
@@ -153,20 +70,29 @@ class ILCSetup:
 
     Attributes:
         law: the learning law.
-        plant: ``"nonlinear"`` (the Pinocchio arm, RK4) or ``"linear"`` (its LTI model at q0;
-            the ``"model-based"`` law does not run on it: :meth:`LawSpec.check_plant`).
-        true_params: parameters of the true arm for ``Arm.from_params`` (default: the paper's).
-        model_params: parameters of the model arm (default: the paper's, ``Arm.paper()``).
-        reference: ``"quintic"`` or ``"step"``.
+        plant: ``"nonlinear"`` (the Pinocchio arm, RK4) or ``"linear"`` (its LTI model at the
+            start; the ``"model-based"`` law does not run on it: :meth:`LawSpec.check_plant`).
+        true_params: edits that make the true arm from the robot, e.g. ``{"m1": 1.3}`` on the
+            paper's arm or ``{"payload@tool0": 1.0}`` (:mod:`~twolink_pin.learning.edit_spec`).
+        model_params: edits that make the model arm (default none: the unedited robot).
+        reference: ``"quintic"``, ``"step"`` or ``"file"`` (set when ``reference_file`` is).
         horizon: trial length [s].
         dt: sample time [s].
-        kp: PD feedback proportional gains [N m/rad]; ``feedback=False`` for open loop.
-        kd: PD feedback derivative gains [N m s/rad].
+        kp: PD feedback proportional gains [N m/rad], one per joint (or one for all);
+            ``None``: the robot's default (see the module docstring).
+        kd: PD feedback derivative gains [N m s/rad], likewise.
         feedback: whether the PD loop runs inside each trial.
         trials: maximum number of trials.
         tol: RMS error at which a run has converged [rad].
         u0: first feedforward: ``"zero"``, or ``"model"``, the model arm's inverse dynamics
             along the reference (computed torque; nonlinear plant only).
+        robot: ``"paper"``, an example-robot-data name or a URDF path.
+        locked_joints: joints to lock; ``None``: the robot's default (Panda's fingers).
+        q_start: start of the reference [rad], one per joint; ``None``: the robot's default.
+        q_goal: goal of the quintic move (or the step's end) [rad]; ``None``: the default.
+        reference_file: a waypoint/trajectory CSV or ``.npz`` file for the reference.
+        wn: natural frequency of the designed PD loop [rad/s]; ``None``: 10.
+        zeta: damping ratio of the designed PD loop [-]; ``None``: 1.
     """
 
     law: LawSpec = field(default_factory=LawSpec)
@@ -176,18 +102,25 @@ class ILCSetup:
     reference: str = "quintic"
     horizon: float = 8.0
     dt: float = 1e-3
-    kp: tuple[float, float] = (50.0, 20.0)
-    kd: tuple[float, float] = (5.0, 2.0)
+    kp: tuple[float, ...] | None = None
+    kd: tuple[float, ...] | None = None
     feedback: bool = True
     trials: int = 10
     tol: float = 1e-6
     u0: str = "zero"
+    robot: str = PAPER
+    locked_joints: tuple[str, ...] | None = None
+    q_start: tuple[float, ...] | None = None
+    q_goal: tuple[float, ...] | None = None
+    reference_file: str | None = None
+    wn: float | None = None
+    zeta: float | None = None
 
     def __post_init__(self) -> None:
         as_choice("plant", self.plant, PLANTS)
         as_choice("reference", self.reference, REFERENCES)
-        _arm_params("true_params", self.true_params)
-        _arm_params("model_params", self.model_params)
+        object.__setattr__(self, "true_params", check_edits(self.true_params, "true_params"))
+        object.__setattr__(self, "model_params", check_edits(self.model_params, "model_params"))
         if not (self.dt > 0 and self.horizon >= 2 * self.dt):
             raise InputError(
                 f"horizon, dt: expected dt > 0 and horizon >= 2 dt, got {self.horizon}, {self.dt}",
@@ -202,6 +135,39 @@ class ILCSetup:
         object.__setattr__(self, "trials", as_int("trials", self.trials, minimum=1))
         if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
             raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
+        self._check_robot_fields()
+
+    def _check_robot_fields(self) -> None:
+        if not isinstance(self.robot, str) or not self.robot:
+            raise InputError(f"robot: expected a name or a URDF path, got {self.robot!r}", "robot")
+        if self.locked_joints is not None:
+            names = self.locked_joints
+            if isinstance(names, str) or not all(isinstance(j, str) for j in names):
+                raise InputError(
+                    f"locked_joints: expected joint names, got {names!r}", "locked_joints"
+                )
+            object.__setattr__(self, "locked_joints", tuple(names))
+        for name in ("kp", "kd"):
+            object.__setattr__(self, name, as_numbers(name, getattr(self, name), low=0.0))
+        for name in ("q_start", "q_goal"):
+            object.__setattr__(self, name, as_numbers(name, getattr(self, name)))
+        for name in ("wn", "zeta"):
+            if getattr(self, name) is not None:
+                as_scalar(name, getattr(self, name), low=0.0, strict=True)
+        if (self.wn is not None or self.zeta is not None) and None not in (self.kp, self.kd):
+            raise InputError("wn, zeta: give the PD design (wn, zeta) or kp and kd, not both", "wn")
+        if self.reference_file is not None:
+            object.__setattr__(self, "reference_file", str(self.reference_file))
+            if self.reference == "quintic":
+                object.__setattr__(self, "reference", "file")
+            if self.reference != "file" or self.q_start is not None or self.q_goal is not None:
+                raise InputError(
+                    "reference_file: the file is the reference; give it without a step "
+                    "reference, q_start or q_goal",
+                    "reference_file",
+                )
+        elif self.reference == "file":
+            raise InputError("reference: 'file' needs a reference_file", "reference")
 
     @property
     def n_samples(self) -> int:
@@ -213,63 +179,118 @@ class ILCSetup:
         return replace(self, true_params={**self.true_params, **params})
 
     def to_dict(self) -> dict[str, Any]:
-        """Every parameter, JSON-ready."""
+        """Every parameter, JSON-ready; ``kp`` and ``kd`` as used (designed or default)."""
         out = asdict(self)
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         out["n_samples"] = self.n_samples
+        kp, kd = self.feedback_gains(self.model_arm())
+        out["kp"], out["kd"] = kp.tolist(), kd.tolist()
         return out
 
+    # ---------------------------------------------------------------- arms and references
+    def model_arm(self) -> Arm:
+        """The arm the laws learn with: the robot with :attr:`model_params` applied."""
+        return apply_edits(self.robot, self.model_params, self.locked_joints, "model_params")
+
     def arms(self) -> tuple[Arm, Arm]:
-        """``(true_arm, model_arm)``."""
-        from twolink_pin.model.arm import Arm
+        """``(true_arm, model_arm)``, each an independent copy.
 
-        true_kw: dict[str, Any] = dict(self.true_params)
-        model_kw: dict[str, Any] = dict(self.model_params)
-        true = Arm.from_params(**true_kw) if true_kw else Arm.paper()
-        model = Arm.from_params(**model_kw) if model_kw else Arm.paper()
-        return true, model
+        Raises:
+            InputError: an unknown robot, or an edit naming an unknown link, joint or frame.
+            ModelError: a URDF or an edit that gives no valid arm.
+        """
+        true = apply_edits(self.robot, self.true_params, self.locked_joints, "true_params")
+        return true, self.model_arm()
 
-    def make_reference(self) -> Reference:
-        """The :class:`~twolink_pin.Reference` (``N + 1`` samples) from :data:`Q0`."""
+    def endpoints(self, model: Arm) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(q_start, q_goal, step)`` [rad] of the quintic and step references.
+
+        Raises:
+            InputError: ``q_start`` or ``q_goal`` of the wrong length or outside the joint
+                limits (the message names the joint).
+        """
+        if self.robot == PAPER:
+            start, goal, step = np.array(Q0), np.array(GOAL), np.array(STEP)
+        else:
+            start, goal = default_move(model)
+            step = goal - start
+        if self.q_start is not None:
+            start = per_joint("q_start", self.q_start, model, self.robot)
+        if self.q_goal is not None:
+            goal = per_joint("q_goal", self.q_goal, model, self.robot)
+            step = goal - start
+        check_in_limits("q_start", start, model)
+        check_in_limits("q_goal", goal, model)
+        return start, goal, step
+
+    def make_reference(self, model: Arm | None = None) -> Reference:
+        """The :class:`~twolink_pin.Reference` (``N + 1`` samples) of the experiment.
+
+        Args:
+            model: the model arm (its joints and limits); default :meth:`model_arm`.
+        """
+        from twolink_pin.learning.reference_file import read_reference
         from twolink_pin.sim.references import quintic_reference, step_reference
 
+        arm = self.model_arm() if model is None else model
         n = self.n_samples
+        if self.reference_file is not None:
+            ref = read_reference(self.reference_file, arm.joint_names, n, self.dt)
+            check_in_limits("reference_file", ref.q, arm)
+            return ref
+        start, goal, step = self.endpoints(arm)
         if self.reference == "step":
-            return step_reference(STEP, q0=Q0, N=n, dt=self.dt)
-        return quintic_reference(Q0, GOAL, N=n, dt=self.dt, duration=min(6.0, n * self.dt))
+            return step_reference(step, q0=start, N=n, dt=self.dt)
+        return quintic_reference(start, goal, N=n, dt=self.dt, duration=min(6.0, n * self.dt))
 
-    def _feedback_matrix(self) -> np.ndarray:
+    # ---------------------------------------------------------------- feedback
+    def feedback_gains(self, model: Arm) -> tuple[FloatArray, FloatArray]:
+        """``(kp, kd)`` of the PD loop, one per joint: as given, else the robot's default.
+
+        The default is the paper's ``(50, 20)``, ``(5, 2)`` on the paper's arm and the design of
+        :func:`~twolink_pin.learning.feedback_design.design_pd` from ``model`` at the start
+        elsewhere, or wherever ``wn`` or ``zeta`` is given.
+        """
+        from twolink_pin.learning.feedback_design import DEFAULT_WN, DEFAULT_ZETA, design_pd
+
+        default: tuple[tuple[float, ...], tuple[float, ...]] = (PAPER_KP, PAPER_KD)
+        designed = self.robot != PAPER or self.wn is not None or self.zeta is not None
+        if designed and None in (self.kp, self.kd):
+            start = self.make_reference(model).q[0]
+            wn = DEFAULT_WN if self.wn is None else self.wn
+            zeta = DEFAULT_ZETA if self.zeta is None else self.zeta
+            default = design_pd(model, start, wn, zeta)
+        kp = default[0] if self.kp is None else self.kp
+        kd = default[1] if self.kd is None else self.kd
+        return per_joint("kp", kp, model, self.robot), per_joint("kd", kd, model, self.robot)
+
+    def _feedback_matrix(self, model: Arm) -> FloatArray:
         from twolink_pin.learning.ltv import feedback_matrix
 
-        return feedback_matrix(self.kp, self.kd, 2) if self.feedback else np.zeros((2, 4))
+        if not self.feedback:
+            return np.zeros((model.nv, 2 * model.nv))
+        return feedback_matrix(*self.feedback_gains(model), model.nv)
 
-    def linear_model(self, arm: Arm) -> ilc.LinearPlant:
-        """``arm`` linearised at rest at :data:`Q0`, PD loop closed: an :class:`ilc.LinearPlant`
-        from the feedforward to the joint-angle deviation."""
+    def linear_model(self, arm: Arm, model: Arm | None = None) -> ilc.LinearPlant:
+        """``arm`` linearised at rest at the start, PD loop closed: an :class:`ilc.LinearPlant`
+        from the feedforward to the joint-angle deviation (``model``: the model arm, for the
+        gains and the start; default :meth:`model_arm`)."""
         import ilc
 
-        a, b = arm.linearize(np.array(Q0), np.zeros(2))
-        a_cl = a - b @ self._feedback_matrix()
-        c = np.hstack([np.eye(2), np.zeros((2, 2))])
+        model = self.model_arm() if model is None else model
+        n = arm.nv
+        a, b = arm.linearize(self.make_reference(model).q[0], np.zeros(n))
+        a_cl = a - b @ self._feedback_matrix(model)
+        c = np.hstack([np.eye(n), np.zeros((n, n))])
         return ilc.LinearPlant(a_cl, b, c, self.dt, self.n_samples)
 
     def check_feedback(self, arm: Arm, samples: int = 9) -> float:
         r"""Check that the sampled PD loop is stable on ``arm`` along the reference.
 
-        The loop holds :math:`\tau_k = K_p (r_k - q_k) + K_d (\dot r_k - v_k)` over each sample,
-        so it is a discrete controller: with :math:`(\Phi, \Gamma)` the RK4 one-sample map of
-        the arm linearised at rest at a configuration :math:`q` (what the simulation integrates,
-        :func:`~twolink_pin.learning.ltv.discretize_rk4`), the loop is locally stable iff
-
-        .. math::
-            \rho(\Phi - \Gamma K) < 1, \qquad K = [\mathrm{diag}(K_p)\; \mathrm{diag}(K_d)].
-
-        It is checked at ``samples`` configurations of the reference. Roughly, the limit is
-        :math:`K_d \Delta t` of the order of the smallest inertia of :math:`M(q)`: the paper's
-        arm at ``dt`` 10 ms with the default ``kd`` is unstable. Local and at rest, so
-        necessary rather than sufficient for the nonlinear arm, but a loop that fails it
-        diverges or chatters. The linear plant closes its PD loop in continuous time (see
-        :meth:`linear_model`), so there the check is :math:`\rho(A_d) < 1` of that plant.
+        :func:`~twolink_pin.learning.feedback_design.check_sampled_pd` at ``samples``
+        configurations of the reference (:math:`\rho(\Phi - \Gamma K) < 1`; e.g. the paper's
+        arm at ``dt`` 10 ms with the default ``kd`` fails it). The linear plant closes its PD
+        loop in continuous time (:meth:`linear_model`): there the check is :math:`\rho(A_d) < 1`.
 
         Args:
             arm: the arm the loop runs on (the true arm).
@@ -279,16 +300,17 @@ class ILCSetup:
             The largest spectral radius found (0 without feedback).
 
         Raises:
-            InputError: the loop is unstable (the message names ``dt`` and ``kd``, and the
-                CLI flags ``--dt`` and ``--fb-kd``).
+            InputError: the loop is unstable (one line naming ``dt`` and ``kd``, the joint
+                whose mode is unstable and its largest stable ``kd``, and the CLI flags
+                ``--dt`` and ``--fb-kd``).
         """
-        from twolink_pin.learning.ltv import discretize_rk4
+        from twolink_pin.learning.feedback_design import check_sampled_pd
 
         if not self.feedback:
             return 0.0
-        k = self._feedback_matrix()
+        model = self.model_arm()
         if self.plant == "linear":
-            worst = float(np.max(np.abs(np.linalg.eigvals(self.linear_model(arm).Ad))))
+            worst = float(np.max(np.abs(np.linalg.eigvals(self.linear_model(arm, model).Ad))))
             if worst >= 1.0:
                 raise InputError(
                     f"kp, kd: the PD loop of the linear plant is unstable (spectral radius "
@@ -296,27 +318,14 @@ class ILCSetup:
                     "kd",
                 )
             return worst
-        ref = self.make_reference().q
+        ref = self.make_reference(model).q
         configs = ref[np.linspace(0, len(ref) - 1, max(int(samples), 1)).astype(int)]
-        worst, at = 0.0, configs[0]
-        for q in configs:
-            a, b = arm.linearize(q, np.zeros(len(q)))
-            ad, bd = discretize_rk4(a[None], b[None], self.dt)
-            rho = float(np.max(np.abs(np.linalg.eigvals(ad[0] - bd[0] @ k))))
-            if rho > worst:
-                worst, at = rho, q
-        if worst >= 1.0:
-            raise InputError(
-                f"dt, kd: the sampled PD feedback (kp {self.kp}, kd {self.kd}) is unstable at "
-                f"dt = {self.dt:g} s: its discrete closed loop linearised at q = "
-                f"{np.round(at, 3).tolist()} has spectral radius {worst:.3g} >= 1; lower the "
-                "derivative gain or the sample time (--fb-kd, --dt)",
-                "dt",
-            )
-        return worst
+        kp, kd = self.feedback_gains(model)
+        return check_sampled_pd(arm, configs, kp, kd, self.dt)
 
+    # ---------------------------------------------------------------- running
     def inverse_dynamics(self, arm: Arm) -> np.ndarray:
-        r"""Torques ``(N, 2)`` [N m] that make ``arm`` follow the reference exactly:
+        r"""Torques ``(N, nv)`` [N m] that make ``arm`` follow the reference exactly:
         :math:`\tau_j = M(r_j)\ddot r_j + C(r_j, \dot r_j)\dot r_j + G(r_j) + D \dot r_j`."""
         import pinocchio as pin
 
@@ -327,20 +336,21 @@ class ILCSetup:
         return tau + ref.v[:n] * arm.damping
 
     def build(self) -> tuple[ilc.Plant, np.ndarray, Arm]:
-        """``(plant, reference (N, 2), model_arm)``: what :func:`ilc.run` needs, and the model."""
+        """``(plant, reference (N, nv), model_arm)``: what :func:`ilc.run` needs, and the model."""
         from twolink_pin.learning.arm_plant import ArmPlant
         from twolink_pin.sim.records import PDFeedback
 
         true, model = self.arms()
         self.check_feedback(true)
-        ref = self.make_reference()
+        ref = self.make_reference(model)
+        start = ref.q[0]
         if self.plant == "linear":
-            lp = self.linear_model(true)
-            x_ref = np.hstack([ref.q - np.array(Q0), ref.v])[: self.n_samples]
-            shifted = _ShiftedPlant(lp, x_ref @ self._feedback_matrix().T)
-            return shifted, ref.outputs(0) - np.array(Q0), model
-        feedback = PDFeedback(kp=self.kp, kd=self.kd) if self.feedback else None
-        plant = ArmPlant(true, self.dt, self.n_samples, q0=Q0, feedback=feedback, reference=ref)
+            lp = self.linear_model(true, model)
+            x_ref = np.hstack([ref.q - start, ref.v])[: self.n_samples]
+            shifted = _ShiftedPlant(lp, x_ref @ self._feedback_matrix(model).T)
+            return shifted, ref.outputs(0) - start, model
+        feedback = PDFeedback(*self.feedback_gains(model)) if self.feedback else None
+        plant = ArmPlant(true, self.dt, self.n_samples, q0=start, feedback=feedback, reference=ref)
         return plant, plant.output_reference, model
 
     def run(self, callback: Callable[..., None] | None = None) -> ilc.ILCResult:

@@ -1,0 +1,263 @@
+r"""Parameter edits of an arm as data: ``{key: number}``, parsed from ``"payload=1.0@tool0,..."``.
+
+An edit spec is a mapping from a key to a number, small, picklable and JSON-able (a set-up
+carries one for the true arm and one for the model arm; a sweep draws its values). Keys, with
+the text form the CLI takes (``--true``, ``--model``, ``--vary``):
+
+- ``payload=1.0@tool0`` (key ``payload@tool0``): :meth:`~twolink_pin.Arm.with_payload`, a
+  1 kg point mass fixed to the frame ``tool0``;
+- ``forearm_link.mass=2.0`` (``forearm_link.mass``): :meth:`~twolink_pin.Arm.with_link`, the
+  link's mass [kg] (its inertia kept); ``panda_link4.mass*=1.2`` (``panda_link4.mass*``): the
+  mass times 1.2;
+- ``forearm_link.scale=1.1``: the link's mass and inertia times 1.1 (``with_link(scale=)``);
+- ``damping=0.1``, ``elbow_joint.damping=0.3``: every joint's or one joint's viscous damping
+  [N m s/rad] (:meth:`~twolink_pin.Arm.with_damping`);
+- ``armature=0.01``, ``elbow_joint.armature=0.02``: rotor inertia [kg m^2]
+  (:meth:`~twolink_pin.Arm.with_armature`);
+- ``g=9.81``: gravity [m/s^2];
+- ``m1``, ``m2``, ``l1``, ``l2``, ``payload`` (no frame): the paper arm's template.
+
+``*=`` (a key ending in ``*``) multiplies the current value instead of setting it. On the paper
+arm the template keys go through :meth:`Arm.from_params <twolink_pin.Arm.from_params>` (``payload``
+without a frame is its point mass at the tip); other edits act on the resulting URDF, on any arm.
+Edits are applied in a fixed order whatever the mapping's order: template and gravity, links,
+payloads, damping, armature.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from twolink_pin.exceptions import InputError, ModelError
+from twolink_pin.learning.robot_spec import PAPER, load_robot
+
+if TYPE_CHECKING:  # pragma: no cover
+    from twolink_pin.model.arm import Arm
+
+#: Keys of the paper arm's template (:meth:`Arm.from_params <twolink_pin.Arm.from_params>`).
+TEMPLATE_KEYS = ("m1", "m2", "l1", "l2", "g", "payload")
+LINK_FIELDS = ("mass", "scale")
+JOINT_FIELDS = ("damping", "armature")
+_ORDER = {"template": 0, "link": 1, "payload": 2, "damping": 3, "armature": 4}
+_GRAMMAR = (
+    "expected m1, m2, l1, l2, g, payload (the paper arm), payload@FRAME, LINK.mass, "
+    "LINK.scale, damping, armature, JOINT.damping or JOINT.armature (a trailing * scales)"
+)
+Edits = Mapping[str, float]
+
+
+@dataclass(frozen=True)
+class Edit:
+    """One parsed key of an edit spec.
+
+    Attributes:
+        key: the key as given, e.g. ``"payload@tool0"`` or ``"forearm_link.mass*"``.
+        kind: ``"template"``, ``"link"``, ``"payload"``, ``"damping"`` or ``"armature"``.
+        name: the link, joint or frame it acts on (``""`` for all joints or the template).
+        field: ``"mass"`` or ``"scale"`` (links), the template key, or the kind.
+        scales: whether the value multiplies the current one (``*=``).
+    """
+
+    key: str
+    kind: str
+    name: str
+    field: str
+    scales: bool
+
+    def text(self, value: float) -> str:
+        """The edit as CLI text, e.g. ``payload=1@tool0`` or ``x.mass*=1.2``."""
+        if self.kind == "payload" and self.name:
+            return f"payload={value:g}@{self.name}"
+        return f"{self.key}={value:g}"
+
+
+def parse_key(key: str, argument: str = "true_params") -> Edit:
+    """The :class:`Edit` a key names (syntax only; names are checked on the arm).
+
+    Raises:
+        InputError: a key outside the grammar (see the module docstring).
+    """
+    if not isinstance(key, str):
+        raise InputError(f"{argument}: expected string keys, got {key!r}", argument)
+    base, at, frame = key.partition("@")
+    scales = base.endswith("*")
+    stem = base.removesuffix("*")
+    edit: Edit | None = None
+    if at:
+        if stem == "payload" and frame and not scales:
+            edit = Edit(key, "payload", frame, "payload", False)
+    elif "." in stem:
+        name, _, field = stem.rpartition(".")
+        if name and field in LINK_FIELDS and not (scales and field == "scale"):
+            edit = Edit(key, "link", name, field, scales)
+        elif name and field in JOINT_FIELDS:
+            edit = Edit(key, field, name, field, scales)
+    elif stem in TEMPLATE_KEYS:
+        edit = Edit(key, "template", "", stem, scales)
+    elif stem in JOINT_FIELDS:
+        edit = Edit(key, stem, "", stem, scales)
+    if edit is None:
+        raise InputError(f"{argument}: unknown arm parameter {key!r}; {_GRAMMAR}", argument)
+    return edit
+
+
+def check_edits(edits: Edits, argument: str = "true_params") -> dict[str, float]:
+    """The spec as ``{key: float}``, each key parsed and each value checked.
+
+    Values must be finite numbers; payload masses, link masses and scales, damping and armature
+    must be >= 0 (the template's own ranges are checked by :meth:`Arm.from_params
+    <twolink_pin.Arm.from_params>`).
+
+    Raises:
+        InputError: a bad key, or a value that is not a number, not finite or negative.
+    """
+    if not isinstance(edits, Mapping):
+        raise InputError(f"{argument}: expected a mapping key -> number, got {edits!r}", argument)
+    out: dict[str, float] = {}
+    for key, value in edits.items():
+        edit = parse_key(key, argument)
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise InputError(f"{argument}: {key}: expected a number, got {value!r}", argument)
+        number = float(value)
+        if edit.kind != "template" and not (math.isfinite(number) and number >= 0):
+            what = "a mass [kg]" if edit.field in ("payload", "mass") else "a value"
+            raise InputError(
+                f"{argument}: {edit.text(number)}: expected {what} >= 0, got {number:g}", argument
+            )
+        out[key] = number
+    return out
+
+
+def parse_edits(text: str, option: str = "--true") -> dict[str, float]:
+    """``"payload=1.0@tool0,panda_link4.mass*=1.2"`` -> ``{"payload@tool0": 1.0,
+    "panda_link4.mass*": 1.2}`` (keys are checked by :func:`parse_key` later).
+
+    Raises:
+        InputError: an item that is not ``KEY=NUMBER``, ``KEY*=NUMBER`` or
+            ``payload=NUMBER@FRAME``.
+    """
+    out: dict[str, float] = {}
+    for item in (part.strip() for part in text.split(",")):
+        if not item:
+            continue
+        key, sep, value = item.partition("=")
+        number, at, frame = value.partition("@")
+        try:
+            if not sep or not key.strip():
+                raise ValueError
+            out[key.strip() + (f"@{frame.strip()}" if at else "")] = float(number)
+        except ValueError:
+            raise InputError(
+                f"{option}: expected key=number items separated by commas (e.g. "
+                f"payload=1.0@tool0,forearm_link.mass*=1.2), got {item!r}",
+                option,
+            ) from None
+    return out
+
+
+def format_edits(edits: Edits) -> str:
+    """The spec as CLI text (the inverse of :func:`parse_edits`)."""
+    return ",".join(parse_key(k).text(float(v)) for k, v in edits.items())
+
+
+def _valid(names: list[str], what: str, name: str, edit: Edit, value: float, arg: str) -> None:
+    if name not in names:
+        raise InputError(
+            f"{arg}: {edit.text(value)}: no {what} {name!r}; valid {what}s: {', '.join(names)}",
+            arg,
+        )
+
+
+def _links_and_joints(arm: Arm) -> tuple[list[str], list[str]]:
+    from twolink_pin.model import urdf_edits
+
+    root = urdf_edits.parse(arm.urdf_text)
+    return list(urdf_edits.links(root)), list(urdf_edits.joints(root))
+
+
+def apply_edits(
+    robot: str,
+    edits: Edits,
+    locked_joints: Sequence[str] | None = None,
+    argument: str = "true_params",
+) -> Arm:
+    """The arm ``robot`` names with ``edits`` applied (see the module docstring).
+
+    Arms are cached per ``(robot, edits, locked joints)``; each call returns an independent
+    copy (its own ``pin.Data``).
+
+    Raises:
+        InputError: a bad key or value, a template key on another arm than the paper's, or a
+            link, joint or frame the arm does not have (the message lists the valid names).
+        ModelError: an edit that gives a non-physical arm (named with the edit).
+    """
+    checked = check_edits(edits, argument)
+    locked = None if locked_joints is None else tuple(locked_joints)
+    return _edited(robot, tuple(checked.items()), locked, argument).copy()
+
+
+@functools.lru_cache(maxsize=32)
+def _edited(
+    robot: str,
+    items: tuple[tuple[str, float], ...],
+    locked_joints: tuple[str, ...] | None,
+    argument: str,
+) -> Arm:
+    from twolink_pin.model.arm import Arm
+    from twolink_pin.model.urdf_edits import links, parse, read_inertial
+
+    checked = dict(items)
+    parsed = sorted(
+        ((parse_key(k, argument), v) for k, v in checked.items()),
+        key=lambda item: (_ORDER[item[0].kind], item[0].key),
+    )
+    template = {e.field: (e, v) for e, v in parsed if e.kind == "template"}
+    if template and robot != PAPER:
+        first = next(iter(template.values()))[0]
+        if set(template) - {"g"}:
+            raise InputError(
+                f"{argument}: {first.key!r} is a parameter of the paper arm's template; for "
+                f"{robot} edit its links (LINK.mass=...) or add a payload (payload=KG@FRAME)",
+                argument,
+            )
+    defaults = {"m1": 1.0, "m2": 1.0, "l1": 0.3, "l2": 0.3, "g": 9.8, "payload": 0.0}
+    values = {f: defaults[f] * v if e.scales else v for f, (e, v) in template.items()}
+    if robot == PAPER:
+        kwargs: dict[str, Any] = values
+        arm = Arm.from_params(**kwargs) if values else load_robot(PAPER, locked_joints)
+    else:
+        arm = load_robot(robot, locked_joints, values.get("g"))
+    link_names, joint_names = _links_and_joints(arm)
+    frames = link_names + joint_names
+    damping, armature = arm.damping, arm.armature
+    for edit, value in parsed:
+        try:
+            if edit.kind == "link":
+                _valid(link_names, "link", edit.name, edit, value, argument)
+                if edit.field == "scale":
+                    arm = arm.with_link(edit.name, scale=value)
+                else:
+                    old = read_inertial(links(parse(arm.urdf_text))[edit.name]).mass
+                    arm = arm.with_link(edit.name, mass=old * value if edit.scales else value)
+            elif edit.kind == "payload":
+                _valid(frames, "frame", edit.name, edit, value, argument)
+                arm = arm.with_payload(value, edit.name)
+            elif edit.kind in JOINT_FIELDS:
+                target = damping if edit.kind == "damping" else armature
+                if edit.name:
+                    _valid(arm.joint_names, "joint", edit.name, edit, value, argument)
+                index = [arm.joint_names.index(edit.name)] if edit.name else slice(None)
+                target[index] = target[index] * value if edit.scales else value
+        except ModelError as exc:
+            raise ModelError(f"{argument}: {edit.text(value)}: {exc}", edit.name) from None
+    if np.any(damping != arm.damping):
+        arm = arm.with_damping(damping)
+    if np.any(armature != arm.armature):
+        arm = arm.with_armature(armature)
+    return arm

@@ -1,0 +1,144 @@
+r"""A learning law of an experiment by name, with its options: :class:`LawSpec`.
+
+The input-change weight of the norm-optimal step of the ``model-based`` law scales with the
+model arm (:func:`default_r_weight`): the step trades :math:`\lVert e \rVert^2` [rad^2] against
+:math:`R \lVert \delta u \rVert^2`, and the angle a torque change moves scales as
+:math:`1/M`, so a weight fixed in [1/(N m)^2] that suits the paper's light arm is some
+:math:`10^4` times too stiff for a UR5. There the inputs near the ends of the horizon (few
+outputs left to act on) learn at a rate :math:`\approx g^2 / (g^2 + R)` per trial with
+:math:`g \sim \Delta t^2 / M`, so the error stalls there: measured with :math:`R = 10^{-8}`,
+a UR5 carrying 1.5 kg at ``tool0`` stalls at 1.2e-5 rad RMS in 10 trials (x1e4), with the
+scaled default it reaches 5.3e-7 rad (x2.2e5). Scaling :math:`R` as :math:`1/\bar m^2`, with
+:math:`\bar m` the mean of the diagonal of the model's :math:`M(q_s)` at the start, makes the
+step invariant to a uniform scale of the arm's inertia, and keeps the tuned
+:math:`R = 10^{-8}` on the paper's arm.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from twolink_pin._validation import as_choice
+from twolink_pin.exceptions import InputError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import ilc
+    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.model.arm import Arm
+
+LAWS = ("p", "d", "pd", "norm-optimal", "model-based")
+#: Default ``gain`` per model-free law (tuned on the default set-up, docs/nonlinear-ilc.md).
+DEFAULT_GAINS = {"p": 1.0, "d": 2.0, "pd": 1.0}
+#: Input-change weight of the model-based law on the paper's arm [1/(N m)^2] ...
+R_WEIGHT = 1e-8
+#: ... whose mean diagonal inertia at the start, ``M(q0)`` of ``Arm.paper()``, is this [kg m^2].
+R_INERTIA = 0.135
+
+
+def default_r_weight(model_arm: Arm, q_start: ArrayLike) -> float:
+    r"""The model-based law's default input-change weight [1/(N m)^2] on ``model_arm``.
+
+    .. math::
+        R = R_0 \left(\frac{\bar m_0}{\bar m}\right)^2, \qquad
+        \bar m = \tfrac{1}{n} \operatorname{tr} M(q_s),
+
+    with :math:`R_0` = :data:`R_WEIGHT` at :math:`\bar m_0` = :data:`R_INERTIA` (the paper's arm).
+    """
+    mean = float(np.trace(model_arm.mass_matrix(q_start))) / model_arm.nv
+    return R_WEIGHT * (R_INERTIA / mean) ** 2
+
+
+@dataclass(frozen=True)
+class LawSpec:
+    """A learning law by name, with its options.
+
+    Gains of the model-free laws scale the feedback gains: ``p`` learns with
+    :math:`L = \\text{gain}\\,\\mathrm{diag}(K_p)`, ``d`` with :math:`\\text{gain}\\,
+    \\mathrm{diag}(K_d)`, ``pd`` with both (or absolute ``kp``/``kd`` when given).
+
+    Attributes:
+        name: ``"p"``, ``"d"``, ``"pd"``, ``"norm-optimal"`` or ``"model-based"`` (nonlinear
+            plant only).
+        gain: scale of the feedback gains for p/d/pd [-]; ``None``: :data:`DEFAULT_GAINS`.
+        kp: absolute proportional learning gain [N m/rad] (overrides ``gain`` for p/pd).
+        kd: absolute derivative learning gain [N m s/rad] (overrides ``gain`` for d/pd).
+        q_cutoff: Q-filter cut-off [Hz] for p/d/pd; 0 for none.
+        q_order: Butterworth order of one Q-filter pass.
+        lead: samples the error leads the input (p/d/pd).
+        r_weight: input-change weight of norm-optimal/model-based [1/(N m)^2]; ``None``: the
+            law's default (model-based: :func:`default_r_weight`).
+    """
+
+    name: str = "model-based"
+    gain: float | None = None
+    kp: float | None = None
+    kd: float | None = None
+    q_cutoff: float = 2.0
+    q_order: int = 2
+    lead: int = 1
+    r_weight: float | None = None
+
+    def __post_init__(self) -> None:
+        as_choice("law", self.name, LAWS)
+        if not self.q_cutoff >= 0:
+            raise InputError(f"q_cutoff: expected >= 0 [Hz], got {self.q_cutoff!r}", "q_cutoff")
+        for name in ("gain", "kp", "kd", "r_weight"):
+            value = getattr(self, name)
+            low_ok = value is None or (value > 0 if name == "r_weight" else value >= 0)
+            if value is not None and not (math.isfinite(value) and low_ok):
+                bound = "> 0" if name == "r_weight" else ">= 0"
+                raise InputError(f"{name}: expected a finite number {bound}, got {value!r}", name)
+
+    def check_plant(self, plant: str) -> None:
+        """Raise unless this law runs on ``plant`` (the model-based law needs ``"nonlinear"``).
+
+        Raises:
+            InputError: the model-based law on the linear plant, which has no trajectory to
+                relinearise along (the message names the law, the plant and what to use).
+        """
+        if self.name == "model-based" and plant != "nonlinear":
+            raise InputError(
+                "law: 'model-based' needs plant 'nonlinear' (it relinearises the model arm "
+                f"along each trial), got plant {plant!r}; on the linear plant use law "
+                "'norm-optimal', the LTI law on the model arm's linearisation",
+                "law",
+            )
+
+    def build(self, setup: ILCSetup, model_arm: Arm) -> ilc.LearningLaw:
+        """The :class:`ilc.LearningLaw` for ``setup``, learning with ``model_arm``.
+
+        Raises:
+            InputError: a law that cannot run on ``setup.plant`` (:meth:`check_plant`).
+        """
+        import ilc
+
+        self.check_plant(setup.plant)
+        if self.name == "model-based":
+            from twolink_pin.learning.model_based import ModelBasedILC
+
+            r = self.r_weight
+            if r is None:
+                r = default_r_weight(model_arm, setup.make_reference(model_arm).q[0])
+            return ModelBasedILC(model_arm, r_weight=r)
+        if self.name == "norm-optimal":
+            # the model arm linearised at q0 with the PD loop: an LTI model (O(N) Riccati path)
+            return ilc.NormOptimal(r=self.r_weight, model=setup.linear_model(model_arm))
+        kp_fb, kd_fb = (np.diag(g) for g in setup.feedback_gains(model_arm))
+        gain = DEFAULT_GAINS.get(self.name, 1.0) if self.gain is None else self.gain
+        kp = gain * kp_fb if self.kp is None else self.kp
+        kd = gain * kd_fb if self.kd is None else self.kd
+        law: Any
+        if self.name == "p":
+            law = ilc.PType(kp, lead=self.lead)
+        elif self.name == "d":
+            law = ilc.DType(kd, lead=self.lead)
+        else:
+            law = ilc.PDType(kp=kp, kd=kd, lead=self.lead)
+        if self.q_cutoff > 0:
+            law = ilc.QFilter(law, cutoff=self.q_cutoff, order=self.q_order)
+        return law
