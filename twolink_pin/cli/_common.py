@@ -9,10 +9,11 @@ Every check raises :class:`~twolink_pin.exceptions.InputError` naming the flag (
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -28,39 +29,43 @@ def report(command: str | None, message: str) -> None:
     print(f"{where}: {message}", file=sys.stderr)
 
 
-def parse_params(text: str, option: str = "--true") -> dict[str, float]:
-    """``"m1=1.3,payload=0.2"`` -> ``{"m1": 1.3, "payload": 0.2}``.
-
-    Raises:
-        InputError: an item that is not ``key=number``.
-    """
-    out: dict[str, float] = {}
-    for item in parse_list(text):
-        key, sep, value = item.partition("=")
-        try:
-            if not sep:
-                raise ValueError
-            out[key.strip()] = float(value)
-        except ValueError:
-            raise InputError(
-                f"{option}: expected key=number items separated by commas, got {item!r}", option
-            ) from None
-    return out
-
-
 def parse_list(text: str) -> list[str]:
     """``"a, b,,c"`` -> ``["a", "b", "c"]``: comma-separated items, stripped, empty ones dropped."""
     return [part.strip() for part in text.split(",") if part.strip()]
 
 
-def parse_pair(text: str) -> tuple[float, float]:
-    """``"50,20"`` -> ``(50.0, 20.0)``; one number is used twice (an ``argparse`` type)."""
-    parts = [float(p) for p in text.split(",")]
-    if len(parts) == 1:
-        parts *= 2
-    if len(parts) != 2:
-        raise argparse.ArgumentTypeError(f"expected 1 or 2 numbers, got {text!r}")
-    return parts[0], parts[1]
+def parse_numbers(text: str) -> tuple[float, ...]:
+    """``"50,20,10"`` -> ``(50.0, 20.0, 10.0)``: one number, or one per joint (an ``argparse``
+    type)."""
+    try:
+        values = tuple(float(p) for p in parse_list(text))
+    except ValueError:
+        values = ()
+    if not values:
+        raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}")
+    return values
+
+
+#: the experiment's arguments (``ILCSetup`` fields) and the flags that set them
+FLAGS = {
+    "robot": "--robot", "locked_joints": "--lock", "true_params": "--true",
+    "model_params": "--model", "kp": "--fb-kp", "kd": "--fb-kd", "wn": "--fb-wn",
+    "zeta": "--fb-zeta", "q_start": "--q-start", "q_goal": "--q-goal",
+    "reference_file": "--reference-file",
+}  # fmt: skip
+
+
+@contextlib.contextmanager
+def flag_errors() -> Iterator[None]:
+    """Re-raise an :class:`InputError` about an ``ILCSetup`` field with its flag in front
+    (``--true: true_params: ...``), so the one-line report names what to change."""
+    try:
+        yield
+    except InputError as exc:
+        flag = FLAGS.get(str(exc.argument))
+        if flag is None or str(exc).startswith(flag):
+            raise
+        raise InputError(f"{flag}: {exc}", flag) from None
 
 
 def check_number(
@@ -119,21 +124,51 @@ def check_out_file(path: Path, option: str = "--html") -> Path:
 
 def add_setup_arguments(p: argparse.ArgumentParser) -> None:
     """The options that describe an experiment (plant, reference, feedback, law options)."""
-    from twolink_pin.learning.setup import PLANTS, REFERENCES
+    from twolink_pin.learning.setup import PLANTS
 
     g = p.add_argument_group("experiment")
+    g.add_argument("--robot", default="paper", metavar="NAME|URDF",
+                   help="the robot: paper (the bundled two-link arm, default), an "
+                   "example-robot-data name (ur5_robot, panda, ...) or a .urdf path")  # fmt: skip
+    g.add_argument("--lock", default=None, metavar="JOINT,...",
+                   help="joints to lock (default: the robot's, e.g. Panda's fingers; 'none' "
+                   "for none)")  # fmt: skip
     g.add_argument("--plant", choices=PLANTS, default="nonlinear", help="default: nonlinear")
-    g.add_argument("--model", default="", metavar="K=V,...",
-                   help="model arm parameters (Arm.from_params keys m1 m2 l1 l2 g payload); "
-                   "default: Arm.paper()")  # fmt: skip
-    g.add_argument("--reference", choices=REFERENCES, default=None,
+    g.add_argument(
+        "--model",
+        default="",
+        metavar="EDIT,...",
+        help="edits of the model arm, as --true (default: the unedited robot)",
+    )
+    g.add_argument("--reference", choices=("quintic", "step"), default=None,
                    help="default: quintic (nonlinear plant), step (linear plant)")  # fmt: skip
+    g.add_argument("--q-start", type=parse_numbers, default=None, metavar="Q,...",
+                   help="start of the reference [rad], one per joint (default: the robot's: "
+                   "hanging down on the paper arm, mid-limits elsewhere)")  # fmt: skip
+    g.add_argument(
+        "--q-goal",
+        type=parse_numbers,
+        default=None,
+        metavar="Q,...",
+        help="goal of the quintic move [rad], one per joint (default: the robot's)",
+    )
+    g.add_argument("--reference-file", default=None, metavar="FILE",
+                   help="waypoints or a trajectory: CSV with columns t, q:<joint> (or .npz), "
+                   "splined onto the grid")  # fmt: skip
     g.add_argument("--horizon", type=float, default=8.0, help="trial length [s] (default 8)")
     g.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
-    g.add_argument("--fb-kp", type=parse_pair, default=(50.0, 20.0), metavar="KP1,KP2",
-                   help="PD feedback gains [N m/rad] (default 50,20)")  # fmt: skip
-    g.add_argument("--fb-kd", type=parse_pair, default=(5.0, 2.0), metavar="KD1,KD2",
-                   help="PD feedback gains [N m s/rad] (default 5,2)")  # fmt: skip
+    g.add_argument("--fb-kp", type=parse_numbers, default=None, metavar="KP,...",
+                   help="PD feedback gains [N m/rad], one or one per joint (default: 50,20 "
+                   "on the paper arm, designed from M(q_start) elsewhere)")  # fmt: skip
+    g.add_argument("--fb-kd", type=parse_numbers, default=None, metavar="KD,...",
+                   help="PD feedback gains [N m s/rad] (default: 5,2 on the paper arm, "
+                   "designed elsewhere)")  # fmt: skip
+    g.add_argument("--fb-wn", type=float, default=None, metavar="RAD_S",
+                   help="designed PD: natural frequency [rad/s] (default 10; on the paper arm "
+                   "giving it asks for the design)")  # fmt: skip
+    g.add_argument(
+        "--fb-zeta", type=float, default=None, help="designed PD: damping ratio (default 1)"
+    )
     g.add_argument("--no-feedback", action="store_true", help="open loop (no PD feedback)")
     g.add_argument("--tol", type=float, default=1e-6, help="RMS tolerance [rad] (default 1e-6)")
     g.add_argument("--u0", choices=("zero", "model"), default="zero",
@@ -154,20 +189,51 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) -> Any:
-    """The :class:`~twolink_pin.learning.setup.ILCSetup` the options describe, for law ``law``."""
+    """The :class:`~twolink_pin.learning.setup.ILCSetup` the options describe, for law ``law``.
+
+    Raises:
+        InputError: a bad option, named by its flag.
+    """
+    from twolink_pin.learning.edit_spec import parse_edits
     from twolink_pin.learning.setup import ILCSetup, LawSpec
 
     reference = args.reference or ("quintic" if args.plant == "nonlinear" else "step")
+    if args.reference_file is not None and args.reference is None:
+        reference = "file"
+    locked = None
+    if args.lock is not None:
+        locked = () if args.lock.strip().lower() == "none" else tuple(parse_list(args.lock))
     spec = LawSpec(
         name=law, gain=args.gain, kp=args.kp, kd=args.kd, q_cutoff=args.q_cutoff,
         q_order=args.q_order, lead=args.lead, r_weight=args.r_weight,
     )  # fmt: skip
-    return ILCSetup(
-        law=spec, plant=args.plant, true_params=true,
-        model_params=parse_params(args.model, "--model"), reference=reference,
-        horizon=args.horizon, dt=args.dt, kp=args.fb_kp, kd=args.fb_kd,
-        feedback=not args.no_feedback, trials=args.trials, tol=args.tol, u0=args.u0,
-    )  # fmt: skip
+    with flag_errors():
+        return ILCSetup(
+            law=spec, plant=args.plant, true_params=true,
+            model_params=parse_edits(args.model, "--model"), reference=reference,
+            horizon=args.horizon, dt=args.dt, kp=args.fb_kp, kd=args.fb_kd,
+            feedback=not args.no_feedback, trials=args.trials, tol=args.tol, u0=args.u0,
+            robot=args.robot, locked_joints=locked, q_start=args.q_start, q_goal=args.q_goal,
+            reference_file=args.reference_file, wn=args.fb_wn, zeta=args.fb_zeta,
+        )  # fmt: skip
+
+
+def check_experiment(setup: Any) -> tuple[Any, Any]:
+    """Build what ``setup`` names before anything runs or is written: the arms (robot, locked
+    joints, edits), the reference (limits, file), the gains (one per joint) and, on the model
+    arm, the sampled PD loop's stability.
+
+    Returns:
+        ``(true_arm, model_arm)``.
+
+    Raises:
+        InputError: the first problem, named by its flag.
+    """
+    with flag_errors():
+        true, model = setup.arms()
+        setup.make_reference(model)
+        setup.feedback_gains(model)
+    return true, model
 
 
 def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None = None) -> None:
@@ -185,9 +251,14 @@ def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None =
     check_number("--dt", args.dt, strict=True)
     check_number("--horizon", args.horizon, strict=True)
     check_number("--tol", args.tol, strict=True)
-    for option, pair in (("--fb-kp", args.fb_kp), ("--fb-kd", args.fb_kd)):
-        for value in pair:
+    for option, values in (("--fb-kp", args.fb_kp), ("--fb-kd", args.fb_kd)):
+        for value in values or ():
             check_number(option, value)
+    for option, values in (("--q-start", args.q_start), ("--q-goal", args.q_goal)):
+        if not all(math.isfinite(value) for value in values or ()):
+            raise InputError(f"{option}: expected finite angles [rad], got {values}", option)
+    check_number("--fb-wn", args.fb_wn, strict=True)
+    check_number("--fb-zeta", args.fb_zeta, strict=True)
     check_number("--gain", args.gain)
     check_number("--kp", args.kp)
     check_number("--kd", args.kd)

@@ -42,10 +42,11 @@ from twolink_pin._io import atomic_write_text
 from twolink_pin.cli._common import (
     add_out_argument,
     add_setup_arguments,
+    check_experiment,
     check_out_dir,
     check_out_file,
     check_setup_arguments,
-    parse_params,
+    flag_errors,
     report,
     setup_from_args,
 )
@@ -64,9 +65,11 @@ def add_parser(subparsers: Any) -> None:
         "feedback, 8 s at 1 ms) with a model arm that may differ from the true one.",
     )
     p.add_argument("--law", choices=LAWS, required=True, help="the learning law")
-    p.add_argument("--true", default="", metavar="K=V,...",
-                   help="true arm parameters, e.g. m1=1.3,m2=1.3,payload=0.2 (default: "
-                   "the paper's arm)")  # fmt: skip
+    p.add_argument("--true", default="", metavar="EDIT,...",
+                   help="edits that make the true arm: payload=KG@FRAME, LINK.mass=KG, "
+                   "LINK.mass*=F, LINK.scale=F, damping=..., armature=..., JOINT.damping=..., "
+                   "g=...; on the paper arm also m1 m2 l1 l2 payload, e.g. m1=1.3,payload=0.2 "
+                   "(default: the unedited robot)")  # fmt: skip
     p.add_argument("--trials", type=int, default=10, help="maximum trials (default 10)")
     add_out_argument(p, DEFAULT_OUT)
     p.add_argument("--html", type=Path, default=None, metavar="FILE", help="write the replay")
@@ -79,11 +82,11 @@ def write_replay(path: Path, setup: Any, result: Any) -> Path:
     """The HTML replay of every trial (absolute joint angles, the reference as a ghost)."""
     import numpy as np
 
-    from twolink_pin.learning.setup import Q0
     from twolink_pin.viewer.playback import Replay
 
-    offset = np.array(Q0) if setup.plant == "linear" else np.zeros(2)
-    true_arm, _ = setup.arms()
+    true_arm, model = setup.arms()
+    start = setup.make_reference(model).q[0]
+    offset = start if setup.plant == "linear" else np.zeros_like(start)
     labels = [f"trial {k}: rms {e:.2e} rad" for k, e in enumerate(result.rms_error, start=1)]
     replay = Replay(
         true_arm, result.y + offset, setup.dt, reference=result.reference + offset, labels=labels
@@ -115,13 +118,17 @@ def summarize(rms: list[float], stamps: list[float], start: float, end: float) -
 
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc run``."""
+    from twolink_pin.learning.edit_spec import parse_edits
+
     check_setup_arguments(args)
-    setup = setup_from_args(args, args.law, parse_params(args.true))
+    setup = setup_from_args(args, args.law, parse_edits(args.true, "--true"))
     setup.law.check_plant(setup.plant)
+    true, model = check_experiment(setup)
+    with flag_errors():
+        setup.check_feedback(true)  # an unstable sampled PD loop: fail before running
     check_out_dir(args.out)
     if args.html is not None:
         check_out_file(args.html)
-    setup.check_feedback(setup.arms()[0])  # an unstable sampled PD loop: fail before running
     start = time.perf_counter()
     stamps: list[float] = []
 
@@ -143,6 +150,9 @@ def run(args: argparse.Namespace) -> int:
         "max_error": [float(x) for x in result.max_error],
         **summarize(rms, stamps[: len(rms)], start, end),
         "parameters": setup.to_dict(),
+        "robot": setup.robot,
+        "joint_names": true.joint_names,
+        "parameter_diff": [change.to_dict() for change in true.parameter_diff(model)],
     }
     path = atomic_write_text(args.out / "results.json", json.dumps(out, indent=2) + "\n")
     name = setup.law.name

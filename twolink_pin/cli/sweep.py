@@ -1,17 +1,22 @@
 """``twolink-ilc sweep``: robustness of ILC laws over many true arms, against one model arm.
 
-Example::
+Examples::
 
     twolink-ilc sweep --laws model-based,pd --m1 1.0:1.5 --m2 1.0:1.5 --payload 0:0.3 \\
         --samples 32 --seed 0 --out results/sweep
+    twolink-ilc sweep --robot ur5_robot --vary payload=0:2@tool0 \\
+        --vary forearm_link.mass*=0.8:1.2 --samples 32
 
 draws ``--samples`` true arms uniformly from the ranges (seeded), runs every law on each with
 the experiment options of ``twolink-ilc run`` and writes into ``--out``: ``table.txt`` (also
 printed), ``sweep.json`` (the summary and every run), ``sweep.png`` (RMS error against trial)
-and ``runs.jsonl`` (one line per finished run, written as runs arrive). Without any range the
-sweep uses ``--m1 1.0:1.5 --m2 1.0:1.5 --payload 0:0.3``. Runs use ``--workers`` local
-processes (default: all cores). Every option and ``--out`` are checked before any run.
-Exit status 0; 1 on a bad option; 2 if any run failed.
+and ``runs.jsonl`` (one line per finished run, written as runs arrive). ``--vary KEY=MIN:MAX``
+(repeatable) takes any edit key of ``--true`` (``payload=MIN:MAX@FRAME``, ``LINK.mass*=MIN:MAX``,
+...); on the paper arm ``--m1 MIN:MAX`` etc. work too, and without any range the sweep uses
+``--m1 1.0:1.5 --m2 1.0:1.5 --payload 0:0.3``; other robots need a ``--vary``. Runs use
+``--workers`` local processes (default: all cores). Every option (the robot, the names the
+ranges edit, the model arm's PD loop) and ``--out`` are checked before any run. Exit status 0;
+1 on a bad option; 2 if any run failed.
 """
 
 from __future__ import annotations
@@ -26,8 +31,10 @@ from twolink_pin.cli._common import (
     add_out_argument,
     add_setup_arguments,
     check_count,
+    check_experiment,
     check_out_dir,
     check_setup_arguments,
+    flag_errors,
     parse_list,
     setup_from_args,
 )
@@ -51,9 +58,12 @@ def add_parser(subparsers: Any) -> None:
     )
     p.add_argument("--laws", default="model-based,pd",
                    help="comma-separated law names (default model-based,pd)")  # fmt: skip
+    p.add_argument("--vary", action="append", default=[], metavar="KEY=MIN:MAX",
+                   help="range of one edit of the true arm (repeatable), e.g. "
+                   "payload=0:2@tool0 or forearm_link.mass*=0.8:1.2")  # fmt: skip
     for key in ARM_KEYS:
         p.add_argument(f"--{key}", default=None, metavar="MIN:MAX",
-                       help=f"range of the true arm's {key} (or one value)")  # fmt: skip
+                       help=f"paper arm: range of the true arm's {key} (or one value)")  # fmt: skip
     p.add_argument("--samples", type=int, default=32, help="true arms drawn (default 32)")
     p.add_argument("--seed", type=int, default=0, help="seed of the draw (default 0)")
     p.add_argument("--trials", type=int, default=10, help="maximum trials per run (default 10)")
@@ -69,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
     from concurrent.futures import ProcessPoolExecutor
 
     from twolink_pin._io import atomic_write_text
+    from twolink_pin.learning.edit_spec import check_names, parse_vary
     from twolink_pin.learning.setup import ARM_KEYS, LAWS, LawSpec
     from twolink_pin.learning.sweeps import parse_range, sweep
 
@@ -78,15 +89,26 @@ def run(args: argparse.Namespace) -> int:
         got = unknown[0] if unknown else args.laws
         raise InputError(f"--laws: expected names from {', '.join(LAWS)}, got {got!r}", "--laws")
     ranges = {k: parse_range(getattr(args, k), k) for k in ARM_KEYS if getattr(args, k)}
-    ranges = ranges or dict(DEFAULT_RANGES)
+    ranges.update(parse_vary(text) for text in args.vary)
     check_count("--workers", args.workers)
     check_count("--samples", args.samples)
     as_seed("--seed", args.seed)
     check_setup_arguments(args, names)
     base = setup_from_args(args, names[0], {})
+    if not ranges and base.robot != "paper":
+        raise InputError(
+            f"--vary: expected at least one range for robot {base.robot} (e.g. --vary "
+            "payload=0:2@FRAME or --vary LINK.mass*=0.8:1.2)",
+            "--vary",
+        )
+    ranges = ranges or dict(DEFAULT_RANGES)
     laws = [LawSpec(**{**vars(base.law), "name": name}) for name in names]
     for spec in laws:
         spec.check_plant(base.plant)  # a law the plant cannot run fails here, before any run
+    check_names(base.robot, list(ranges), base.locked_joints, "--vary")
+    _, model = check_experiment(base)
+    with flag_errors():
+        base.check_feedback(model)  # the loop unstable on the model arm: every run would fail
     check_out_dir(args.out)
     journal = atomic_write_text(args.out / "runs.jsonl", "")
     executor = None

@@ -161,24 +161,89 @@ def parse_edits(text: str, option: str = "--true") -> dict[str, float]:
     return out
 
 
+def parse_vary(text: str, option: str = "--vary") -> tuple[str, tuple[float, float]]:
+    """``"payload=0:2@tool0"`` -> ``("payload@tool0", (0.0, 2.0))``; ``"x.mass*=0.8:1.2"`` ->
+    ``("x.mass*", (0.8, 1.2))``; one value holds the parameter fixed.
+
+    Raises:
+        InputError: not ``KEY=MIN:MAX[@FRAME]``, an unknown parameter, or ``MIN > MAX``.
+    """
+    key, sep, value = text.partition("=")
+    bounds, at, frame = value.partition("@")
+    key = key.strip() + (f"@{frame.strip()}" if at else "")
+    if not sep or not key:
+        raise InputError(
+            f"{option}: expected KEY=MIN:MAX (e.g. payload=0:2@tool0, forearm_link.mass*=0.8:1.2)"
+            f", got {text!r}",
+            option,
+        )
+    parse_key(key, option)
+    try:
+        values = [float(p) for p in bounds.split(":")]
+    except ValueError:
+        values = []
+    if len(values) not in (1, 2):
+        raise InputError(f"{option}: {key}: expected MIN:MAX numbers, got {bounds!r}", option)
+    low, high = values[0], values[-1]
+    if not (math.isfinite(low) and math.isfinite(high)):
+        raise InputError(f"{option}: {key}: expected finite MIN:MAX, got {bounds!r}", option)
+    if low > high:
+        raise InputError(
+            f"{option}: {key}: expected MIN <= MAX, got {bounds!r} ({low:g} > {high:g})", option
+        )
+    return key, (low, high)
+
+
 def format_edits(edits: Edits) -> str:
     """The spec as CLI text (the inverse of :func:`parse_edits`)."""
     return ",".join(parse_key(k).text(float(v)) for k, v in edits.items())
 
 
-def _valid(names: list[str], what: str, name: str, edit: Edit, value: float, arg: str) -> None:
-    if name not in names:
+def _check_template(edits: list[Edit], robot: str, argument: str) -> None:
+    extra = [e for e in edits if e.kind == "template" and e.field != "g"]
+    if extra and robot != PAPER:
         raise InputError(
-            f"{arg}: {edit.text(value)}: no {what} {name!r}; valid {what}s: {', '.join(names)}",
-            arg,
+            f"{argument}: {extra[0].key!r} is a parameter of the paper arm's template; for "
+            f"{robot} edit its links (LINK.mass=...) or add a payload (payload=KG@FRAME)",
+            argument,
         )
 
 
-def _links_and_joints(arm: Arm) -> tuple[list[str], list[str]]:
+def _check_name(arm: Arm, edit: Edit, label: str, argument: str) -> None:
     from twolink_pin.model import urdf_edits
 
+    if not edit.name or edit.kind == "template":
+        return
     root = urdf_edits.parse(arm.urdf_text)
-    return list(urdf_edits.links(root)), list(urdf_edits.joints(root))
+    links, joints = list(urdf_edits.links(root)), list(urdf_edits.joints(root))
+    what, names = {
+        "link": ("link", links),
+        "payload": ("frame", links + joints),
+    }.get(edit.kind, ("joint", arm.joint_names))
+    if edit.name not in names:
+        raise InputError(
+            f"{argument}: {label}: no {what} {edit.name!r}; valid {what}s: {', '.join(names)}",
+            argument,
+        )
+
+
+def check_names(
+    robot: str,
+    keys: Sequence[str],
+    locked_joints: Sequence[str] | None = None,
+    argument: str = "ranges",
+) -> None:
+    """Check that every key names a link, joint or frame of ``robot`` (values not needed).
+
+    Raises:
+        InputError: a bad key, a template key on another arm than the paper's, or a name the
+            arm does not have (the message lists the valid names).
+    """
+    edits = [parse_key(k, argument) for k in keys]
+    _check_template(edits, robot, argument)
+    arm = load_robot(robot, locked_joints)
+    for edit in edits:
+        _check_name(arm, edit, edit.key, argument)
 
 
 def apply_edits(
@@ -217,15 +282,8 @@ def _edited(
         ((parse_key(k, argument), v) for k, v in checked.items()),
         key=lambda item: (_ORDER[item[0].kind], item[0].key),
     )
+    _check_template([e for e, _ in parsed], robot, argument)
     template = {e.field: (e, v) for e, v in parsed if e.kind == "template"}
-    if template and robot != PAPER:
-        first = next(iter(template.values()))[0]
-        if set(template) - {"g"}:
-            raise InputError(
-                f"{argument}: {first.key!r} is a parameter of the paper arm's template; for "
-                f"{robot} edit its links (LINK.mass=...) or add a payload (payload=KG@FRAME)",
-                argument,
-            )
     defaults = {"m1": 1.0, "m2": 1.0, "l1": 0.3, "l2": 0.3, "g": 9.8, "payload": 0.0}
     values = {f: defaults[f] * v if e.scales else v for f, (e, v) in template.items()}
     if robot == PAPER:
@@ -233,25 +291,21 @@ def _edited(
         arm = Arm.from_params(**kwargs) if values else load_robot(PAPER, locked_joints)
     else:
         arm = load_robot(robot, locked_joints, values.get("g"))
-    link_names, joint_names = _links_and_joints(arm)
-    frames = link_names + joint_names
+    for edit, value in parsed:
+        _check_name(arm, edit, edit.text(value), argument)
     damping, armature = arm.damping, arm.armature
     for edit, value in parsed:
         try:
             if edit.kind == "link":
-                _valid(link_names, "link", edit.name, edit, value, argument)
                 if edit.field == "scale":
                     arm = arm.with_link(edit.name, scale=value)
                 else:
                     old = read_inertial(links(parse(arm.urdf_text))[edit.name]).mass
                     arm = arm.with_link(edit.name, mass=old * value if edit.scales else value)
             elif edit.kind == "payload":
-                _valid(frames, "frame", edit.name, edit, value, argument)
                 arm = arm.with_payload(value, edit.name)
             elif edit.kind in JOINT_FIELDS:
                 target = damping if edit.kind == "damping" else armature
-                if edit.name:
-                    _valid(arm.joint_names, "joint", edit.name, edit, value, argument)
                 index = [arm.joint_names.index(edit.name)] if edit.name else slice(None)
                 target[index] = target[index] * value if edit.scales else value
         except ModelError as exc:

@@ -130,7 +130,9 @@ def _load(robot: str, locked: tuple[str, ...], g: float | None) -> Arm:
     path, _ = robot_source(robot)
     if path is None:
         if locked:
-            raise InputError(f"locked_joints: the paper arm has no joint to lock, got {locked}")
+            raise InputError(
+                f"locked_joints: the paper arm has no joint to lock, got {locked}", "locked_joints"
+            )
         return Arm.paper() if g is None else Arm.from_params(g=g)
     check_joint_types(path.read_text(encoding="utf-8"), robot, locked)
     return Arm.from_urdf(path, g=9.8 if g is None else g, locked_joints=list(locked) or None)

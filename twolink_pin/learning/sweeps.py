@@ -30,23 +30,25 @@ import numpy as np
 from twolink_pin._io import atomic_write_text
 from twolink_pin._validation import as_int, as_seed
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.setup import ARM_KEYS, ILCSetup, LawSpec
+from twolink_pin.learning.edit_spec import check_names, parse_key
+from twolink_pin.learning.setup import ILCSetup, LawSpec
 from twolink_pin.learning.sweep_report import plot_sweep, summarize, table
 
 
 def check_ranges(ranges: Mapping[str, Sequence[float]]) -> dict[str, tuple[float, float]]:
     """Validated ``{name: (low, high)}``; ``low == high`` holds a parameter fixed.
 
+    Names are edit keys (:mod:`twolink_pin.learning.edit_spec`), e.g. ``"m1"`` on the paper's
+    arm, ``"payload@tool0"`` or ``"forearm_link.mass*"``; whether the robot has the links and
+    frames they name is checked by :func:`sweep` (:func:`~twolink_pin.learning.edit_spec.
+    check_names`).
+
     Raises:
         InputError: an unknown parameter, a non-finite bound, or ``low > high``.
     """
     out: dict[str, tuple[float, float]] = {}
     for name, bounds in ranges.items():
-        if name not in ARM_KEYS:
-            raise InputError(
-                f"ranges: unknown arm parameter {name!r}; expected some of {', '.join(ARM_KEYS)}",
-                "ranges",
-            )
+        parse_key(name, "ranges")
         if isinstance(bounds, (int, float)):
             bounds = (bounds, bounds)
         if len(bounds) != 2 or not all(math.isfinite(float(b)) for b in bounds):
@@ -85,8 +87,7 @@ def sample_arms(
     """``samples`` parameter sets drawn uniformly from ``ranges`` (names in sorted order).
 
     Args:
-        ranges: ``{name: (low, high)}`` of :meth:`Arm.from_params <twolink_pin.Arm.from_params>`
-            keys.
+        ranges: ``{name: (low, high)}`` of edit keys (see :func:`check_ranges`).
         samples: number of arms, >= 1.
         seed: seed of ``numpy.random.default_rng``.
 
@@ -286,8 +287,9 @@ def sweep(
     Args:
         setup: the base set-up; its ``true_params`` are updated by each draw, its model arm,
             plant, reference, feedback, trials and tolerance are kept.
-        ranges: ``{name: (min, max)}`` of ``Arm.from_params`` keys, e.g.
-            ``{"m1": (1.0, 1.5), "payload": (0.0, 0.3)}``.
+        ranges: ``{name: (min, max)}`` of edit keys (:mod:`~twolink_pin.learning.edit_spec`),
+            e.g. ``{"m1": (1.0, 1.5), "payload": (0.0, 0.3)}`` on the paper's arm or
+            ``{"payload@tool0": (0.0, 2.0), "forearm_link.mass*": (0.8, 1.2)}`` on a UR5.
         laws: law names or :class:`~twolink_pin.learning.setup.LawSpec` objects.
         samples: arms drawn, >= 1.
         seed: seed of the draw.
@@ -303,13 +305,15 @@ def sweep(
         The :class:`SweepResult`.
 
     Raises:
-        InputError: bad ranges (unknown name, min > max), samples, seed or laws.
+        InputError: bad ranges (unknown parameter, a link or frame the robot lacks, min > max),
+            samples, seed or laws.
         RuntimeError: the default pool's workers could not start (a script without a
             ``__main__`` guard on a platform where the pool cannot fork).
     """
     from tqdm.auto import tqdm
 
     checked = check_ranges(ranges)
+    check_names(setup.robot, list(checked), setup.locked_joints, "ranges")
     specs = _specs(laws)
     arms = sample_arms(checked, samples, seed)
     tasks = [(spec, i, p) for spec in specs.values() for i, p in enumerate(arms)]
