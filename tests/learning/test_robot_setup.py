@@ -284,3 +284,16 @@ def test_model_based_on_ur5_with_a_payload_learns_fast() -> None:
     setup = ILCSetup(robot=UR5, true_params={"payload@tool0": 1.0}, horizon=1.0, trials=4)
     rms = setup.run().rms_error
     assert rms[-1] < rms[0] / 1000
+
+
+def test_a_urdf_file_changed_on_disk_is_read_again(tmp_path: Path) -> None:
+    import os
+
+    path = tmp_path / "arm.urdf"
+    text = bundled_urdf_path().read_text()
+    path.write_text(text)
+    assert apply_edits(str(path), {}).nv == 2
+    path.write_text(text.replace('name="joint2" type="revolute"', 'name="joint2" type="fixed"'))
+    stat = path.stat()
+    os.utime(path, ns=(stat.st_atime_ns, stat.st_mtime_ns + 10**9))
+    assert apply_edits(str(path), {}).nv == load_robot(str(path)).nv == 1

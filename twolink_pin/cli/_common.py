@@ -144,7 +144,8 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
                    help="default: quintic (nonlinear plant), step (linear plant)")  # fmt: skip
     g.add_argument("--q-start", type=parse_numbers, default=None, metavar="Q,...",
                    help="start of the reference [rad], one per joint (default: the robot's: "
-                   "hanging down on the paper arm, mid-limits elsewhere)")  # fmt: skip
+                   "hanging down on the paper arm, mid-limits elsewhere; a leading minus needs "
+                   "the = form, --q-start=-1.57,0)")  # fmt: skip
     g.add_argument(
         "--q-goal",
         type=parse_numbers,

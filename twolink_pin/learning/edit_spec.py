@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from twolink_pin.exceptions import InputError, ModelError
-from twolink_pin.learning.robot_spec import PAPER, load_robot
+from twolink_pin.learning.robot_spec import PAPER, load_robot, source_stamp
 
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.arm import Arm
@@ -264,7 +264,8 @@ def apply_edits(
     """
     checked = check_edits(edits, argument)
     locked = None if locked_joints is None else tuple(locked_joints)
-    return _edited(robot, tuple(checked.items()), locked, argument).copy()
+    stamp = source_stamp(robot)
+    return _edited(robot, tuple(checked.items()), locked, argument, stamp).copy()
 
 
 @functools.lru_cache(maxsize=32)
@@ -273,6 +274,7 @@ def _edited(
     items: tuple[tuple[str, float], ...],
     locked_joints: tuple[str, ...] | None,
     argument: str,
+    stamp: int,
 ) -> Arm:
     from twolink_pin.model.arm import Arm
     from twolink_pin.model.urdf_edits import links, parse, read_inertial

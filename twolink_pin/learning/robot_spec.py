@@ -15,8 +15,9 @@ fingers (:data:`~twolink_pin.model.example_robots.FIXED_BASE_ARMS`), nothing els
 with a floating base or with prismatic joints that are not locked is refused with a message that
 says how to fix it.
 
-Loaded arms are cached per ``(robot, locked joints, g)``; every call returns an independent copy
-(its own ``pin.Data``), so threads of a sweep never share one.
+Loaded arms are cached per ``(robot, locked joints, g)`` and the URDF file's modification time;
+every call returns an independent copy (its own ``pin.Data``), so threads of a sweep never share
+one.
 """
 
 from __future__ import annotations
@@ -123,8 +124,19 @@ def default_locked(robot: str) -> tuple[str, ...]:
     return robot_source(robot)[1]
 
 
+def source_stamp(robot: str) -> int:
+    """The modification time [ns] of the URDF file ``robot`` names (0 for the paper arm and
+    unreadable paths): part of the cache keys, so an edited file is read again."""
+    if robot == PAPER or not (_is_path(robot) or Path(robot).is_file()):
+        return 0
+    try:
+        return Path(robot).expanduser().stat().st_mtime_ns
+    except OSError:
+        return 0
+
+
 @functools.lru_cache(maxsize=16)
-def _load(robot: str, locked: tuple[str, ...], g: float | None) -> Arm:
+def _load(robot: str, locked: tuple[str, ...], g: float | None, stamp: int) -> Arm:
     from twolink_pin.model.arm import Arm
 
     path, _ = robot_source(robot)
@@ -154,7 +166,7 @@ def load_robot(
             <twolink_pin.Arm.from_urdf>`).
     """
     locked = default_locked(robot) if locked_joints is None else tuple(locked_joints)
-    return _load(robot, locked, None if g is None else float(g)).copy()
+    return _load(robot, locked, None if g is None else float(g), source_stamp(robot)).copy()
 
 
 def default_move(arm: Arm) -> tuple[FloatArray, FloatArray]:
