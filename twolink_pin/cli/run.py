@@ -1,14 +1,20 @@
 """``twolink-ilc run``: one ILC experiment on the arm; ``results.json`` and an HTML replay.
 
-Example::
+Examples::
 
     twolink-ilc run --law model-based --true m1=1.3,m2=1.3,payload=0.2 --out results/run
+    twolink-ilc run --robot ur5_robot --true payload=1.0@tool0 --law model-based --trials 10
 
+``--robot`` names the arm (``paper``, the default; an example-robot-data name; a URDF path) and
+``--true`` the edits that make the true arm (:mod:`twolink_pin.learning.edit_spec`). Each run
 writes ``results/run/results.json``: ``law``, ``status``, ``reason``, ``trials`` (recorded),
 per-trial ``rms_error`` and ``max_error`` lists [rad] (trial 1 first), ``reduction`` (first RMS /
 last RMS: below 1 when the error grew), ``best_rms_error`` and ``best_trial`` (1-based),
 ``reduction_best`` (first / best RMS), the wall times and ``parameters`` (the whole
-:class:`~twolink_pin.learning.setup.ILCSetup`). Wall times [s]:
+:class:`~twolink_pin.learning.setup.ILCSetup`, with the PD gains used), ``robot``,
+``joint_names`` and ``parameter_diff`` (where the true arm differs from the model arm, as
+:meth:`Arm.parameter_diff <twolink_pin.Arm.parameter_diff>` records; ``value`` is the true
+arm's). Wall times [s]:
 
 - ``wall_time_s``: the whole run, set-up included (not the JSON/HTML writing);
 - ``setup_time_s``: from the start until trial 1 is measured: building the arms, the plant and
@@ -19,7 +25,8 @@ last RMS: below 1 when the error grew), ``best_rms_error`` and ``best_trial`` (1
   ``model-based``) shows in one interval only, so the median leaves it out.
 
 ``--html FILE`` also writes the Meshcat replay of the trials (a self-contained page, trials
-labelled from 1). Every option and output path is checked before any computation. Exit status
+labelled from 1). Every option (the robot, the edits, the reference, the sampled PD loop) and
+output path is checked before any computation or output. Exit status
 0 unless the run diverged (2, with its reason on stderr) or an option was bad (1, with a
 one-line reason on stderr).
 
