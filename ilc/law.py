@@ -17,13 +17,12 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from ilc import _validate as v
 from ilc.exceptions import NotSetUpError
-from ilc.plant import influence_mask
+from ilc.plant import Plant, as_plant, influence_mask
 
 
 @dataclass(frozen=True)
@@ -47,7 +46,7 @@ class Trial:
     y: np.ndarray
     e: np.ndarray
     reference: np.ndarray
-    plant: Any
+    plant: Plant
     mask: np.ndarray
 
 
@@ -61,7 +60,7 @@ class LearningLaw(abc.ABC):
     #: True when the law has the form ``u_{k+1} = u_k + L e_k`` (analysis uses the error map).
     input_identity: bool = True
 
-    plant: Any
+    plant: Plant
     reference: np.ndarray
     mask: np.ndarray
     n_samples: int
@@ -69,7 +68,7 @@ class LearningLaw(abc.ABC):
     n_outputs: int
     dt: float
 
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind the law to a plant and reference; called once by :func:`ilc.run`.
 
         Args:
@@ -78,7 +77,7 @@ class LearningLaw(abc.ABC):
             mask: ``(N, p)`` bool influenceable samples; from the plant's relative degree when
                 None.
         """
-        self.plant = plant
+        self.plant = as_plant("plant", plant)
         self.n_samples = int(plant.n_samples)
         self.n_inputs = int(plant.n_inputs)
         self.n_outputs = int(plant.n_outputs)
@@ -86,7 +85,18 @@ class LearningLaw(abc.ABC):
         self.reference = v.trajectory("reference", reference, self.n_samples, self.n_outputs)
         if mask is None:
             mask = influence_mask(plant)
-        self.mask = np.asarray(mask, dtype=bool).reshape(self.n_samples, self.n_outputs)
+        shape = (self.n_samples, self.n_outputs)
+        try:
+            arr = np.asarray(mask)
+        except (TypeError, ValueError):  # ragged nested lists
+            arr = np.asarray(None)
+        if arr.dtype.kind not in "biu" or arr.size != shape[0] * shape[1]:
+            raise v.ShapeError(
+                f"mask: expected a bool array of shape {shape} (n_samples, n_outputs), got "
+                f"{arr.dtype} {arr.shape}",
+                "mask",
+            )
+        self.mask = arr.astype(bool, copy=False).reshape(shape)
         self._is_setup = True
 
     @property
@@ -110,6 +120,14 @@ class LearningLaw(abc.ABC):
     def _model_argument(self) -> str:
         """Where a model-based law's model came from, for messages: ``"model"`` or ``"plant"``."""
         return "plant" if getattr(self, "model_arg", None) is None else "model"
+
+    def _input(self, u: object) -> np.ndarray:
+        """A trial input ``(N, m)`` checked (real, finite, of the plant's shape)."""
+        return v.trajectory("u", u, self.n_samples, self.n_inputs)
+
+    def _error(self, e: object) -> np.ndarray:
+        """A trial error ``(N, p)`` checked (real, finite, of the plant's shape)."""
+        return v.trajectory("e", e, self.n_samples, self.n_outputs)
 
     def _require_setup(self) -> None:
         if not self.is_setup:
@@ -169,4 +187,5 @@ class LearningLaw(abc.ABC):
     def _probe(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
         y = self.reference - e
         trial = Trial(0, u, y, e, self.reference, self.plant, self.mask)
-        return np.asarray(self.update(u, e, trial), dtype=float).reshape(-1)
+        out = v.real_array("law.update()", self.update(u, e, trial))
+        return out.reshape(-1)
