@@ -5,6 +5,13 @@ the experiment set-up and sweeps.
 - :mod:`~twolink_pin.learning.ltv`: the LTV linearization of a trial (:class:`LTVModel`).
 - :mod:`~twolink_pin.learning.model_based`: :class:`ModelBasedILC` on a model arm.
 - :mod:`~twolink_pin.learning.setup`: :class:`ILCSetup`, one experiment from its parameters.
+- :mod:`~twolink_pin.learning.law_spec`: :class:`LawSpec`, a learning law by name.
+- :mod:`~twolink_pin.learning.robot_spec`: naming and loading a robot (paper arm, example-robot-data
+  name, URDF path; locked joints) and its default move.
+- :mod:`~twolink_pin.learning.edit_spec`: parameter edits of an arm as ``{key: number}`` data.
+- :mod:`~twolink_pin.learning.feedback_design`: the PD loop designed from ``M(q)`` and its
+  sampled-loop check.
+- :mod:`~twolink_pin.learning.reference_file`: a reference from a waypoint or trajectory file.
 - :mod:`~twolink_pin.learning.sweeps`: :func:`sweep` over parameter samples, on any executor.
 - :mod:`~twolink_pin.learning.sweep_report`: the sweep's summary, table and plot.
 """

@@ -51,7 +51,7 @@ def example_arms() -> list[str]:
 
 
 def _is_path(robot: str) -> bool:
-    return robot.lower().endswith(".urdf") or "/" in robot or "\\" in robot
+    return "/" in robot or "\\" in robot or Path(robot).is_file()
 
 
 def robot_source(robot: str) -> tuple[Path | None, tuple[str, ...]]:
@@ -69,13 +69,16 @@ def robot_source(robot: str) -> tuple[Path | None, tuple[str, ...]]:
         raise InputError(f"robot: expected a robot name or a URDF path, got {robot!r}", "robot")
     if robot == PAPER:
         return None, ()
-    if _is_path(robot) or Path(robot).is_file():
+    stem = robot.removesuffix(".urdf")
+    if _is_path(robot):
         path = Path(robot).expanduser()
         if not path.is_file():
             raise InputError(f"robot: URDF file not found: {robot!r}", "robot")
         return path.resolve(), ()
-    if robot.removesuffix(".urdf") in available():
-        return example_robot_urdf(robot), FIXED_BASE_ARMS.get(robot.removesuffix(".urdf"), ())
+    if stem in available():
+        return example_robot_urdf(stem), FIXED_BASE_ARMS.get(stem, ())
+    if robot.lower().endswith(".urdf"):
+        raise InputError(f"robot: URDF file not found: {robot!r}", "robot")
     names = ", ".join([PAPER, *example_arms()])
     raise InputError(
         f"robot: unknown robot {robot!r}; available: {names} (any example-robot-data name), "
@@ -127,7 +130,7 @@ def default_locked(robot: str) -> tuple[str, ...]:
 def source_stamp(robot: str) -> int:
     """The modification time [ns] of the URDF file ``robot`` names (0 for the paper arm and
     unreadable paths): part of the cache keys, so an edited file is read again."""
-    if robot == PAPER or not (_is_path(robot) or Path(robot).is_file()):
+    if robot == PAPER or not _is_path(robot):
         return 0
     try:
         return Path(robot).expanduser().stat().st_mtime_ns
