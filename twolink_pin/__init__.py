@@ -37,6 +37,8 @@ _LAZY: dict[str, str] = {
     "SimResult": "twolink_pin.sim.rollout",
     "PDFeedback": "twolink_pin.sim.rollout",
     "Noise": "twolink_pin.sim.rollout",
+    "RolloutOptions": "twolink_pin.sim.options",
+    "TorqueLimit": "twolink_pin.sim.options",
     "simulate_batch": "twolink_pin.sim.batch",
     "ArmPlant": "twolink_pin.learning.arm_plant",
     "Reference": "twolink_pin.sim.references",
@@ -87,11 +89,13 @@ __all__ = [
     "Reference",
     "ReferenceWarning",
     "Replay",
+    "RolloutOptions",
     "SessionLockedError",
     "SessionStoreError",
     "SimResult",
     "SimulationError",
     "SweepResult",
+    "TorqueLimit",
     "TrialLogError",
     "TwoLinkError",
     "TwoLinkWarning",
@@ -142,6 +146,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.resources import bundled_urdf_path
     from twolink_pin.session.learning_session import LearningSession
     from twolink_pin.sim.batch import simulate_batch
+    from twolink_pin.sim.options import RolloutOptions, TorqueLimit
     from twolink_pin.sim.references import (
         Reference,
         array_reference,
