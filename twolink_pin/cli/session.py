@@ -214,10 +214,8 @@ def parse_noise(text: str) -> Any:
 
 def parse_true(text: str) -> dict[str, float]:
     """``--true`` edits as the set-up's ``true_params``."""
-    try:
-        from twolink_pin.learning.edit_spec import parse_edits  # type: ignore[import-untyped,unused-ignore]
-    except ImportError:  # before the any-arm set-up: the paper arm's key=number parameters
-        from twolink_pin.cli._common import parse_params as parse_edits
+    from twolink_pin.learning.edit_spec import parse_edits
+
     return dict(parse_edits(text, "--true"))
 
 

@@ -266,9 +266,8 @@ class LearningSession:
         u = np.array(ff.tau_ff)
         tau = aligned.tau
         if tau is None:
-            tau = rebuild_torque(
-                u, aligned.q, aligned.v, ff.q_ref, ff.v_ref, plan.feedback, plan.torque_limit
-            )
+            limit = plan.options.torque_limit
+            tau = rebuild_torque(u, aligned.q, aligned.v, ff.q_ref, ff.v_ref, plan.feedback, limit)
         e = plan.target - aligned.q
         mask = plan.mask
         max_error, rms_error = error_norms(e, mask)

@@ -37,6 +37,7 @@ from twolink_pin.exceptions import InputError, SessionStoreError
 from twolink_pin.session.feedforward_io import Feedforward
 from twolink_pin.session.recorded_plant import RecordedPlant
 from twolink_pin.session.setup_config import setup_from_dict, setup_to_dict
+from twolink_pin.sim.options import RolloutOptions
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
@@ -74,7 +75,7 @@ def _pinned_reference_file(setup: ILCSetup) -> tuple[ILCSetup, str | None]:
         digest = _file_sha256(str(path))
     except OSError as exc:
         raise InputError(f"reference_file: cannot read {name!r}: {exc}", "reference_file") from None
-    return dataclasses.replace(setup, reference_file=str(path)), digest  # type: ignore[call-arg]
+    return dataclasses.replace(setup, reference_file=str(path)), digest
 
 
 def _check_reference_file(setup: ILCSetup, digest: str | None, where: str) -> None:
@@ -233,17 +234,18 @@ class SessionPlan:
         )
 
     @property
-    def torque_limit(self) -> Any:
-        """The set-up's torque limit [N m], or ``None``."""
-        return getattr(self.setup, "torque_limit", None)
+    def options(self) -> RolloutOptions:
+        """The robot's rollout options: the set-up's ``options`` if it has any (today's
+        ``ILCSetup`` has none: no torque limit, one RK4 step per sample)."""
+        options = getattr(self.setup, "options", None)
+        return options if isinstance(options, RolloutOptions) else RolloutOptions()
 
     @functools.cached_property
     def plant(self) -> RecordedPlant:
         """The plant the law is set up on and reads the last trial from."""
         return RecordedPlant(
-            self.n_samples, len(self.joint_names), self.dt, self.q0, self.feedback,
-            self.torque_limit, int(getattr(self.setup, "substeps", 1)),
-        )  # fmt: skip
+            self.n_samples, len(self.joint_names), self.dt, self.q0, self.feedback, self.options
+        )
 
     @functools.cached_property
     def law(self) -> ilc.LearningLaw:

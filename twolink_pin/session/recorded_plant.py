@@ -24,9 +24,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from twolink_pin.exceptions import InputError
+from twolink_pin.sim.options import RolloutOptions, as_options
 
 FloatArray = NDArray[np.float64]
 
@@ -55,7 +56,7 @@ def rebuild_torque(
     q_ref: FloatArray,
     v_ref: FloatArray,
     feedback: Any = None,
-    torque_limit: ArrayLike | None = None,
+    torque_limit: Any = None,
 ) -> FloatArray:
     """The torque applied over each sample: feedforward plus the PD loop on the measured state.
 
@@ -66,7 +67,7 @@ def rebuild_torque(
         q_ref: the PD loop's reference angles [rad], ``(N, n)``.
         v_ref: its reference velocities [rad/s], ``(N, n)``.
         feedback: a :class:`~twolink_pin.PDFeedback`, or ``None`` (open loop: ``tau = u``).
-        torque_limit: symmetric limit [N m], scalar or ``(n,)``, or ``None``.
+        torque_limit: a :class:`~twolink_pin.sim.options.TorqueLimit`, or ``None``.
 
     Returns:
         ``tau`` [N m], ``(N, n)``.
@@ -76,8 +77,8 @@ def rebuild_torque(
         kp, kd = feedback.gains(tau.shape[1])
         tau = tau + kp * (q_ref - q) + kd * (v_ref - v)
     if torque_limit is not None:
-        lim = np.broadcast_to(np.asarray(torque_limit, dtype=np.float64), (tau.shape[1],))
-        tau = np.clip(tau, -lim, lim)
+        lo, hi = torque_limit.bounds(tau.shape[1])
+        tau = np.clip(tau, lo, hi)
     return tau
 
 
@@ -90,8 +91,8 @@ class RecordedPlant:
         dt: ILC sample time [s].
         q0: the initial joint angles every trial starts from [rad], ``(n,)``.
         feedback: the robot's PD loop (a :class:`~twolink_pin.PDFeedback`), or ``None``.
-        torque_limit: symmetric torque limit [N m], or ``None``.
-        substeps: integration sub-steps of the model's linearisation per sample.
+        options: a :class:`~twolink_pin.sim.options.RolloutOptions`: its torque limit (clipped
+            samples get no input effect in the model's linearisation) and RK4 sub-steps.
 
     Attributes:
         last_result: the last recorded trial (a :class:`RecordedTrajectory`), ``None`` before.
@@ -108,15 +109,13 @@ class RecordedPlant:
         dt: float,
         q0: FloatArray,
         feedback: Any = None,
-        torque_limit: ArrayLike | None = None,
-        substeps: int = 1,
+        options: RolloutOptions | None = None,
     ) -> None:
         self.n_samples, self.n_inputs, self.n_outputs = int(n_samples), int(n_joints), int(n_joints)
         self.dt = float(dt)
         self.q0 = np.array(q0, dtype=np.float64)
         self.feedback = feedback
-        self.torque_limit = torque_limit
-        self.substeps = int(substeps)
+        self.options = as_options(options)
         self.last_result: RecordedTrajectory | None = None
 
     @property

@@ -9,25 +9,28 @@ that log through :meth:`LearningSession.record
 <twolink_pin.session.learning_session.LearningSession.record>`, the path a real log takes, so the
 whole loop runs without hardware.
 
-Noise (:class:`~twolink_pin.Noise`: torque disturbance, position and velocity measurement
-noise) is drawn afresh for every trial from ``SeedSequence([seed, trial])``: a trial run again
-(after a rollback, or a crash) sees the same draws.
+Noise (:class:`~twolink_pin.Noise` in the rollout options: torque disturbance, position and
+velocity measurement noise) is drawn afresh for every trial from
+``SeedSequence([seed, trial])``: a trial run again (after a rollback, or a crash) sees the
+same draws.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from twolink_pin.exceptions import SimulationError
 from twolink_pin.session.feedforward_io import Feedforward, read_feedforward, write_feedforward
 from twolink_pin.session.measured import MeasuredTrial
 from twolink_pin.session.trial_io import write_trial
+from twolink_pin.sim.options import RolloutOptions, as_options
+from twolink_pin.sim.records import Noise
 
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.session.history import TrialOutcome
@@ -42,8 +45,8 @@ class StandInRobot:
     Args:
         arm: the true arm (an :class:`~twolink_pin.Arm`; its joints named as the session's).
         feedback: its PD loop (a :class:`~twolink_pin.PDFeedback`), or ``None``.
-        torque_limit: symmetric torque limit [N m], or ``None``.
-        noise: a :class:`~twolink_pin.Noise`, or ``None``.
+        options: a :class:`~twolink_pin.sim.options.RolloutOptions` (torque limit, noise,
+            sub-steps), or ``None``.
         seed: the noise seed; trial ``k`` draws from ``SeedSequence([seed, k])``.
         log_velocity: write ``v:<joint>`` columns.
         log_torque: write ``tau:<joint>`` columns (the total applied torque).
@@ -54,29 +57,33 @@ class StandInRobot:
         arm: Any,
         feedback: Any = None,
         *,
-        torque_limit: ArrayLike | None = None,
-        noise: Any = None,
+        options: RolloutOptions | None = None,
         seed: int = 0,
         log_velocity: bool = True,
         log_torque: bool = True,
     ) -> None:
-        self.arm, self.feedback, self.torque_limit = arm, feedback, torque_limit
-        self.noise, self.seed = noise, int(seed)
+        self.arm, self.feedback, self.options = arm, feedback, as_options(options)
+        self.seed = int(seed)
         self.log_velocity, self.log_torque = bool(log_velocity), bool(log_torque)
 
     @classmethod
-    def for_session(cls, session: LearningSession, arm: Any = None, **kwargs: Any) -> StandInRobot:
-        """The stand-in for ``session``: its PD loop and torque limit, on ``arm``.
+    def for_session(
+        cls, session: LearningSession, arm: Any = None, *, noise: Noise | None = None, **kwargs: Any
+    ) -> StandInRobot:
+        """The stand-in for ``session``: its PD loop and rollout options, on ``arm``.
 
         Args:
             session: the session.
             arm: the true arm; default the set-up's true arm.
-            **kwargs: :class:`StandInRobot`'s keyword arguments (noise, seed, ...).
+            noise: a :class:`~twolink_pin.Noise` added to the session's rollout options.
+            **kwargs: :class:`StandInRobot`'s other keyword arguments (seed, log_torque, ...).
         """
         plan = session.plan
         true = plan.setup.arms()[0] if arm is None else arm
-        kwargs.setdefault("torque_limit", plan.torque_limit)
-        return cls(true, plan.feedback, **kwargs)
+        options = kwargs.pop("options", None) or plan.options
+        if noise is not None:
+            options = dataclasses.replace(options, noise=noise)
+        return cls(true, plan.feedback, options=options, **kwargs)
 
     def run(self, ff: Feedforward, trial: int = 0) -> MeasuredTrial:
         """Run one trial of ``ff`` from rest at ``ff.q_ref[0]``; the log on the ILC grid.
@@ -98,8 +105,7 @@ class StandInRobot:
         reference = Reference(q=q_ref, v=v_ref, a=np.zeros_like(q_ref), dt=ff.dt)
         plant = ArmPlant(
             self.arm, ff.dt, n, q0=ff.q_ref[0], feedback=self.feedback, reference=reference,
-            torque_limit=self.torque_limit, noise=self.noise,
-            seed=np.random.SeedSequence([self.seed, int(trial)]),
+            options=self.options, seed=np.random.SeedSequence([self.seed, int(trial)]),
         )  # fmt: skip
         plant.simulate(ff.tau_ff)
         result = plant.last_result
