@@ -124,7 +124,7 @@ def test_zero_payload_and_damping_are_fine() -> None:
 
 
 def test_from_urdf_damping_override_checked() -> None:
-    with pytest.raises(InputError, match=r"^damping: expected shape \(2,\), got shape \(3,\)"):
+    with pytest.raises(ModelError, match=r"^damping: expected shape \(2,\), got shape \(3,\)"):
         Arm.from_urdf(ARM.urdf_text, damping=[0.1, 0.2, 0.3])
     with pytest.raises(ModelError, match=r"^damping: expected values >= 0"):
         Arm.from_urdf(ARM.urdf_text, damping=[0.1, -0.2])

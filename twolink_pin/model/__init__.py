@@ -2,9 +2,14 @@
 
 - :mod:`~twolink_pin.model.arm`: the :class:`Arm` (dynamics, linearization, state space).
 - :mod:`~twolink_pin.model.urdf_check`: every check run on URDF text before Pinocchio's parser.
+- :mod:`~twolink_pin.model.urdf_joint_check`: the checks of one ``<joint>``.
+- :mod:`~twolink_pin.model.urdf_visual_check`: the checks of visual and collision elements.
+- :mod:`~twolink_pin.model.model_bounds`: the documented bounds (joint count, origins, g, ...).
+- :mod:`~twolink_pin.model.urdf_source`: a path, XML text or bytes read as text (encodings).
 - :mod:`~twolink_pin.model.urdf_prepare`: the checked text rewritten for Pinocchio's parser.
 - :mod:`~twolink_pin.model.urdf_load`: reading a URDF source and building the Pinocchio model.
 - :mod:`~twolink_pin.model.urdf_template`: the paper's arm as URDF text from its parameters.
+- :mod:`~twolink_pin.model.arm_params`: ``Arm.from_params``' parameters checked, as URDF text.
 - :mod:`~twolink_pin.model.resources`: where the bundled URDFs are.
 - :mod:`~twolink_pin.model.visuals`: the arm's visual model (meshes), loaded on first use.
 - :mod:`~twolink_pin.model.example_robots`: arms of example-robot-data by name.

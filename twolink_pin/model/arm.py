@@ -27,10 +27,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from twolink_pin._validation import FloatArray, as_scalar, as_vector, check_finite
-from twolink_pin.exceptions import FrameNotFound, ModelError
-from twolink_pin.model import urdf_template
+from twolink_pin._validation import FloatArray, as_vector, check_finite
+from twolink_pin.exceptions import FrameNotFound
 from twolink_pin.model.arm_edits import ArmEdits
+from twolink_pin.model.arm_params import params_urdf
 from twolink_pin.model.closed_form import Params
 from twolink_pin.model.resources import bundled_urdf_path
 from twolink_pin.model.urdf_load import LockedJoints, build_model, read_urdf_source
@@ -69,9 +69,10 @@ class Arm(ArmEdits):
         source: _Source,
         geometry: VisualGeometry,
         damping: FloatArray,
+        data: pin.Data | None = None,
     ) -> None:
         self.model = model
-        self.data = model.createData()
+        self.data = model.createData() if data is None else data
         self._source = source
         self._geometry = geometry
         self._nv = int(model.nv)
@@ -106,39 +107,26 @@ class Arm(ArmEdits):
         Args:
             m1: mass of link 1 [kg], > 0.
             m2: mass of link 2 [kg], > 0.
-            l1: length of link 1 [m], > 0.
-            l2: length of link 2 [m], > 0.
-            g: gravity [m/s^2], >= 0.
+            l1: length of link 1 [m], in ``(0, 1e4]``.
+            l2: length of link 2 [m], in ``(0, 1e4]``.
+            g: gravity [m/s^2], in ``[0, 1e6]``.
             payload: point mass at the tip of link 2 [kg], >= 0.
-            damping: viscous damping of joints 1 and 2 [N m s/rad], each >= 0.
+            damping: viscous damping of joints 1 and 2 [N m s/rad], each in ``[0, 1e9]``.
 
         Raises:
             ModelError: a parameter that is not finite or out of range, named with its value;
                 or parameters so far apart in scale that the mass matrix is ill-conditioned
                 (condition number above 1e12, e.g. ``m1=1e15``).
         """
-        values = {
-            name: as_scalar(name, value, low=0.0, strict=True, error=ModelError)
-            for name, value in (("m1", m1), ("m2", m2), ("l1", l1), ("l2", l2))
-        }
-        payload_ = as_scalar("payload", payload, low=0.0, error=ModelError)
-        g_ = as_scalar("g", g, low=0.0, error=ModelError)
-        if isinstance(damping, (str, bytes)) or len(np.shape(damping)) != 1 or len(damping) != 2:
-            raise ModelError(f"damping: expected 2 numbers, got {damping!r}", argument="damping")
-        damp = tuple(
-            as_scalar(f"damping[{i}]", d, low=0.0, error=ModelError) for i, d in enumerate(damping)
-        )
-        text = urdf_template.render(
-            values["m1"], values["m2"], values["l1"], values["l2"], payload_, (damp[0], damp[1])
-        )
-        arm = cls.from_urdf(text, g=g_)
-        arm._source = replace(arm._source, params=Params(**values, g=g_, payload=payload_))
+        text, params = params_urdf(m1, m2, l1, l2, g, payload, damping)
+        arm = cls.from_urdf(text, g=params.g)
+        arm._source = replace(arm._source, params=params)
         return arm
 
     @classmethod
     def from_urdf(
         cls,
-        source: str | PathLike[str],
+        source: str | bytes | PathLike[str],
         g: float = 9.8,
         *,
         damping: ArrayLike | None = None,
@@ -148,39 +136,41 @@ class Arm(ArmEdits):
         """Any fixed-base URDF of revolute (or continuous) joints.
 
         The URDF is validated before Pinocchio parses it (:mod:`twolink_pin.model.urdf_check`);
-        continuous joints load as revolute joints with wide limits, so ``nq == nv``.
+        continuous joints load as revolute joints with wide limits, so ``nq == nv``. Sizes and
+        values are bounded (:mod:`twolink_pin.model.model_bounds`: at most 100 movable joints,
+        origins within 1e4 m, ``g`` up to 1e6 m/s^2, damping up to 1e9 N m s/rad).
 
         Args:
-            source: a file path, or the URDF's XML as a string.
-            g: gravity [m/s^2] along ``-z``.
-            damping: joint viscous damping [N m s/rad], shape ``(nv,)``; default: the URDF's
-                ``<dynamics damping=...>`` values.
+            source: a file path, the URDF's XML as a string, or the file's bytes (decoded as
+                their XML declaration or byte-order mark says: :mod:`twolink_pin.model.
+                urdf_source`).
+            g: gravity [m/s^2] along ``-z``, in ``[0, 1e6]``.
+            damping: joint viscous damping [N m s/rad], shape ``(nv,)``, each in ``[0, 1e9]``;
+                default: the URDF's ``<dynamics damping=...>`` values.
             locked_joints: joints to lock (remove), e.g. a gripper's prismatic fingers: a list
                 of names (locked at 0, or the nearest limit; a single string is one name) or a
                 ``{name: position}`` mapping.
             package_dirs: extra directories to resolve ``package://`` mesh URIs.
 
         Raises:
-            ModelError: ``source`` is empty, a directory or a missing file; the URDF is not a
-                valid fixed-base revolute chain (see :func:`twolink_pin.model.urdf_check.
-                check_urdf`); its mass matrix is singular or ill-conditioned at the neutral
-                configuration; or ``g``, ``damping`` or ``locked_joints`` are invalid.
+            ModelError: ``source`` is empty, a directory, a missing or unreadable file, or a
+                string that is neither a path nor XML; the URDF is not well-formed XML or not
+                a valid fixed-base revolute chain within the bounds (see
+                :func:`twolink_pin.model.urdf_check.check_urdf`); its mass matrix is singular
+                or ill-conditioned at the neutral configuration, or its dynamics overflow
+                there; or ``g``, ``damping`` (NaN included) or ``locked_joints`` are invalid.
+
+        Warns:
+            ModelWarning: joint friction, which the model ignores; a link with zero mass but
+                a non-zero inertia.
         """
         text, path = read_urdf_source(source)
-        g_ = as_scalar("g", g, low=0.0, error=ModelError)
-        built = build_model(text, g_, locked_joints)
-        model = built.model
-        if damping is None:
-            damp = np.array(model.damping, dtype=float)
-        else:
-            damp = as_vector("damping", damping, int(model.nv)).copy()
-            if np.any(damp < 0):
-                raise ModelError(f"damping: expected values >= 0, got {damp}", argument="damping")
+        built = build_model(text, g, locked_joints, damping)
         dirs = [str(p) for p in package_dirs]
         if path is not None:
             dirs += [str(parent) for parent in list(path.parents)[:4]]
         geometry = VisualGeometry(text, dirs, built.full_model, built.locked_ids, built.q_ref)
-        return cls(model, _Source(text, path, None), geometry, damp)
+        return cls(built.model, _Source(text, path, None), geometry, built.damping, built.data)
 
     def copy(self) -> Arm:
         """An independent arm: its own ``pin.Model`` and ``pin.Data``."""

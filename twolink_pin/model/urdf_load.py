@@ -1,8 +1,12 @@
 """From URDF text to a checked Pinocchio model: validate, parse, lock joints, set gravity.
 
-:func:`build_model` runs :func:`twolink_pin.model.urdf_prepare.prepare_urdf` first, so Pinocchio's
+:func:`build_model` runs :func:`twolink_pin.model.urdf_check.check_urdf` first, so Pinocchio's
 parser only sees text that passed the checks; then it locks the requested joints with
-``pin.buildReducedModel`` and checks that the mass matrix is positive definite.
+``pin.buildReducedModel``, checks ``g`` and the damping against
+:mod:`twolink_pin.model.model_bounds`, checks that the mass matrix is positive definite and that
+the dynamics are finite at the neutral configuration. It creates the model's ``pin.Data`` once
+(for 100 joints it takes tens of MB) and hands it on to the :class:`~twolink_pin.Arm`.
+:func:`read_urdf_source` (from :mod:`twolink_pin.model.urdf_source`) reads a path, text or bytes.
 """
 
 from __future__ import annotations
@@ -10,15 +14,20 @@ from __future__ import annotations
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from os import PathLike
-from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from twolink_pin._validation import as_scalar
-from twolink_pin.exceptions import ModelError, ModelWarning
-from twolink_pin.model.urdf_prepare import prepare_urdf
+from twolink_pin._validation import FloatArray, as_scalar, as_vector
+from twolink_pin.exceptions import InputError, ModelError, ModelWarning
+from twolink_pin.model.model_bounds import MAX_DAMPING, MAX_GRAVITY, at_most, shown_list
+from twolink_pin.model.urdf_check import check_urdf, massless_inertia_links
+from twolink_pin.model.urdf_prepare import prepare_root
+from twolink_pin.model.urdf_source import read_urdf_source
+
+__all__ = ["MAX_CONDITION", "BuiltModel", "LockedJoints", "build_model", "locked_joint_names",
+           "read_urdf_source"]  # fmt: skip
 
 #: Joints to lock: names (locked at 0, clipped to the limits) or ``{name: position}``.
 LockedJoints = Sequence[str] | Mapping[str, float] | None
@@ -28,39 +37,6 @@ MAX_CONDITION = 1e12
 
 #: A joint "moves no inertia" when its M[i, i] is at most this fraction of its bodies' inertia.
 _IDLE_RTOL = 1e-12
-
-
-def read_urdf_source(source: str | PathLike[str]) -> tuple[str, Path | None]:
-    """The URDF text and, for a file, its resolved path.
-
-    Args:
-        source: a file path, or XML text (a string starting with ``<``).
-
-    Raises:
-        ModelError: not a string or path, an empty string, a directory, or no such file.
-    """
-    if isinstance(source, str) and source.lstrip().startswith("<"):
-        return source, None
-    if not isinstance(source, (str, PathLike)):
-        raise ModelError(
-            f"source: expected a URDF path or XML string, got {type(source)!r}", argument="source"
-        )
-    if isinstance(source, str) and not source.strip():
-        raise ModelError(
-            f"source: expected a URDF path or XML string, got {source!r}", argument="source"
-        )
-    path = Path(source)
-    if path.is_dir():
-        raise ModelError(
-            f"source: expected a URDF file, got the directory {str(source)!r}",
-            str(path),
-            argument="source",
-        )
-    if not path.is_file():
-        raise ModelError(
-            f"source: URDF file not found: {str(path)!r}", str(path), argument="source"
-        )
-    return path.read_text(encoding="utf-8"), path.resolve()
 
 
 def locked_joint_names(locked_joints: LockedJoints) -> list[str]:
@@ -95,52 +71,120 @@ class BuiltModel:
     """A checked Pinocchio model and what is needed to rebuild its geometry.
 
     Attributes:
-        model: the ``pin.Model`` (joints locked, gravity set).
-        text: the URDF text Pinocchio parsed (see :func:`prepare_urdf`).
+        model: the ``pin.Model`` (joints locked, gravity set, ``model.damping`` set).
+        data: the one ``pin.Data`` of ``model``, created by :func:`build_model`.
+        damping: the joints' viscous damping [N m s/rad], shape ``(nv,)``.
+        text: the URDF text Pinocchio parsed (see
+            :func:`~twolink_pin.model.urdf_prepare.prepare_urdf`).
         full_model: the model before locking joints.
         locked_ids: joint indices of ``full_model`` that were locked.
         q_ref: configuration of ``full_model`` at which they were locked, or ``None``.
     """
 
     model: Any
+    data: Any
+    damping: FloatArray
     text: str
     full_model: Any
     locked_ids: list[int]
     q_ref: Any
 
 
-def build_model(text: str, g: float, locked_joints: LockedJoints = None) -> BuiltModel:
-    """Validate a URDF, parse it with Pinocchio, lock joints and check the mass matrix.
+def build_model(
+    text: str, g: float, locked_joints: LockedJoints = None, damping: ArrayLike | None = None
+) -> BuiltModel:
+    """Validate a URDF, parse it with Pinocchio, lock joints and check the dynamics.
 
     Args:
         text: the URDF's XML.
-        g: gravity [m/s^2] along ``-z``.
+        g: gravity [m/s^2] along ``-z``, in ``[0, MAX_GRAVITY]``.
         locked_joints: names of joints to lock (at 0, clipped to the limits; a single string
             is one name), or a ``{name: position}`` mapping [rad or m]; ``None`` for none.
+        damping: joint viscous damping [N m s/rad], shape ``(nv,)``, each in
+            ``[0, MAX_DAMPING]``; ``None`` for the URDF's ``<dynamics damping=...>``.
 
     Raises:
-        ModelError: from :func:`prepare_urdf`, or a mass matrix that is singular or
-            ill-conditioned at the neutral configuration (see :data:`MAX_CONDITION`).
+        ModelError: from :func:`check_urdf`; ``g`` or ``damping`` not finite or out of range
+            (see :mod:`twolink_pin.model.model_bounds`); a mass matrix that is singular or
+            ill-conditioned at the neutral configuration (see :data:`MAX_CONDITION`); or
+            dynamics that overflow there.
 
     Warns:
         ModelWarning: a moving joint has Coulomb friction (``<dynamics friction=...>``),
-            which the dynamics ignore.
+            which the dynamics ignore; a link has zero mass but a non-zero inertia.
     """
     import pinocchio as pin
 
+    g_ = as_scalar("g", g, low=0.0, error=ModelError)
+    at_most("g", g_, MAX_GRAVITY, "m/s^2")
     locked = locked_joint_names(locked_joints)  # a single string is one name
-    prepared = prepare_urdf(text, locked=locked)
+    root = check_urdf(text, locked)
+    massless = massless_inertia_links(root)
+    prepared = prepare_root(root)
     try:
         full = pin.buildModelFromXML(prepared)
-    except (ValueError, RuntimeError) as exc:  # pragma: no cover - a gap in prepare_urdf
+    except (ValueError, RuntimeError) as exc:  # pragma: no cover - a gap in check_urdf
         raise ModelError(
             f"URDF passed twolink_pin's checks but Pinocchio's parser rejected it: {exc}"
         ) from exc
     model, ids, q_ref = _lock(full, locked_joints if isinstance(locked_joints, Mapping) else locked)
-    model.gravity = pin.Motion(np.array([0.0, 0.0, -g]), np.zeros(3))
-    _check_mass_matrix(model)
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -g_]), np.zeros(3))
+    damp = _damping(model, damping)
+    model.damping = damp.copy()
+    data = model.createData()
+    _check_mass_matrix(model, data)
+    _check_finite_dynamics(model, data, damp)
     _warn_friction(model)
-    return BuiltModel(model, prepared, full, ids, q_ref)
+    if massless:
+        warnings.warn(
+            f"links with zero mass but a non-zero inertia (no body has that; Pinocchio takes "
+            f"the inertia as given): {shown_list(massless)}",
+            ModelWarning,
+            stacklevel=3,
+        )
+    return BuiltModel(model, data, damp, prepared, full, ids, q_ref)
+
+
+def _damping(model: Any, damping: ArrayLike | None) -> FloatArray:
+    """The damping vector: the URDF's, or ``damping`` checked (ModelError on ``damping``)."""
+    if damping is None:
+        return np.array(model.damping, dtype=float)
+    try:
+        damp = as_vector("damping", damping, int(model.nv)).copy()
+    except InputError as exc:
+        raise ModelError(str(exc), argument="damping") from None
+    if np.any(damp < 0):
+        raise ModelError(f"damping: expected values >= 0, got {damp}", argument="damping")
+    at_most("damping", float(np.max(damp)), MAX_DAMPING, "N m s/rad")
+    return damp
+
+
+def _check_finite_dynamics(model: Any, data: Any, damping: FloatArray) -> None:
+    """Raise ModelError if ``M^{-1}``, ``G`` or the forward dynamics at ``q`` neutral,
+    ``v`` = 1 rad/s, ``tau`` = 0 overflow: values each finite, but far apart in scale (e.g. masses
+    of 1e-300 kg with a damping of 1e9 N m s/rad)."""
+    import pinocchio as pin
+
+    q, v = pin.neutral(model), np.ones(model.nv)
+    names = list(model.names)[1:]
+    probes = {
+        "inverse mass matrix [1/(kg m^2)]": lambda: pin.computeMinverse(model, data, q),
+        "gravity torque [N m]": lambda: pin.computeGeneralizedGravity(model, data, q),
+        "acceleration at v = 1 rad/s, tau = 0 [rad/s^2]": lambda: pin.aba(
+            model, data, q, v, -damping * v
+        ),
+    }
+    for what, probe in probes.items():
+        with np.errstate(all="ignore"):
+            arr = np.atleast_2d(np.asarray(probe(), dtype=float))
+        if not np.isfinite(arr).all():
+            joint = names[int(np.argwhere(~np.isfinite(arr))[0][-1])]
+            raise ModelError(
+                f"the model's {what} is not finite at the neutral configuration (joint "
+                f"{joint!r}): its masses [kg], inertias [kg m^2], g [m/s^2] and damping "
+                "[N m s/rad] are too far apart in scale",
+                joint,
+            )
 
 
 def _warn_friction(model: Any) -> None:
@@ -177,7 +221,7 @@ def _lock(model: Any, locked: LockedJoints) -> tuple[Any, list[int], Any]:
     return pin.buildReducedModel(model, ids, q_ref), ids, q_ref
 
 
-def _check_mass_matrix(model: Any) -> None:
+def _check_mass_matrix(model: Any, data: Any) -> None:
     r"""Raise ModelError if ``M`` is singular or ill-conditioned at the neutral configuration.
 
     ``M`` is rejected when :math:`\lambda_{min} \le \lambda_{max} / \kappa_{max}`
@@ -188,14 +232,20 @@ def _check_mass_matrix(model: Any) -> None:
     """
     import pinocchio as pin
 
-    data = model.createData()
     q = pin.neutral(model)
     mass = pin.crba(model, data, q)
     mass = np.triu(mass) + np.triu(mass, 1).T
+    names = list(model.names)[1:]
+    if not np.isfinite(mass).all():
+        i = int(np.argwhere(~np.isfinite(mass))[0][0])
+        raise ModelError(
+            f"mass matrix is not finite at the neutral configuration (M[{i}, {i}] = "
+            f"{mass[i, i]:g} [kg m^2], joint {names[i]!r}): masses or inertias too large",
+            names[i],
+        )
     eig, vec = np.linalg.eigh(mass)
     if eig[0] > max(abs(eig[-1]), 1e-300) / MAX_CONDITION:
         return
-    names = list(model.names)[1:]
     diag = np.diag(mass)
     pin.forwardKinematics(model, data, q)
     for i in range(model.nv):

@@ -45,7 +45,12 @@ def prepare_urdf(text: str, locked: Collection[str] = (), *, keep_visuals: bool 
         ModelError: naming the link or joint and the problem (see
             :mod:`twolink_pin.model.urdf_check`).
     """
-    root = check_urdf(text, locked)
+    return prepare_root(check_urdf(text, locked), keep_visuals=keep_visuals)
+
+
+def prepare_root(root: ET.Element, *, keep_visuals: bool = False) -> str:
+    """:func:`prepare_urdf` on a ``<robot>`` element that passed :func:`check_urdf` (changed in
+    place)."""
     continuous = [j for j in root.findall("joint") if j.get("type") == "continuous"]
     _strip_for_dynamics(root, keep_visuals)
     for joint in continuous:
