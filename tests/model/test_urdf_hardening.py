@@ -233,3 +233,11 @@ def test_zero_mass_with_inertia_warns_and_loads() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         Arm.from_urdf(GOOD)  # the bundled arm: no warning
+
+
+def test_a_joint_locked_twice_is_a_model_error() -> None:
+    # found by the fuzz corpus: Pinocchio's "Several frames match the filter" ValueError
+    with pytest.raises(ModelError, match=r"^locked_joints: expected each joint once, got "
+                       r"'joint2' twice$") as info:  # fmt: skip
+        Arm.from_urdf(GOOD, locked_joints=["joint2", "joint2"])
+    assert info.value.argument == "locked_joints"

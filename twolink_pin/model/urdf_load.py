@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 
 from twolink_pin._validation import FloatArray, as_scalar, as_vector
 from twolink_pin.exceptions import InputError, ModelError, ModelWarning
-from twolink_pin.model.model_bounds import MAX_DAMPING, MAX_GRAVITY, at_most, shown_list
+from twolink_pin.model.model_bounds import MAX_DAMPING, MAX_GRAVITY, at_most, shown, shown_list
 from twolink_pin.model.urdf_check import check_urdf, massless_inertia_links
 from twolink_pin.model.urdf_prepare import prepare_root
 from twolink_pin.model.urdf_source import read_urdf_source
@@ -53,14 +53,20 @@ def locked_joint_names(locked_joints: LockedJoints) -> list[str]:
     if not isinstance(locked_joints, (Sequence, Mapping, set, frozenset)):
         raise ModelError(
             "locked_joints: expected joint names or a {name: position} mapping, got "
-            f"{type(locked_joints).__name__} {locked_joints!r}",
+            f"{type(locked_joints).__name__} {shown(locked_joints)}",
             argument="locked_joints",
         )
     names = list(locked_joints)
     bad = [n for n in names if not isinstance(n, str)]
     if bad:
         raise ModelError(
-            f"locked_joints: expected joint names (strings), got {bad[0]!r}",
+            f"locked_joints: expected joint names (strings), got {shown(bad[0])}",
+            argument="locked_joints",
+        )
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ModelError(
+            f"locked_joints: expected each joint once, got {shown_list(twice)} twice",
             argument="locked_joints",
         )
     return names
@@ -218,7 +224,14 @@ def _lock(model: Any, locked: LockedJoints) -> tuple[Any, list[int], Any]:
             q_ref[idx] = min(max(0.0, lower), upper)
         else:
             q_ref[idx] = as_scalar(f"locked_joints[{name!r}]", value, error=ModelError)
-    return pin.buildReducedModel(model, ids, q_ref), ids, q_ref
+    try:
+        reduced = pin.buildReducedModel(model, ids, q_ref)
+    except (ValueError, RuntimeError) as exc:  # pragma: no cover - a gap in the checks
+        raise ModelError(
+            f"locked_joints: Pinocchio could not lock {shown_list(values)}: {exc}",
+            argument="locked_joints",
+        ) from None
+    return reduced, ids, q_ref
 
 
 def _check_mass_matrix(model: Any, data: Any) -> None:
