@@ -1,7 +1,12 @@
 """``twolink-ilc paper``: the seed paper's whole experiment, every number beside the paper's.
 
 Writes ``results.json``, ``table.txt`` and the PNG figures into ``--out`` (default
-``results/paper/``) and prints the table. A progress line runs on stderr while trials run,
+``results/paper/``) and prints the table. The files are written as one set
+(:class:`twolink_pin._io.OutputSet`): staged in a hidden ``.paper-staging-*`` directory inside
+``--out``, then moved in together, ``results.json`` last, replacing the previous run's set whole
+(a figure that ``--no-figures`` no longer writes is removed). A run killed at any point leaves
+the previous set intact and never a truncated file; the next run removes (or, if it was killed
+while moving the files in, finishes) what it left. A progress line runs on stderr while trials run,
 unless ``--quiet`` or stderr is not a terminal. Exit status: 0 on success; 1 with a one-line
 reason on stderr when an option value is rejected (``--gain``, ``--max-trials``), ``--out`` is
 not a writable directory, or no law reaches the paper's stop rule on eq. 8; 2 on a usage error
@@ -24,9 +29,13 @@ from twolink_pin.cli._common import (
     check_out_dir,
     report,
 )
+from twolink_pin.exceptions import InputError
 
 #: default output directory
 DEFAULT_OUT = Path("results") / "paper"
+
+#: the files every run writes besides the figures (``results.json`` is moved in last)
+OUTPUTS = ("table.txt", "results.json")
 
 
 class _ProgressLine:
@@ -97,6 +106,20 @@ def _check_options(args: argparse.Namespace) -> None:
     check_count("--max-trials", args.max_trials)
 
 
+def _outputs(out: Path) -> Any:
+    """The :class:`~twolink_pin._io.OutputSet` of this command in ``out``, created up front
+    (so an unusable ``--out`` is refused before anything is computed)."""
+    from twolink_pin._io import OutputSet
+    from twolink_pin.paper.figures import FIGURES
+
+    try:
+        return OutputSet(out, "paper", known=(*OUTPUTS, *FIGURES), last=("results.json",))
+    except OSError as exc:
+        raise InputError(
+            f"--out: cannot write files in {str(out)!r}: {exc.strerror or exc}", "--out"
+        ) from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc paper``; returns the exit status."""
     from twolink_pin.paper.experiment import run_paper, to_results
@@ -107,32 +130,39 @@ def run(args: argparse.Namespace) -> int:
     out = check_out_dir(Path(args.out))
     show = not args.quiet and sys.stderr.isatty()
     progress = _ProgressLine(sys.stderr) if show else None
-    try:
-        result = run_paper(
-            gain=args.gain,
-            dtype_max_trials=args.max_trials,
-            pinocchio=not args.no_pinocchio,
-            progress=progress,
-        )
-    finally:
-        if progress is not None:
-            progress.close()
-    results = to_results(result)
-    figures: list[Path] = []
-    if not args.no_figures:
-        t0 = time.perf_counter()
-        from twolink_pin.paper.figures import write_figures
+    with _outputs(out) as staged:
+        try:
+            result = run_paper(
+                gain=args.gain,
+                dtype_max_trials=args.max_trials,
+                pinocchio=not args.no_pinocchio,
+                progress=progress,
+            )
+        finally:
+            if progress is not None:
+                progress.close()
+        results = to_results(result)
+        figures: list[Path] = []
+        try:
+            if not args.no_figures:
+                t0 = time.perf_counter()
+                from twolink_pin.paper.figures import write_figures
 
-        figures = write_figures(result, out)
-        results["seconds"]["figures"] = time.perf_counter() - t0
-    results["figures"] = [p.name for p in figures]
-    results["seconds"]["total"] = time.perf_counter() - start
+                figures = write_figures(result, staged.staging)
+                results["seconds"]["figures"] = time.perf_counter() - t0
+            results["figures"] = [p.name for p in figures]
+            results["seconds"]["total"] = time.perf_counter() - start
+            write_text(staged.path("table.txt"), format_table(table_rows(results)) + "\n")
+            write_json(staged.path("results.json"), results)
+            staged.commit()  # results.json last: once it is new, the whole set is
+        except OSError as exc:
+            where = exc.filename or out
+            raise InputError(
+                f"--out: cannot write {str(where)!r}: {exc.strerror or exc}", "--out"
+            ) from None
     width = shutil.get_terminal_size((120, 24)).columns if sys.stdout.isatty() else 0
-    table = format_table(table_rows(results), width)
-    write_text(out / "table.txt", format_table(table_rows(results)) + "\n")
-    write_json(out / "results.json", results)
     if not args.quiet:
-        print(table)
+        print(format_table(table_rows(results), width))
         print(
             f"\nwrote {out / 'results.json'}, {out / 'table.txt'} and {len(figures)} figures "
             f"in {results['seconds']['total']:.1f} s"

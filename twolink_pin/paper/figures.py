@@ -1,7 +1,9 @@
 """PNG figures of the paper experiment (matplotlib's Agg canvas, imported lazily).
 
 Figures are drawn on :class:`matplotlib.figure.Figure` objects with an Agg canvas, never through
-``pyplot``, so writing them changes no global backend and opens no window.
+``pyplot``, so writing them changes no global backend and opens no window. Each is rendered in
+memory and written atomically (:func:`twolink_pin._io.atomic_write_bytes`), so a kill while
+figures are written never leaves a 0-byte or truncated PNG.
 
 - ``fig3a_link1.png`` / ``fig3b_link2.png``: the paper's Fig. 3 equivalents, each link's output
   over the trials against the reference, for the Arimoto D-type and the norm-optimal law;
@@ -45,6 +47,17 @@ def _figure(
     return fig, axes[0] if nrows == 1 else axes
 
 
+def _save(fig: Any, path: Path) -> None:
+    """Render ``fig`` as PNG in memory, then write it atomically: never a truncated file."""
+    import io
+
+    from twolink_pin._io import atomic_write_bytes
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
 def _shown_trials(n: int) -> list[int]:
     """Trial indices to draw: the first few, then roughly log-spaced, and the last."""
     picks = {0, 1, 2, 4, 9}
@@ -76,7 +89,7 @@ def _fig3(run: PaperRun, link: int, path: Path) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower right")
     fig.suptitle(f"Fig. 3{'ab'[link]} equivalent: link {link + 1} over the trials, eq. 8")
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
 
 
 def _colors(n: int, name: str = "viridis") -> list[Any]:
@@ -106,7 +119,7 @@ def _errors(run: PaperRun, path: Path) -> None:
     ax.set_title("Error per trial (solid: eq. 8, dashed: Pinocchio linearization)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
 
 
 def _pid_vs_ilc(run: PaperRun, path: Path) -> None:
@@ -130,7 +143,7 @@ def _pid_vs_ilc(run: PaperRun, path: Path) -> None:
             ax.set_title(f"link {i + 1}: integral-only PID vs ILC, 0 .. {t_max:g} s")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="lower right")
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
 
 
 def _open_loop(run: PaperRun, path: Path) -> None:
@@ -157,7 +170,7 @@ def _open_loop(run: PaperRun, path: Path) -> None:
         ax.set_title(f"eq. 8 open loop, link {i + 1}")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
 
 
 def write_figures(run: PaperRun, out_dir: str | Path) -> list[Path]:
