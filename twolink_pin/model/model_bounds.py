@@ -54,7 +54,7 @@ SHOWN_CHARS = 60
 def shown(value: object, limit: int = SHOWN_CHARS) -> str:
     """``repr(value)``, cut to about ``limit`` characters with the full length said.
 
-    >>> shown("9" * 10, limit=6)
+    >>> shown("9" * 10, limit=8)
     "'999...' (10 characters)"
     """
     text = repr(value)

@@ -92,7 +92,7 @@ def _as_path(source: str | PathLike[str]) -> Path:
     try:
         path = Path(source)
         is_dir, is_file = path.is_dir(), path.is_file()
-    except (OSError, ValueError) as exc:  # e.g. ENAMETOOLONG, an embedded NUL
+    except (OSError, ValueError, TypeError) as exc:  # ENAMETOOLONG, a NUL, a bytes path
         reason = getattr(exc, "strerror", None) or str(exc)
         size = f"a {len(source)}-character string " if isinstance(source, str) else ""
         raise ModelError(
