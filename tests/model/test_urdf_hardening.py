@@ -147,14 +147,21 @@ def test_too_long_a_chain_is_refused_quickly_and_a_long_one_loads() -> None:
     assert np.isfinite(arm.forward_dynamics(np.zeros(100), np.zeros(100), np.zeros(100))).all()
 
 
-def test_the_arm_reuses_the_loaders_data() -> None:
-    from twolink_pin.model.urdf_load import build_model
+def test_the_arm_reuses_the_loaders_data(monkeypatch: pytest.MonkeyPatch) -> None:
+    """One pin.Data per load (each is O(nv^3) in memory), handed from the loader to the arm."""
+    from twolink_pin.model import arm as arm_module
 
-    built = build_model(GOOD, 9.8)
+    built = []
+    real = arm_module.build_model
+
+    def spy(*args: object, **kwargs: object) -> object:
+        built.append(real(*args, **kwargs))  # type: ignore[arg-type]
+        return built[-1]
+
+    monkeypatch.setattr(arm_module, "build_model", spy)
     arm = Arm.from_urdf(GOOD)
-    assert type(arm.data) is type(built.data)
-    twin = arm.copy()
-    assert twin.data is not arm.data
+    assert len(built) == 1 and arm.data is built[0].data
+    assert arm.copy().data is not arm.data
 
 
 @pytest.mark.parametrize("bad", [[np.nan, 0.0], [0.0, np.inf]])
