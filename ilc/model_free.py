@@ -25,6 +25,7 @@ from ilc import _validate as v
 from ilc.exceptions import NonFiniteError
 from ilc.law import LearningLaw, Trial
 from ilc.model import quiet
+from ilc.plant import Plant
 
 
 class ModelFree(LearningLaw):
@@ -42,19 +43,19 @@ class ModelFree(LearningLaw):
 
     def __init__(self, beta: float | None = None, q: Any = 1.0, power_iterations: int = 20):
         self._beta_raw = None if beta is None else v.positive("beta", beta)
-        self._q_raw = v.weight_value("q", q)
-        self.power_iterations = v.integer("power_iterations", power_iterations, 1)
+        self._q_raw = v.as_weight("q", q)
+        self.power_iterations = v.as_int("power_iterations", power_iterations, minimum=1)
         self.beta = float("nan")
         self.experiments = 0
 
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to the plant: measure its zero-input response; estimate the step if needed.
 
         Raises:
             NonFiniteError: the plant's responses overflow during the step-size estimate.
         """
         super().setup(plant, reference, mask)
-        self.Q = v.weight("q", self._q_raw, self.n_outputs)
+        self.Q = v.as_weight("q", self._q_raw, self.n_outputs)
         self.experiments = 0
         self._y_zero = self._simulate(np.zeros((self.n_samples, self.n_inputs)))
         if self._beta_raw is not None:
@@ -81,7 +82,7 @@ class ModelFree(LearningLaw):
 
     def _simulate(self, u: np.ndarray) -> np.ndarray:
         self.experiments += 1
-        return np.asarray(self.plant.simulate(u), dtype=float)
+        return v.real_array("plant.simulate(u)", self.plant.simulate(u))
 
     def _apply(self, u: np.ndarray) -> np.ndarray:
         """``G u`` ``(N, p)`` by one experiment."""
@@ -90,6 +91,7 @@ class ModelFree(LearningLaw):
     def adjoint(self, w: np.ndarray) -> np.ndarray:
         """``G^T w`` ``(N, m)`` for ``w`` ``(N, p)``, by ``m p`` time-reversed experiments."""
         self._require_setup()
+        w = v.trajectory("w", w, self.n_samples, self.n_outputs)
         out = np.zeros((self.n_samples, self.n_inputs))
         for c in range(self.n_inputs):
             for i in range(self.n_outputs):
@@ -101,8 +103,8 @@ class ModelFree(LearningLaw):
     @quiet()
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + beta G^T Q e`` with ``G^T`` measured on the plant."""
-        ee = np.asarray(e, dtype=float).reshape(self.n_samples, self.n_outputs)
-        return np.asarray(u, dtype=float) + self.beta * self.adjoint(ee @ self.Q.T)
+        self._require_setup()
+        return self._input(u) + self.beta * self.adjoint(self._error(e) @ self.Q.T)
 
     def __repr__(self) -> str:
         return f"ModelFree(beta={self.beta:.4g})"

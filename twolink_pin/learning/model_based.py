@@ -26,7 +26,7 @@ or per sample, and weights directly).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -178,7 +178,7 @@ class ModelBasedILC(LearningLaw):
 
     def linearize(self, u: np.ndarray, trial: Trial) -> LTVModel:
         """The model arm's closed-loop LTV model along the trial just run."""
-        return trial_ltv(self.model_arm, trial.plant)
+        return trial_ltv(self.model_arm, cast("ArmPlant", trial.plant))  # checked in setup
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + step * du``, ``du`` the norm-optimal step on the model along ``trial``."""
@@ -227,11 +227,12 @@ def trial_ltv(model_arm: ArmLike, plant: ArmPlant) -> LTVModel:
         kp, kd = feedback.gains(nv)
         k_fb, mode = feedback_matrix(kp, kd, nv), feedback.mode
     saturated = None
-    limit = getattr(plant, "torque_limit", None)
+    options = getattr(plant, "options", None)
+    limit = getattr(options, "torque_limit", None)
     if limit is not None:
-        lim = np.broadcast_to(np.asarray(limit, dtype=float), (nv,))
+        lim = np.broadcast_to(np.asarray(limit.peak, dtype=float), (nv,))
         saturated = np.abs(tau) >= lim * (1.0 - 1e-12)
     return linearize_trial(
         model_arm, q, v, tau, float(plant.dt), feedback=k_fb, feedback_mode=mode,
-        saturated=saturated, substeps=int(getattr(plant, "substeps", 1)),
+        saturated=saturated, substeps=int(getattr(options, "substeps", 1)),
     )  # fmt: skip
