@@ -2,7 +2,7 @@
 argument, never numpy's "truth value of an array is ambiguous", a silently dropped imaginary
 part or a leaked overflow warning.
 
-The fixes belong to ``twolink_pin/sim/prepare.py`` and ``twolink_pin/sim/records.py`` (another
+The fixes belong to ``twolink_pin/sim/options.py``, ``prepare.py`` and ``records.py`` (another
 helper's room when these tests were written): the cases still open are marked ``xfail(strict=
 True)`` with the fix in the reason, so that they fail loudly, to be unmarked, once fixed.
 """
@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 import pytest
 
-from twolink_pin import Arm, Noise, simulate
+from twolink_pin import Arm, Noise, RolloutOptions, simulate
 from twolink_pin._validation import as_matrix, as_vector
 from twolink_pin.exceptions import InputError, SimulationError
 
@@ -40,12 +40,12 @@ def test_complex_initial_state_is_an_input_error() -> None:
 @pytest.mark.xfail(
     strict=True,
     raises=ValueError,  # numpy's "truth value of an array ... is ambiguous"
-    reason="sim/prepare.py: `max_speed == np.inf` on an array; check that it is a real "
-    "scalar first (as_scalar's type check), then allow inf",
+    reason="sim/options.py: RolloutOptions compares `max_speed != np.inf` on an array; check "
+    "that it is a real scalar first (as_scalar's type check), then allow inf",
 )
 def test_an_array_max_speed_is_an_input_error() -> None:
     with pytest.raises(InputError, match=r"^max_speed: expected a real number, got array"):
-        simulate(ARM, U, DT, max_speed=np.array([1.0, 2.0]))  # type: ignore[arg-type]
+        RolloutOptions(max_speed=np.array([1.0, 2.0]))  # type: ignore[arg-type]
 
 
 @pytest.mark.xfail(
@@ -73,4 +73,5 @@ def test_huge_process_noise_leaks_no_overflow_warning() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         with pytest.raises((InputError, SimulationError), match=r"process"):
-            simulate(ARM, U, DT, noise=Noise(process=1e308), seed=1, on_divergence="flag")
+            options = RolloutOptions(noise=Noise(process=1e308))
+            simulate(ARM, U, DT, options=options, seed=1, on_divergence="flag")
