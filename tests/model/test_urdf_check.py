@@ -282,6 +282,7 @@ def _mutate(text: str, rng: np.random.Generator) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+@pytest.mark.filterwarnings("ignore::twolink_pin.exceptions.ModelWarning")  # mutants may warn
 def test_mutated_urdfs_fail_in_python_never_in_pinocchio() -> None:
     """Random edits of valid URDFs: either a model or our ModelError, never the C++ parser's."""
     from twolink_pin.model.example_robots import example_robot_urdf
