@@ -69,3 +69,9 @@ class SimulationError(TwoLinkError, RuntimeError):
 class ModelWarning(TwoLinkError, UserWarning):
     """A robot description that loads, but holds something the model ignores (e.g. a joint's
     Coulomb friction, which the dynamics do not include)."""
+
+
+class IdentificationWarning(ModelWarning):
+    """An identification whose data leave some parameter directions unidentified (the motion
+    does not excite them); the message names the directions, whose estimates then come from
+    the prior."""
