@@ -25,7 +25,7 @@ import numpy as np
 
 from twolink_pin._validation import FloatArray, as_scalar
 from twolink_pin.exceptions import IdentificationWarning, InputError
-from twolink_pin.identification import _arm_update, estimate, regressor, signals
+from twolink_pin.identification import _arm_update, energy, estimate, regressor, signals
 from twolink_pin.identification.base_parameters import base_parameters
 from twolink_pin.identification.excitation import DEFAULT_THRESHOLD
 from twolink_pin.identification.result import Identification
@@ -48,6 +48,7 @@ def identify(
     cutoff: float | Literal["auto"] | None = "auto",
     decimation: int | Literal["auto"] = "auto",
     threshold: float = DEFAULT_THRESHOLD,
+    formulation: Literal["torque", "energy"] = "torque",
 ) -> Identification:
     r"""Identify the unknown ``parameters`` of ``model_arm`` from ``trials``.
 
@@ -64,12 +65,17 @@ def identify(
             mass ``m`` and mean joint spacing ``l``: ``m``, ``m l``, ``m l^2`` for mass, first
             and second moments; ``m l^2 / 1 s`` viscous, ``m g l`` Coulomb, ``m l^2``
             armature).
-        cutoff: low-pass cutoff [Hz]; ``"auto"``: ``min(3, 0.1 / dt)``; ``None``: no
-            filter (exact signals, e.g. with given accelerations).
-        decimation: keep every k-th point after filtering; ``"auto"``: about four points per
-            cutoff period (1 unfiltered).
+        cutoff: low-pass cutoff [Hz]; ``"auto"``: ``min(3, 0.1 / dt)`` for the torque
+            formulation, none for the energy one; ``None``: no filter (exact signals, e.g.
+            with given accelerations).
+        decimation: keep every k-th point after filtering (the energy formulation: samples
+            per window); ``"auto"``: about four points per cutoff period (1 unfiltered).
         threshold: relative singular value below which a direction counts as not excited,
             in ``(0, 1)``.
+        formulation: ``"torque"`` (the filtered torque equation, for measured data) or
+            ``"energy"`` (the power balance over windows: exact on noise-free held-torque
+            data, biased by position noise under feedback; :mod:`~twolink_pin.
+            identification.energy`).
 
     Returns:
         The :class:`~twolink_pin.identification.Identification`.
@@ -90,25 +96,35 @@ def identify(
     thr = as_scalar("threshold", threshold, low=0.0, strict=True, error=InputError)
     if thr >= 1.0:
         raise InputError(f"threshold: expected a value in (0, 1), got {thr:g}", "threshold")
-    cutoffs = [_cutoff(cutoff, t.dt) for t in data]
+    if formulation not in ("torque", "energy"):
+        raise InputError(
+            f"formulation: expected 'torque' or 'energy', got {formulation!r}", "formulation"
+        )
+    energy_form = formulation == "energy"
+    auto = None if energy_form and cutoff == "auto" else cutoff
+    cutoffs = [_cutoff(auto, t.dt) for t in data]
     decims = [_decimation(decimation, c, t.dt) for c, t in zip(cutoffs, data, strict=True)]
-    samples = [signals.prepare(t, c, d) for t, c, d in zip(data, cutoffs, decims, strict=True)]
     n_random = 2 * math.ceil(layout.n / arm.nv) + 20
     base = base_parameters(regressor.random_columns(arm, layout, n_random), layout.names)
-    n_rows = sum(len(s.q) for s in samples) * arm.nv
+    if energy_form:
+        for t, c in zip(data, cutoffs, strict=True):
+            signals.check_cutoff(c, t)
+        eq = energy.energy_equations(arm, layout, data, cutoffs, decims[0])
+        lag = 2  # adjacent windows share an end
+    else:
+        per_trial = list(zip(data, cutoffs, decims, strict=True))
+        eq = regressor.equations(arm, layout, [signals.prepare(t, c, d) for t, c, d in per_trial])
+        lag = max(signals.correlation_lag(c, t.dt, d) for t, c, d in per_trial)
+    n_rows = eq.a.shape[0]
     if n_rows < MIN_ROWS_PER_PARAMETER * max(base.n, 1):
         raise InputError(
-            f"trials: too few samples: {n_rows} torque equations after filtering and trimming "
+            f"trials: too few samples: {n_rows} equations after filtering and trimming "
             f"for {base.n} base parameters (need at least {MIN_ROWS_PER_PARAMETER} per "
             "parameter); record longer trials or more of them",
             "trials",
         )
-    eq = regressor.equations(arm, layout, samples)
     ind = list(base.independent)
     beta0 = base.matrix @ layout.prior
-    lag = max(
-        signals.correlation_lag(c, t.dt, d) for t, c, d in zip(data, cutoffs, decims, strict=True)
-    )
     fit = estimate.fit_base(eq.a[:, ind], eq.b, eq.n_points, beta0, base.names, thr, lag)
     if fit.excitation.unexcited:
         warnings.warn(
@@ -123,7 +139,7 @@ def identify(
         fit.precision_root, fit.beta, base.matrix, layout.n_inertial, layout.prior, phi_start,
         scale, weight, MIN_EXTENT * _length_scale(arm),
     )  # fmt: skip
-    nv = arm.nv
+    nv = 1 if energy_form else arm.nv
     rms = _rms(eq.b - eq.a @ cons.phi, nv)
     rms_prior = _rms(eq.b - eq.a @ layout.prior, nv)
     return Identification(

@@ -89,6 +89,31 @@ def correlation_lag(cutoff: float | None, dt: float, decimation: int) -> int:
     return max(2, math.ceil(2.0 / (cutoff * dt * decimation)))
 
 
+def check_cutoff(cutoff: float | None, trial: TrialData) -> int:
+    """Samples to cut at each end of ``trial`` filtered at ``cutoff`` [Hz] (0 unfiltered).
+
+    Raises:
+        InputError: a cutoff at or above Nyquist, or a trial too short for it.
+    """
+    if cutoff is None:
+        return 0
+    nyquist = 0.5 / trial.dt
+    if not 0.0 < cutoff < nyquist:
+        raise InputError(
+            f"cutoff: expected a frequency in (0, {nyquist:g}) Hz (below Nyquist for dt = "
+            f"{trial.dt:g} s), got {cutoff:g}",
+            "cutoff",
+        )
+    edge = math.ceil(EDGE_PERIODS / (cutoff * trial.dt))
+    if trial.q.shape[0] < 2 * edge + 8:
+        raise InputError(
+            f"trials: a trial of {trial.q.shape[0]} samples is too short to filter at "
+            f"{cutoff:g} Hz (needs at least {2 * edge + 8}); record longer or raise cutoff",
+            "trials",
+        )
+    return edge
+
+
 def prepare(trial: TrialData, cutoff: float | None, decimation: int) -> Samples:
     """Filter, differentiate, trim and decimate one trial.
 
@@ -106,22 +131,8 @@ def prepare(trial: TrialData, cutoff: float | None, decimation: int) -> Samples:
     """
     dt = trial.dt
     q, tau, v, a = trial.q, trial.tau, trial.v, trial.a
-    edge = 0
+    edge = check_cutoff(cutoff, trial)
     if cutoff is not None:
-        nyquist = 0.5 / dt
-        if not 0.0 < cutoff < nyquist:
-            raise InputError(
-                f"cutoff: expected a frequency in (0, {nyquist:g}) Hz (below Nyquist for dt = "
-                f"{dt:g} s), got {cutoff:g}",
-                "cutoff",
-            )
-        edge = math.ceil(EDGE_PERIODS / (cutoff * dt))
-        if q.shape[0] < 2 * edge + 8:
-            raise InputError(
-                f"trials: a trial of {q.shape[0]} samples is too short to filter at {cutoff:g} "
-                f"Hz (needs at least {2 * edge + 8}); record longer or raise cutoff",
-                "trials",
-            )
         sos = butter(FILTER_ORDER, cutoff, fs=1.0 / dt, output="sos")
         q, tau = sosfiltfilt(sos, q, axis=0), sosfiltfilt(sos, tau, axis=0)
         v = None if v is None else sosfiltfilt(sos, v, axis=0)
