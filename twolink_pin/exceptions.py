@@ -73,5 +73,5 @@ class ModelWarning(TwoLinkError, UserWarning):
 
 class IdentificationWarning(ModelWarning):
     """An identification whose data leave some parameter directions unidentified (the motion
-    does not excite them); the message names the directions, whose estimates then come from
-    the prior."""
+    hardly excites them); the message names the directions, along which the estimates then
+    lean on the prior."""

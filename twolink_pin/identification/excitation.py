@@ -5,9 +5,10 @@ deviations and columns scaled to unit norm (so units do not matter), has singula
 :math:`\sigma_1 \ge \dots \ge \sigma_r`; its condition number is
 :math:`\kappa = \sigma_1 / \sigma_r`. A right singular vector whose
 :math:`\sigma_i < \text{threshold} \cdot \sigma_1` is a combination of base parameters the
-motion hardly changes the torques along: estimating it would return noise, so
-:func:`~twolink_pin.identification.identify` takes it from the prior instead and warns
-(:class:`~twolink_pin.exceptions.IdentificationWarning`) naming it.
+motion hardly changes the torques along: estimated from the data alone it would be noise, so
+:func:`~twolink_pin.identification.identify` warns
+(:class:`~twolink_pin.exceptions.IdentificationWarning`) naming it, and its estimate leans on
+the prior there (:mod:`~twolink_pin.identification.base_fit`).
 """
 
 from __future__ import annotations

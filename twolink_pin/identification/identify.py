@@ -25,8 +25,10 @@ import numpy as np
 
 from twolink_pin._validation import FloatArray, as_scalar
 from twolink_pin.exceptions import IdentificationWarning, InputError
-from twolink_pin.identification import _arm_update, energy, estimate, regressor, signals
+from twolink_pin.identification import _arm_update, energy, regressor, signals
+from twolink_pin.identification.base_fit import fit_base
 from twolink_pin.identification.base_parameters import base_parameters
+from twolink_pin.identification.consistent import fit_consistent
 from twolink_pin.identification.excitation import DEFAULT_THRESHOLD
 from twolink_pin.identification.result import Identification
 from twolink_pin.identification.trials import as_trials
@@ -34,9 +36,6 @@ from twolink_pin.identification.unknowns import Layout, parse
 
 #: equations per base parameter below which the trials are too short
 MIN_ROWS_PER_PARAMETER = 2
-
-#: thinnest body the consistent fit allows, relative to the arm's mean joint spacing
-MIN_EXTENT = 1e-4
 
 
 def identify(
@@ -86,8 +85,8 @@ def identify(
         FrameNotFound: an unknown payload frame.
 
     Warns:
-        IdentificationWarning: the motion does not excite some base parameter directions;
-            the message names them (their estimates come from the prior).
+        IdentificationWarning: the motion hardly excites some base parameter directions;
+            the message names them (along them the estimates lean on the prior).
     """
     arm = _check_arm(model_arm)
     data = as_trials(trials, arm.nv)
@@ -125,19 +124,20 @@ def identify(
         )
     ind = list(base.independent)
     beta0 = base.matrix @ layout.prior
-    fit = estimate.fit_base(eq.a[:, ind], eq.b, eq.n_points, beta0, base.names, thr, lag)
+    scale = _scales(arm, layout)
+    prior_cov = None if weight == 0 else (base.matrix * (scale**2 / weight)) @ base.matrix.T
+    fit = fit_base(eq.a[:, ind], eq.b, eq.n_points, beta0, prior_cov, base.names, thr, lag)
     if fit.excitation.unexcited:
         warnings.warn(
-            "the trials do not excite these base parameter directions; their estimates "
-            "come from the prior: " + "; ".join(fit.excitation.unexcited),
+            f"the trials hardly excite these base parameter directions (relative singular "
+            f"value below threshold = {thr:g}); along them the estimates lean on the prior: "
+            + "; ".join(fit.excitation.unexcited),
             IdentificationWarning,
             stacklevel=2,
         )
-    scale = _scales(arm, layout)
-    phi_start = estimate.least_norm(base.matrix, fit.beta, layout.prior, scale)
-    cons = estimate.fit_consistent(
-        fit.precision_root, fit.beta, base.matrix, layout.n_inertial, layout.prior, phi_start,
-        scale, weight, MIN_EXTENT * _length_scale(arm),
+    cons = fit_consistent(
+        fit.precision_root, fit.beta, base.matrix, layout.n_inertial, layout.prior, scale,
+        weight,
     )  # fmt: skip
     nv = 1 if energy_form else arm.nv
     rms = _rms(eq.b - eq.a @ cons.phi, nv)

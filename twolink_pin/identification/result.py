@@ -30,9 +30,11 @@ class Identification:
         covariance: ``(n, n)`` of :attr:`estimates`.
         base: the base parameters (identifiable combinations) of the unknowns.
         base_estimates: least-squares estimates of the base parameters ``(n_base,)``, no
-            prior except along directions the motion does not excite.
-        base_standard_errors: ``(n_base,)``; NaN where the motion does not identify one.
-        base_identified: ``(n_base,)`` bool, whether the motion identifies each.
+            prior except along directions the motion does not excite (there: the prior's).
+        base_standard_errors: ``(n_base,)``; along unexcited directions the prior's
+            deviation is included (``inf`` with ``prior_weight=0``).
+        base_identified: ``(n_base,)`` bool, whether the motion identifies each (the prior's
+            share of its variance at most one half).
         excitation: singular values and condition number of the base regressor.
         unidentifiable: the parameters the torques cannot determine alone (structural) and
             the combinations this motion does not excite.
