@@ -12,7 +12,8 @@ model's (random consistent perturbations) and which carries a 1 kg payload at th
 1e-4 rad of output noise. The baseline measured in the same run is the regressor alone: N
 calls of ``pin.computeJointTorqueRegressor`` (what a per-sample identification would cost just
 to form its equations). Every time is the median of ``--repeat`` runs, interleaved with the
-baseline so both see the same load.
+baseline so both see the same load; BLAS runs single-threaded, as in the tests (on a shared
+2-core machine OpenBLAS threads make these small factorizations several times slower).
 
 ``--accuracy`` prints (a) the UR5 with a 2 kg payload at ``tool0`` the model does not know:
 the payload estimates with standard errors after one and after three trials of 5 s moves (6 s
@@ -34,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from threadpoolctl import threadpool_limits
 
 from twolink_pin import Arm, Noise, PDFeedback, example_robot_urdf, quintic_reference, simulate
 from twolink_pin.identification import TrialData, identify
@@ -65,10 +67,12 @@ def _panda_trial(n: int, dt: float) -> tuple[Arm, object]:
     for j in range(len(pi)):  # each link 0-20 % off, in mass, centre and inertia alike
         pi[j] = 0.85 * pi[j] + 0.15 * random_body(rng, max(pi[j][0], 0.1), 0.1)
     tcp = model.model.frames[model.frame_id("panda_hand_tcp")]
-    pi[tcp.parentJoint - 1] += tcp.placement.act(pin.Inertia.FromSphere(1.0, 0.04)).toDynamicParameters()
+    payload = tcp.placement.act(pin.Inertia.FromSphere(1.0, 0.04))
+    pi[tcp.parentJoint - 1] += payload.toDynamicParameters()
     true = arm_with(model, pi)
     ref = quintic_reference(PANDA_START, PANDA_GOAL, n, dt, duration=0.75 * n * dt)
-    u = np.array([pin.rnea(model.model, model.data, ref.q[k], ref.v[k], ref.a[k]) for k in range(n)])
+    m, d = model.model, model.data
+    u = np.array([pin.rnea(m, d, ref.q[k], ref.v[k], ref.a[k]) for k in range(n)])
     fb = PDFeedback(kp=[600, 600, 600, 600, 250, 150, 50], kd=[30, 30, 30, 30, 10, 6, 2])
     res = simulate(true, u, dt, feedback=fb, reference=ref, noise=Noise(position=1e-4), seed=1)
     return model, res
@@ -138,7 +142,8 @@ def accuracy() -> None:
         cases = {
             "exact data (sampled tau, cutoff=None)": (s.exact_trial(arm, seed), {"cutoff": None}),
             "noise-free trial, energy": (
-                TrialData.from_sim(s.two_link_trial(arm), velocity=True), {"formulation": "energy"}
+                TrialData.from_sim(s.two_link_trial(arm), velocity=True),
+                {"formulation": "energy"},
             ),
             "noise-free trial, torque (default)": (s.two_link_trial(arm), {}),
         }
@@ -164,9 +169,10 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--accuracy", action="store_true", help="also issue 13's accuracy set-ups")
     args = parser.parse_args()
-    timings(args.repeat)
-    if args.accuracy:
-        accuracy()
+    with threadpool_limits(limits=1, user_api="blas"):  # small matrices: threads only contend
+        timings(args.repeat)
+        if args.accuracy:
+            accuracy()
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from twolink_pin import Arm, Noise, PDFeedback, SimResult, example_robot_urdf, quintic_reference
+from twolink_pin import Arm, Noise, PDFeedback, SimResult, quintic_reference
 from twolink_pin import simulate as _simulate
 from twolink_pin.identification._arm_update import arm_with, dynamic_parameters
 from twolink_pin.identification.parameters import random_body
