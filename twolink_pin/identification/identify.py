@@ -23,7 +23,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from twolink_pin._validation import FloatArray, as_scalar
+from twolink_pin._validation import FloatArray
 from twolink_pin.exceptions import IdentificationWarning, InputError
 from twolink_pin.identification import _arm_update, energy, regressor, signals
 from twolink_pin.identification.base_fit import fit_base
@@ -31,7 +31,7 @@ from twolink_pin.identification.base_parameters import base_parameters
 from twolink_pin.identification.consistent import fit_consistent
 from twolink_pin.identification.excitation import DEFAULT_THRESHOLD
 from twolink_pin.identification.result import Identification
-from twolink_pin.identification.trials import as_trials
+from twolink_pin.identification.trials import as_trials, scalar
 from twolink_pin.identification.unknowns import Layout, parse
 
 #: equations per base parameter below which the trials are too short
@@ -91,8 +91,8 @@ def identify(
     arm = _check_arm(model_arm)
     data = as_trials(trials, arm.nv)
     layout = parse(parameters, arm)
-    weight = as_scalar("prior_weight", prior_weight, low=0.0, error=InputError)
-    thr = as_scalar("threshold", threshold, low=0.0, strict=True, error=InputError)
+    weight = scalar("prior_weight", prior_weight)
+    thr = scalar("threshold", threshold, strict=True)
     if thr >= 1.0:
         raise InputError(f"threshold: expected a value in (0, 1), got {thr:g}", "threshold")
     if formulation not in ("torque", "energy"):
@@ -171,7 +171,7 @@ def _cutoff(cutoff: Any, dt: float) -> float | None:
                 f"cutoff: expected a frequency [Hz], 'auto' or None, got {cutoff!r}", "cutoff"
             )
         return signals.default_cutoff(dt)
-    return as_scalar("cutoff", cutoff, low=0.0, strict=True, error=InputError)
+    return scalar("cutoff", cutoff, strict=True)
 
 
 def _decimation(decimation: Any, cutoff: float | None, dt: float) -> int:

@@ -47,7 +47,7 @@ class TrialData:
     a: FloatArray | None = None
 
     def __post_init__(self) -> None:
-        dt = as_scalar("dt", self.dt, low=0.0, strict=True, error=InputError)
+        dt = scalar("dt", self.dt, strict=True)
         q = as_matrix("q", self.q, (None, None))
         nv = q.shape[1]
         tau = as_matrix("tau", self.tau, (None, nv))
@@ -100,6 +100,15 @@ class TrialData:
         q = result.q_meas if measured else result.q
         v = (result.v_meas if measured else result.v) if velocity else None
         return cls(q=np.asarray(q), tau=np.asarray(result.tau), dt=float(result.dt), v=v)
+
+
+def scalar(name: str, x: object, *, low: float = 0.0, strict: bool = False) -> float:
+    """:func:`~twolink_pin._validation.as_scalar` raising :class:`InputError` with
+    ``argument=name``."""
+    try:
+        return as_scalar(name, x, low=low, strict=strict, error=InputError)
+    except InputError as exc:
+        raise InputError(str(exc), name) from None
 
 
 def as_trials(trials: Any, nv: int) -> list[TrialData]:
