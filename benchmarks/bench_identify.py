@@ -15,12 +15,15 @@ to form its equations). Every time is the median of ``--repeat`` runs, interleav
 baseline so both see the same load; BLAS runs single-threaded, as in the tests (on a shared
 2-core machine OpenBLAS threads make these small factorizations several times slower).
 
-``--accuracy`` prints (a) the UR5 with a 2 kg payload at ``tool0`` the model does not know:
-the payload estimates with standard errors after one and after three trials of 5 s moves (6 s
-trials, seeds 0, 1, 2); (b) the two-link arm with all 20 link parameters unknown: the largest
-relative error of the base parameters on exact data, on noise-free simulated trials (energy
-and torque formulations), and with noise the share of 100 seeded runs whose true base
-parameters lie within 3 standard errors.
+``--accuracy`` (about 2 minutes) prints (a) the UR5 with a 2 kg payload at ``tool0`` the model
+does not know: the payload estimates with standard errors after one and after three trials
+of 5 s moves (6 s trials, seeds 0, 1, 2); (b) the two-link arm with all 20 link parameters
+unknown: the largest relative error of the base parameters on exact data, on noise-free
+simulated trials (energy and torque formulations), and with noise the share of 100 seeded
+runs whose true base parameters lie within 3 standard errors; (c) the energy formulation
+against the torque one, with and without noise; (d) the cutoff's trade-off between
+noise-driven bias (it grows as about the fifth power of the cutoff) and the filter's
+commutation error.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ import time
 import warnings
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -60,7 +64,7 @@ def _median(funcs: dict[str, Callable[[], object]], repeat: int) -> dict[str, fl
     return {k: statistics.median(v) for k, v in times.items()}
 
 
-def _panda_trial(n: int, dt: float) -> tuple[Arm, object]:
+def _panda_trial(n: int, dt: float) -> tuple[Arm, object, np.ndarray]:
     model = Arm.from_urdf(example_robot_urdf("panda"), locked_joints=FINGERS)
     rng = np.random.default_rng(0)
     pi = dynamic_parameters(model)
@@ -75,12 +79,12 @@ def _panda_trial(n: int, dt: float) -> tuple[Arm, object]:
     u = np.array([pin.rnea(m, d, ref.q[k], ref.v[k], ref.a[k]) for k in range(n)])
     fb = PDFeedback(kp=[600, 600, 600, 600, 250, 150, 50], kd=[30, 30, 30, 30, 10, 6, 2])
     res = simulate(true, u, dt, feedback=fb, reference=ref, noise=Noise(position=1e-4), seed=1)
-    return model, res
+    return model, res, pi.reshape(-1)
 
 
 def timings(repeat: int) -> None:
     n, dt = 8000, 1e-3
-    model, res = _panda_trial(n, dt)
+    model, res, phi = _panda_trial(n, dt)
     trial = TrialData.from_sim(res)
     q, v = res.q, res.v
     a = np.gradient(v, dt, axis=0)
@@ -112,10 +116,14 @@ def timings(repeat: int) -> None:
     print(f"{'case':50s} {'median [s]':>11s} {'x baseline':>11s}")
     for k, t in med.items():
         print(f"{k:50s} {t:11.3f} {t / base:11.2f}")
-    result = run("all")()
+    result: Any = run("all")()
     print(f"target <= 2 s: {'met' if med[list(med)[1]] <= 2.0 else 'NOT met'}; "
-          f"'all': {result.base.n} base parameters, condition number "  # type: ignore[attr-defined]
-          f"{result.condition_number:.3g}")  # type: ignore[attr-defined]  # fmt: skip
+          f"'all': {result.base.n} base parameters, condition number "
+          f"{result.condition_number:.3g}")  # fmt: skip
+    links: Any = run("links")()
+    z = np.abs(links.base_estimates - links.base_values(phi)) / links.base_standard_errors
+    print(f"'links' against the true arm: |error| / SE median {np.median(z):.2f}, max "
+          f"{z.max():.1f} over {links.base.n} base parameters")  # fmt: skip
 
 
 def accuracy() -> None:
@@ -164,6 +172,54 @@ def accuracy() -> None:
     print(f"  mean z {np.mean(z, axis=0).round(2)}, std z {np.std(z, axis=0).round(2)}")
 
 
+def choices() -> None:
+    """The measurements behind the defaults: formulation and cutoff."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "identification"))
+    import ident_setups as s
+
+    ur5 = Arm.from_urdf(example_robot_urdf("ur5_robot"))
+    true = s.with_payload(ur5, "tool0", s.PAYLOAD)
+    print("(c) formulation: UR5 payload mass [kg] from one trial (true 2)")
+    for sigma in (0.0, 1e-4):
+        sim = s.ur5_trial(true, ur5, 0, sigma=sigma)
+        clean = TrialData.from_sim(sim, velocity=True)
+        torque = identify(ur5, sim, "payload@tool0").estimate("payload@tool0.m")[0]
+        energy = identify(ur5, clean, "payload@tool0", formulation="energy")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # from positions only, energy sees less
+            energy_q = identify(ur5, sim, "payload@tool0", formulation="energy", cutoff=3.0)
+        print(
+            f"  q noise {sigma:g} rad: torque (q only) {torque:.6f}; energy with recorded "
+            f"velocities {energy.estimate('payload@tool0.m')[0]:.6f}, from q only (3 Hz) "
+            f"{energy_q.estimate('payload@tool0.m')[0]:.6f}"
+        )
+    print("(d) cutoff: two-link base parameters over 20 seeds, q noise 1e-4 rad (z = error/SE)")
+    arm = s.random_two_link(3)
+    phi = s.link_phi(arm)
+    sims = [s.two_link_trial(arm, seed=seed, sigma=1e-4) for seed in range(20)]
+    for cutoff in (2.0, 3.0, 5.0, 10.0):
+        z = []
+        for sim in sims:
+            r = identify(Arm.paper(), sim, "links", cutoff=cutoff)
+            z.append((r.base_estimates - r.base_values(phi)) / r.base_standard_errors)
+        za = np.abs(np.array(z))
+        print(
+            f"  {cutoff:4.0f} Hz: max |mean z| {np.abs(np.mean(z, axis=0)).max():.2f}, "
+            f"share within 3 SE {np.mean(za < 3):.3f}"
+        )
+    print("    UR5 payload over 8 seeds, worst |mean z| of its 10 parameters")
+    truth = s.PAYLOAD.toDynamicParameters()
+    sims = [s.ur5_trial(true, ur5, seed) for seed in range(8)]
+    for cutoff in (2.0, 3.0, 5.0, 10.0):
+        z = [(r.estimates - truth) / r.standard_errors for r in
+             (identify(ur5, sim, "payload@tool0", cutoff=cutoff) for sim in sims)]  # fmt: skip
+        mass = np.array([abs(zz[0]) for zz in z])
+        print(
+            f"  {cutoff:4.0f} Hz: worst |mean z| {np.abs(np.mean(z, axis=0)).max():.2f} "
+            f"(mass {mass.mean():.2f})"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
@@ -173,6 +229,7 @@ def main() -> None:
         timings(args.repeat)
         if args.accuracy:
             accuracy()
+            choices()
 
 
 if __name__ == "__main__":

@@ -24,8 +24,8 @@ for growing :math:`t`, until the duality gap :math:`\nu / t` (:math:`\nu = 4 n_{
 n_{joint}`) is below ``GAP``. Newton's method is affine invariant, which matters here: the
 data fix some combinations a million times more tightly than others. (The log-Cholesky chart
 with ``scipy.optimize.least_squares`` was tried first and stalls on that anisotropy: on the
-Panda, ``trf``, ``dogbox`` and ``lm`` all stop after 2000 evaluations at costs from 140 to
-1e7, tens of standard errors off the optimum.) It starts from the prior (a convex problem
+Panda, ``trf``, ``dogbox`` and ``lm`` ended, at 2000 evaluations or stalled, at costs from
+140 to 1e7, tens of standard errors off the optimum.) It starts from the prior (a convex problem
 has one optimum: the start only has to be strictly feasible), each body moved inside the
 consistent set.
 Standard errors come from the regularised normal matrix :math:`((RB)^T RB + \lambda D^{-2})^{-1}`.
@@ -51,9 +51,10 @@ MIN_PRIOR_WEIGHT = 1e-9
 
 #: the data's precision is capped at this times the prior's (in the scaled variables): a data
 #: standard error below 1e-4 of the prior's counts as 1e-4 of it. Standard errors cover noise,
-#: not the filter's or the model's systematic errors; on (nearly) noise-free data an uncapped
-#: precision lets a base estimate's tiny inconsistency drive the fit along unidentifiable
-#: directions to absurd bodies (measured: 2.7e7 kg links on a noise-free Panda trial)
+#: not the filter's or the model's systematic errors; on (nearly) noise-free data a nearly
+#: uncapped precision let a base estimate's tiny inconsistencies drive the fit along weakly
+#: determined directions to absurd bodies (measured with a cap of 1e14, before unexcited
+#: directions were left to the prior: 2.7e7 kg links on a noise-free Panda trial)
 MAX_CONTRAST = 1e8
 
 #: the start's pseudo-inertia eigenvalues are raised to this, relative to the largest
