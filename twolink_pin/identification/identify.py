@@ -10,8 +10,9 @@ The torque equations are written on low-passed signals
 (:mod:`~twolink_pin.identification.regressor`); their identifiable combinations come from the
 regressor's structural rank (:mod:`~twolink_pin.identification.base_parameters`); the motion's
 excitation of those is checked (:mod:`~twolink_pin.identification.excitation`) before they are
-estimated, and the physically consistent parameters fitted
-(:mod:`~twolink_pin.identification.estimate`).
+estimated (:mod:`~twolink_pin.identification.base_fit`), and the physically consistent
+parameters fitted (:mod:`~twolink_pin.identification.consistent`). The energy formulation
+(:mod:`~twolink_pin.identification.energy`) replaces the first step on clean data.
 """
 
 from __future__ import annotations
