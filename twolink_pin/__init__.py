@@ -29,6 +29,7 @@ _LAZY: dict[str, str] = {
     "ModelWarning": "twolink_pin.exceptions",
     "VisualGeometryWarning": "twolink_pin.exceptions",
     "TrialLogError": "twolink_pin.exceptions",
+    "IdentificationWarning": "twolink_pin.exceptions",
     "SessionStoreError": "twolink_pin.exceptions",
     "SessionLockedError": "twolink_pin.exceptions",
     "ReferenceWarning": "twolink_pin.exceptions",
@@ -76,6 +77,7 @@ __all__ = [
     "ArmPlant",
     "FrameNotFound",
     "ILCSetup",
+    "IdentificationWarning",
     "InputError",
     "LTVModel",
     "LawSpec",
@@ -122,6 +124,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin import exceptions, paper
     from twolink_pin.exceptions import (
         FrameNotFound,
+        IdentificationWarning,
         InputError,
         ModelError,
         ModelWarning,

@@ -168,3 +168,9 @@ class VisualGeometryWarning(TwoLinkWarning):
 
 class ReferenceWarning(TwoLinkWarning):
     """A reference that starts away from the initial state."""
+
+
+class IdentificationWarning(ModelWarning):
+    """An identification whose data leave some parameter directions unidentified (the motion
+    hardly excites them); the message names the directions, along which the estimates then
+    lean on the prior."""
