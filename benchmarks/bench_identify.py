@@ -41,7 +41,15 @@ import numpy as np
 import pinocchio as pin
 from threadpoolctl import threadpool_limits
 
-from twolink_pin import Arm, Noise, PDFeedback, example_robot_urdf, quintic_reference, simulate
+from twolink_pin import (
+    Arm,
+    Noise,
+    PDFeedback,
+    RolloutOptions,
+    example_robot_urdf,
+    quintic_reference,
+    simulate,
+)
 from twolink_pin.identification import TrialData, identify
 from twolink_pin.identification._arm_update import arm_with, dynamic_parameters
 from twolink_pin.identification.parameters import random_body
@@ -74,11 +82,19 @@ def _panda_trial(n: int, dt: float) -> tuple[Arm, object, np.ndarray]:
     payload = tcp.placement.act(pin.Inertia.FromSphere(1.0, 0.04))
     pi[tcp.parentJoint - 1] += payload.toDynamicParameters()
     true = arm_with(model, pi)
-    ref = quintic_reference(PANDA_START, PANDA_GOAL, n, dt, duration=0.75 * n * dt)
+    ref = quintic_reference(PANDA_START, PANDA_GOAL, N=n, dt=dt, duration=0.75 * n * dt)
     m, d = model.model, model.data
     u = np.array([pin.rnea(m, d, ref.q[k], ref.v[k], ref.a[k]) for k in range(n)])
     fb = PDFeedback(kp=[600, 600, 600, 600, 250, 150, 50], kd=[30, 30, 30, 30, 10, 6, 2])
-    res = simulate(true, u, dt, feedback=fb, reference=ref, noise=Noise(position=1e-4), seed=1)
+    res = simulate(
+        true,
+        u,
+        dt,
+        feedback=fb,
+        reference=ref,
+        options=RolloutOptions(noise=Noise(position=1e-4)),
+        seed=1,
+    )
     return model, res, pi.reshape(-1)
 
 

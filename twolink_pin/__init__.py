@@ -58,6 +58,10 @@ _LAZY: dict[str, str] = {
     "LawSpec": "twolink_pin.learning.setup",
     "SweepResult": "twolink_pin.learning.sweeps",
     "sweep": "twolink_pin.learning.sweeps",
+    # identification from trials
+    "identify": "twolink_pin.identification.identify",
+    "Identification": "twolink_pin.identification.result",
+    "TrialData": "twolink_pin.identification.trials",
     # learning on the real robot, one recorded trial at a time
     "LearningSession": "twolink_pin.session.learning_session",
 }
@@ -77,6 +81,7 @@ __all__ = [
     "ArmPlant",
     "FrameNotFound",
     "ILCSetup",
+    "Identification",
     "IdentificationWarning",
     "InputError",
     "LTVModel",
@@ -98,6 +103,7 @@ __all__ = [
     "SimulationError",
     "SweepResult",
     "TorqueLimit",
+    "TrialData",
     "TrialLogError",
     "TwoLinkError",
     "TwoLinkWarning",
@@ -109,6 +115,7 @@ __all__ = [
     "closed_form",
     "example_robot_urdf",
     "exceptions",
+    "identify",
     "linearize_trial",
     "ltv_norm_optimal_step",
     "paper",
@@ -138,6 +145,9 @@ if TYPE_CHECKING:  # pragma: no cover
         ViewerError,
         VisualGeometryWarning,
     )
+    from twolink_pin.identification.identify import identify
+    from twolink_pin.identification.result import Identification
+    from twolink_pin.identification.trials import TrialData
     from twolink_pin.learning.arm_plant import ArmPlant
     from twolink_pin.learning.ltv import LTVModel, linearize_trial
     from twolink_pin.learning.model_based import ModelBasedILC, ltv_norm_optimal_step

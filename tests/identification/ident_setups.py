@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from twolink_pin import Arm, Noise, PDFeedback, SimResult, quintic_reference
+from twolink_pin import Arm, Noise, PDFeedback, RolloutOptions, SimResult, quintic_reference
 from twolink_pin import simulate as _simulate
 from twolink_pin.identification._arm_update import arm_with, dynamic_parameters
 from twolink_pin.identification.parameters import random_body
@@ -36,13 +36,13 @@ def with_payload(arm: Arm, frame: str, payload: pin.Inertia) -> Arm:
 def ur5_trial(true: Arm, model: Arm, seed: int, sigma: float = 1e-4, N: int = 6000) -> SimResult:
     """A UR5 trial: quintic over ``N - 1000`` samples, the model's inverse dynamics as
     feedforward, PD feedback, output noise ``sigma`` [rad] on q."""
-    ref = quintic_reference(UR5_START, UR5_GOAL, N, DT, duration=(N - 1000) * DT)
+    ref = quintic_reference(UR5_START, UR5_GOAL, N=N, dt=DT, duration=(N - 1000) * DT)
     u = np.array(
         [pin.rnea(model.model, model.data, ref.q[k], ref.v[k], ref.a[k]) for k in range(N)]
     )
     return _simulate(
         true, u, DT, feedback=PDFeedback(UR5_KP, UR5_KD), reference=ref,
-        noise=Noise(position=sigma), seed=seed,
+        options=RolloutOptions(noise=Noise(position=sigma)), seed=seed,
     )  # fmt: skip
 
 
@@ -54,10 +54,10 @@ def random_two_link(seed: int, **kwargs: Any) -> Arm:
 
 def two_link_trial(true: Arm, seed: int = 0, sigma: float = 0.0, N: int = 8000) -> SimResult:
     """The default two-link move: quintic from hanging down to (0, pi/2) over 6 s, PD."""
-    ref = quintic_reference([-np.pi / 2, 0.0], [0.0, np.pi / 2], N, DT, duration=6.0)
+    ref = quintic_reference([-np.pi / 2, 0.0], [0.0, np.pi / 2], N=N, dt=DT, duration=6.0)
     return _simulate(
         true, np.zeros((N, 2)), DT, feedback=PDFeedback([50.0, 20.0], [5.0, 2.0]),
-        reference=ref, noise=Noise(position=sigma), seed=seed,
+        reference=ref, options=RolloutOptions(noise=Noise(position=sigma)), seed=seed,
     )  # fmt: skip
 
 

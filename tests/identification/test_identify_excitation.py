@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from ident_setups import DT, random_two_link
 
-from twolink_pin import Arm, Noise, PDFeedback, quintic_reference, simulate
+from twolink_pin import Arm, Noise, PDFeedback, RolloutOptions, quintic_reference, simulate
 from twolink_pin.exceptions import IdentificationWarning, ModelWarning
 from twolink_pin.identification import identify
 
@@ -16,10 +16,10 @@ TRUE = random_two_link(0)
 
 
 def _trial(goal: list[float]) -> object:
-    ref = quintic_reference([-np.pi / 2, 0.0], goal, 6000, DT, duration=4.0)
+    ref = quintic_reference([-np.pi / 2, 0.0], goal, N=6000, dt=DT, duration=4.0)
     return simulate(
         TRUE, np.zeros((6000, 2)), DT, feedback=PDFeedback([50.0, 20.0], [5.0, 2.0]),
-        reference=ref, noise=Noise(position=1e-4), seed=0,
+        reference=ref, options=RolloutOptions(noise=Noise(position=1e-4)), seed=0,
     )  # fmt: skip
 
 

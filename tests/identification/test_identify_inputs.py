@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from ident_setups import exact_trial, two_link_trial
 
-from twolink_pin import Arm, simulate_batch
+from twolink_pin import Arm, RolloutOptions, simulate_batch
 from twolink_pin.exceptions import FrameNotFound, InputError
 from twolink_pin.identification import TrialData, identify
 
@@ -115,7 +115,9 @@ def test_options_are_checked(kwargs: dict, match: str, argument: str) -> None:
 def test_batch_and_diverged_results_are_refused() -> None:
     batch = simulate_batch([ARM, ARM], np.zeros((2, 50, 2)), 1e-3)
     _raises(r"trials: a batch SimResult; pass result\.trial\(b\) per trial", "trials", ARM, batch)
-    blown = simulate_batch([ARM], np.full((1, 50, 2), 1e6), 1e-3, max_speed=1.0).trial(0)
+    blown = simulate_batch(
+        [ARM], np.full((1, 50, 2), 1e6), 1e-3, options=RolloutOptions(max_speed=1.0)
+    ).trial(0)
     assert blown.diverged
     _raises(r"trials: the rollout diverged at sample \d+", "trials", ARM, blown)
 
