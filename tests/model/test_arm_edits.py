@@ -364,3 +364,11 @@ def test_a_main_link_that_cannot_take_the_difference_is_named() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         arm.with_payload(0.1, "link1")  # an edit warns about nothing new
+
+
+def test_a_scalar_damping_or_armature_applies_to_every_joint() -> None:
+    arm = Arm.paper()
+    np.testing.assert_array_equal(arm.with_armature(0.01).armature, [0.01, 0.01])
+    np.testing.assert_array_equal(arm.with_damping(0.2).damping, [0.2, 0.2])
+    with pytest.raises(ModelError, match=r"armature: expected values >= 0"):
+        arm.with_armature(-1.0)

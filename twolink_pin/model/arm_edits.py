@@ -64,6 +64,9 @@ def rebuild(
 
 
 def _joint_values(arm: Arm, name: str, values: ArrayLike) -> FloatArray:
+    """``values`` as ``(nv,)`` (a scalar applies to every joint), each finite and >= 0."""
+    if np.ndim(values) == 0 and not isinstance(values, str):
+        values = np.full(arm.nv, values, dtype=float) if np.isrealobj(values) else values
     arr = edits.as_array(name, values, name, (arm.nv,))
     bad = [f"{j!r} {v:g}" for j, v in zip(arm.joint_names, arr, strict=True) if v < 0]
     if bad:
@@ -198,8 +201,8 @@ class ArmEdits:
         return with_link(cast("Arm", self), link, mass=mass, com=com, inertia=inertia, scale=scale)
 
     def with_damping(self, values: ArrayLike) -> Arm:
-        """A new arm with joint viscous damping ``values`` [N m s/rad], shape ``(nv,)``, >= 0
-        (written into the URDF's ``<dynamics damping=...>`` too).
+        """A new arm with joint viscous damping ``values`` [N m s/rad], a scalar for every joint
+        or shape ``(nv,)``, >= 0 (written into the URDF's ``<dynamics damping=...>`` too).
 
         Raises:
             ModelError: wrong shape, non-finite or negative values (naming the joints).
@@ -209,8 +212,8 @@ class ArmEdits:
         return rebuild(arm, edits.parse(arm.urdf_text), damping=damping)
 
     def with_armature(self, values: ArrayLike) -> Arm:
-        """A new arm with rotor inertia ``values`` [kg m^2] per joint, shape ``(nv,)``, >= 0
-        (``model.armature``: ``M(q) + diag(values)``; not part of the URDF text).
+        """A new arm with rotor inertia ``values`` [kg m^2], a scalar for every joint or shape
+        ``(nv,)``, >= 0 (``model.armature``: ``M(q) + diag(values)``; not part of the URDF text).
 
         Raises:
             ModelError: wrong shape, non-finite or negative values (naming the joints).
