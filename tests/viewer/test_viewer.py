@@ -113,17 +113,78 @@ def test_all_trials_play_in_a_row_with_the_ghost(scene: ArmScene) -> None:
     assert len(one["animations"][0]["clip"]["tracks"][0]["times"]) == frames[1]
 
 
-def test_scene_commands_frame_the_arm(scene: ArmScene) -> None:
-    commands = Replay(scene, _trajectory(), 0.01).scene_commands()
+def _camera(commands: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """The camera's world position and the point it looks at, from the stage commands."""
     props = {(c["path"], c.get("property")): c.get("value") for c in commands}
-    assert props[("/Axes", "visible")] is False
+    matrices = {c["path"]: c["matrix"] for c in commands if c["type"] == "set_transform"}
+    assert np.allclose(matrices["/Cameras/default"], np.eye(4).ravel())
+    shift = np.array(matrices["/meshcat/twolink"]).reshape(4, 4).T[:3, 3]
+    x, z, minus_y = props[("/Cameras/default/rotated/<object>", "position")]
+    # the orbit controls look at the world origin; the scene is moved by -target
+    return np.array([x, -minus_y, z]) - shift, -shift
+
+
+def _in_view(points: np.ndarray, eye: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Normalised view coordinates (|u|, |r| <= 1 inside the 4:3 view) of world points."""
+    from twolink_pin.viewer.stage import CAMERA_ASPECT
+
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    d = points - eye
+    depth = d @ forward
+    assert np.all(depth > 0)
+    tan_v = math.tan(math.radians(CAMERA_FOV_DEG / 2))
+    return np.column_stack(
+        [np.abs(d @ up) / (depth * tan_v), np.abs(d @ right) / (depth * tan_v * CAMERA_ASPECT)]
+    )
+
+
+def _swept_corners(scene: ArmScene, q: np.ndarray) -> np.ndarray:
+    """Every geometry's box corners along ``q``, computed one placement at a time."""
+    from twolink_pin.viewer.scene import local_corners
+
+    out = []
+    for placements in scene.trajectory(q):
+        for node, m in zip(scene.nodes, placements, strict=True):
+            box = local_corners(scene.visual_model.geometryObjects[node.index])
+            out.append(box @ m[:3, :3].T + m[:3, 3])
+    return np.vstack(out)
+
+
+def test_scene_commands_frame_the_arm(scene: ArmScene) -> None:
+    q = _trajectory()
+    commands = Replay(scene, q, 0.01).scene_commands()
+    props = {(c["path"], c.get("property")): c.get("value") for c in commands}
+    assert props[("/Axes", "visible")] is False and props[("/Grid", "visible")] is False
     position = np.array(props[("/Cameras/default/rotated/<object>", "position")])
     # rotated frame (x, z, -y): the camera is on the -y side, looking along +y
     assert position[0] == pytest.approx(0.0, abs=1e-12)
     assert position[2] > 0
-    reach = 0.6
-    assert position[2] * math.tan(math.radians(CAMERA_FOV_DEG / 2)) > reach  # whole reach fits
-    assert position[2] < 3 * reach
+    eye, target = _camera(commands)
+    view = _in_view(_swept_corners(scene, q), eye, target)
+    assert view.max() <= 1.0  # every box the arm sweeps is in the view ...
+    assert view.max() > 0.75  # ... and fills it
+
+
+@pytest.mark.parametrize("name", ["ur5_robot", "panda"])
+def test_camera_frames_the_swept_box_of_any_arm(name: str) -> None:
+    from twolink_pin.model.example_robots import example_robot_urdf
+
+    locked = ["panda_finger_joint1", "panda_finger_joint2"] if name == "panda" else None
+    arm = Arm.from_urdf(example_robot_urdf(name), locked_joints=locked)
+    rng = np.random.default_rng(3)
+    q0 = rng.uniform(-1.0, 1.0, arm.nq)
+    t = np.linspace(0.0, 2.0, 101)[:, None]
+    trials = [q0 + 0.5 * np.sin(t * (1 + k)) for k in range(2)]
+    replay = Replay(arm, trials, 0.02, reference=trials[0], fps=25.0)
+    eye, target = _camera(replay.scene_commands())
+    swept = np.vstack([_swept_corners(replay.scene, q) for q in [*trials, trials[0]]])
+    low, high = swept.min(axis=0), swept.max(axis=0)
+    assert np.all(target > low) and np.all(target < high)  # looks into the swept box
+    view = _in_view(swept, eye, target)
+    assert view.max() <= 1.0 and view.max() > 0.75
 
 
 def test_view_direction_of_planar_and_spatial_arms(scene: ArmScene) -> None:
@@ -168,8 +229,15 @@ def test_meshes_are_embedded() -> None:
     pendulum = ArmScene.from_urdf(example_robot_urdf("double_pendulum"))
     commands = pendulum.object_commands(ARM_PATH)
     geometry = commands[1]["object"]["geometries"][0]
-    assert geometry["format"] == "stl"
-    assert len(geometry["data"]) > 100
+    assert geometry["type"] == "BufferGeometry"  # the triangles Pinocchio loaded, as arrays
+    mesh = pendulum.meshes[1]
+    position = geometry["data"]["attributes"]["position"]
+    assert position["type"] == "Float32Array" and len(position["array"].data) == 12 * len(
+        mesh.vertices
+    )
+    assert len(geometry["data"]["index"]["array"].data) == 4 * 3 * mesh.n_triangles
+    shared = pendulum.object_commands(ARM_PATH, shared=True)[1]["object"]["geometries"][0]
+    assert shared == {"uuid": geometry["uuid"], "type": "BufferGeometry", "twolink_mesh": 1}
 
 
 def test_from_result_labels_with_the_rms_error(scene: ArmScene) -> None:

@@ -11,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import umsgpack
 
 from twolink_pin import Arm
 from twolink_pin.exceptions import InputError
 from twolink_pin.viewer import Replay
 from twolink_pin.viewer.html import meshcat_js, page
+from twolink_pin.viewer.keyframes import decode_block, encode_block
 
 
 def _trials(k: int = 3, n: int = 201, dt: float = 0.02) -> list[np.ndarray]:
@@ -30,7 +30,11 @@ def _trials(k: int = 3, n: int = 201, dt: float = 0.02) -> list[np.ndarray]:
 def _payload(text: str) -> tuple[list[dict], dict]:
     scene = json.loads(re.search(r"var SCENE = (\[.*?\]);\n", text).group(1))  # type: ignore[union-attr]
     replay = json.loads(re.search(r"var REPLAY = (\{.*?\});\n", text).group(1))  # type: ignore[union-attr]
-    return [umsgpack.unpackb(base64.b64decode(s)) for s in scene], replay
+    return scene, replay
+
+
+def _meshes(text: str) -> list[dict]:
+    return json.loads(re.search(r"var MESHES = (\[.*?\]);\n", text).group(1))  # type: ignore[union-attr]
 
 
 def test_html_is_one_self_contained_file(arm: Arm, tmp_path: Path) -> None:
@@ -56,16 +60,55 @@ def test_html_is_one_self_contained_file(arm: Arm, tmp_path: Path) -> None:
 def test_html_embeds_every_trial_and_the_scene(arm: Arm) -> None:
     trials = _trials(k=4)
     replay = Replay(arm, trials, 0.02, reference=trials[0], labels=[f"k={j}" for j in range(4)])
-    scene, payload = _payload(replay.html(trial=2))
+    text = replay.html(trial=2)
+    scene, payload = _payload(text)
     assert payload["labels"] == ["k=0", "k=1", "k=2", "k=3"]
     assert payload["initial"] == 2
-    assert len(payload["trials"]) == 4
-    for k, cmd in enumerate(payload["trials"]):
-        assert cmd == json.loads(json.dumps(replay.animation(k)))
+    assert payload["durations"] == pytest.approx(replay.durations())
+    # one block of arm key frames per trial, and one ghost block that all four share
+    assert payload["trials"] == [[0, 1], [2, 1], [3, 1], [4, 1]]
+    for k, ids in enumerate(payload["trials"]):
+        times, tracks = replay.tracks(k)
+        decoded: dict = {}
+        for b in ids:
+            t, block = decode_block(payload["blocks"][b])
+            assert np.allclose(t, times, atol=1e-5)
+            decoded.update(block)
+        assert list(decoded) == list(tracks)
+        for path, (pos, quat) in tracks.items():
+            assert np.allclose(decoded[path][0], pos, atol=1e-6)  # float32: ~0.1 um
+            assert np.allclose(decoded[path][1], quat, atol=1e-6)
     kinds = [c["type"] for c in scene]
     assert kinds.count("set_object") == 6  # arm and ghost: base + 2 links each
     paths = {c["path"] for c in scene if c["type"] == "set_object"}
     assert "/meshcat/twolink/reference/link2_0" in paths
+    assert _meshes(text) == []  # the paper arm is drawn with cylinders
+
+
+def test_html_embeds_each_mesh_once() -> None:
+    from twolink_pin.model.example_robots import example_robot_urdf
+
+    pendulum = Arm.from_urdf(example_robot_urdf("double_pendulum"))
+    q = np.column_stack([np.linspace(0.0, 1.0, 50), np.zeros(50)])
+    replay = Replay(pendulum, [q, q[::-1]], 0.02, reference=q)
+    text = replay.html()
+    scene, _ = _payload(text)
+    meshes = _meshes(text)
+    assert len(meshes) == len(replay.scene.meshes) == 3  # base and two links
+    refs: dict[str, int] = {}
+    for cmd in scene:
+        if cmd["type"] == "set_object":
+            (geometry,) = cmd["object"]["geometries"]
+            refs[cmd["path"]] = geometry["twolink_mesh"]  # a reference, not the triangles
+    arm = {p.rsplit("/", 1)[1]: i for p, i in refs.items() if "/arm/" in p}
+    ghost = {p.rsplit("/", 1)[1]: i for p, i in refs.items() if "/reference/" in p}
+    assert arm == ghost and sorted(arm.values()) == [0, 1, 2]  # the ghost reuses the arm's
+    for encoded, mesh in zip(meshes, replay.scene.meshes, strict=True):
+        vertices = np.frombuffer(base64.b64decode(encoded["position"]), dtype="<f4")
+        assert np.array_equal(vertices.reshape(-1, 3), mesh.vertices)
+        faces = np.frombuffer(base64.b64decode(encoded["index"]), dtype="<u2")
+        assert encoded["index_type"] == "Uint16Array"
+        assert np.array_equal(faces.reshape(-1, 3), mesh.faces)
 
 
 def test_html_single_trial_starts_with_it(arm: Arm) -> None:
@@ -74,10 +117,15 @@ def test_html_single_trial_starts_with_it(arm: Arm) -> None:
 
 
 def test_page_bad_input() -> None:
-    with pytest.raises(InputError, match=r"labels: expected 2 labels \(one per animation\), got 1"):
-        page([], [{}, {}], ["a"], fps=30.0)
+    blocks = [encode_block(np.zeros(2), {})]
+    with pytest.raises(InputError, match=r"labels: expected 2 labels \(one per trial\), got 1"):
+        page([], [], blocks, [[0], [0]], ["a"], durations=[1.0, 1.0], fps=30.0)
+    with pytest.raises(InputError, match=r"durations: expected 2 durations \(one per trial\)"):
+        page([], [], blocks, [[0], [0]], ["a", "b"], durations=[1.0], fps=30.0)
+    with pytest.raises(InputError, match=r"trial_blocks: expected block indices in \[0, 1\)"):
+        page([], [], blocks, [[0], [1]], ["a", "b"], durations=[1.0, 1.0], fps=30.0)
     with pytest.raises(InputError, match=r"initial: expected -1 or an index < 2, got 5"):
-        page([], [{}, {}], ["a", "b"], fps=30.0, initial=5)
+        page([], [], blocks, [[0], [0]], ["a", "b"], durations=[1.0, 1.0], fps=30.0, initial=5)
 
 
 def test_inline_iframe_escapes_the_page(arm: Arm) -> None:

@@ -4,25 +4,27 @@
 :meth:`twolink_pin.viewer.playback.Replay.to_html` writes a replay's page to a file.
 
 The page embeds meshcat's bundled viewer (``meshcat/viewer/dist/main.min.js``, three.js and
-msgpack inside, about 850 kB), the scene commands (msgpack, base64: meshes are binary), and
-one animation per trial (JSON). A selector picks a trial or "all trials", which plays them one
-after the other, in a loop; a label names the trial on screen ("trial 1" is the first). The
-address can choose the trial shown first: ``replay.html#trial=2`` (the trial's number, counted
-from 1 as in the labels; negative counts from the end, ``-1`` the last) or ``#trial=all``.
+msgpack inside, about 850 kB), the mesh table (each distinct mesh once: ``float32`` positions
+and ``uint16``/``uint32`` indices, base64), the scene commands (JSON; a mesh's geometry is a
+reference ``{"twolink_mesh": i}`` into the table, so the arm and its ghost share one copy), and
+the key frames as blocks of ``float32`` buffers
+(:func:`~twolink_pin.viewer.keyframes.encode_block`), each trial naming its blocks (the ghost's
+block is shared by the trials of one length). The script rebuilds meshcat's commands from these.
+A selector picks a trial or "all trials", which plays them one after the other, in a loop; a
+label names the trial on screen ("trial 1" is the first). The address can choose the trial
+shown first: ``replay.html#trial=2`` (the trial's number, counted from 1 as in the labels;
+negative counts from the end, ``-1`` the last) or ``#trial=all``.
 Nothing is fetched: the page works from ``file://`` and offline.
 """
 
 from __future__ import annotations
 
-import base64
 import html as html_lib
 import json
 import re
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
-
-import umsgpack
 
 from twolink_pin.exceptions import InputError
 
@@ -62,6 +64,7 @@ body {{ margin: 0; font-family: sans-serif; }}
 <script>{meshcat_js}</script>
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+var MESHES = {meshes};
 var SCENE = {scene};
 var REPLAY = {replay};
 function bytes(s) {{
@@ -69,19 +72,49 @@ function bytes(s) {{
   for (var i = 0; i < bin.length; i++) out[i] = bin.charCodeAt(i);
   return out;
 }}
-SCENE.forEach(function (s) {{ viewer.handle_command_bytearray(bytes(s)); }});
-var offsets = [], total = 0;
-REPLAY.trials.forEach(function (cmd) {{
-  offsets.push(total);
-  var t = cmd.animations[0].clip.tracks[0].times;
-  total += t[t.length - 1] + 1.0 / REPLAY.fps;
+function floats(s) {{ return new Float32Array(bytes(s).buffer); }}
+var geometries = MESHES.map(function (m) {{
+  var raw = bytes(m.index).buffer;
+  var index = m.index_type == "Uint16Array" ? new Uint16Array(raw) : new Uint32Array(raw);
+  return {{position: floats(m.position), index: index, type: m.index_type}};
 }});
+SCENE.forEach(function (cmd) {{
+  if (cmd.type == "set_object") cmd.object.geometries.forEach(function (g, i) {{
+    if (g.twolink_mesh === undefined) return;
+    var m = geometries[g.twolink_mesh];
+    cmd.object.geometries[i] = {{uuid: g.uuid, type: "BufferGeometry", data: {{
+      attributes: {{position: {{itemSize: 3, type: "Float32Array", array: m.position,
+                                normalized: false}}}},
+      index: {{itemSize: 1, type: m.type, array: m.index, normalized: false}}}}}};
+  }});
+  viewer.handle_command(cmd);
+}});
+function animations(block) {{
+  var times = Array.from(floats(block.times)), n = times.length;
+  var pos = floats(block.position), quat = floats(block.quaternion);
+  return block.paths.map(function (path, i) {{
+    return {{path: path, clip: {{fps: 1, name: "default", tracks: [
+      {{name: ".position", type: "vector3", times: times.slice(),
+        values: Array.from(pos.subarray(3 * n * i, 3 * n * (i + 1)))}},
+      {{name: ".quaternion", type: "quaternion", times: times.slice(),
+        values: Array.from(quat.subarray(4 * n * i, 4 * n * (i + 1)))}}]}}}};
+  }});
+}}
+var BLOCKS = REPLAY.blocks.map(animations);
+var TRIALS = REPLAY.trials.map(function (ids) {{
+  var list = [];
+  ids.forEach(function (b) {{ list = list.concat(BLOCKS[b]); }});
+  return {{type: "set_animation", path: "", animations: list,
+           options: {{play: true, repetitions: 1}}}};
+}});
+var offsets = [], total = 0;
+REPLAY.durations.forEach(function (d) {{ offsets.push(total); total += d + 1.0 / REPLAY.fps; }});
 function allTrials() {{
-  var first = REPLAY.trials[0], cmd = JSON.parse(JSON.stringify(first));
+  var first = TRIALS[0], cmd = JSON.parse(JSON.stringify(first));
   cmd.animations.forEach(function (anim, a) {{
     anim.clip.tracks.forEach(function (track, j) {{
       track.times = []; track.values = [];
-      REPLAY.trials.forEach(function (trial, k) {{
+      TRIALS.forEach(function (trial, k) {{
         var src = trial.animations[a].clip.tracks[j];
         src.times.forEach(function (t) {{ track.times.push(t + offsets[k]); }});
         Array.prototype.push.apply(track.values, src.values);
@@ -93,9 +126,9 @@ function allTrials() {{
 var current = REPLAY.initial;
 function play(k) {{
   current = k;
-  var cmd = k < 0 ? allTrials() : JSON.parse(JSON.stringify(REPLAY.trials[k]));
+  var cmd = k < 0 ? allTrials() : JSON.parse(JSON.stringify(TRIALS[k]));
   cmd.options.repetitions = Infinity;  // a replay loops until another trial is picked
-  if (REPLAY.trials[0].animations.length) viewer.handle_command(cmd);
+  if (TRIALS[0].animations.length) viewer.handle_command(cmd);
 }}
 var select = document.getElementById("replay-trial");
 if (REPLAY.trials.length > 1) {{
@@ -136,9 +169,12 @@ showTime();
 
 def page(
     scene_commands: list[dict[str, Any]],
-    trial_animations: list[dict[str, Any]],
+    meshes: list[dict[str, str]],
+    blocks: list[dict[str, Any]],
+    trial_blocks: list[list[int]],
     labels: list[str],
     *,
+    durations: list[float],
     fps: float,
     initial: int = -1,
     title: str = "twolink-ilc replay",
@@ -146,36 +182,60 @@ def page(
     """The HTML text of a replay page.
 
     Args:
-        scene_commands: meshcat commands run once when the page loads.
-        trial_animations: one ``set_animation`` command per trial (times in seconds).
+        scene_commands: meshcat commands run once when the page loads, JSON-ready; a geometry
+            ``{"uuid", "type": "BufferGeometry", "twolink_mesh": i}`` is mesh ``i``.
+        meshes: the mesh table, each as :meth:`TriangleMesh.encoded
+            <twolink_pin.viewer.meshes.TriangleMesh.encoded>` gives it.
+        blocks: key frame blocks (:func:`~twolink_pin.viewer.keyframes.encode_block`).
+        trial_blocks: for each trial, the indices of its blocks (played together).
         labels: one label per trial.
+        durations: each trial's duration [s] (where "all trials" starts the next one).
         fps: key frames per second [1/s] (the gap between trials in "all trials").
         initial: the trial played first; -1 for all trials in a row.
         title: the page title.
 
     Raises:
-        InputError: labels and animations of different counts, or ``initial`` out of range.
+        InputError: labels, durations and trials of different counts, a block index out of
+            range, or ``initial`` out of range.
     """
-    if len(labels) != len(trial_animations) or not labels:
+    n = len(trial_blocks)
+    if len(labels) != n or not labels:
         raise InputError(
-            f"labels: expected {len(trial_animations)} labels (one per animation), got "
-            f"{len(labels)}",
-            "labels",
+            f"labels: expected {n} labels (one per trial), got {len(labels)}", "labels"
         )
-    if not -1 <= initial < len(labels):
+    if len(durations) != n:
         raise InputError(
-            f"initial: expected -1 or an index < {len(labels)}, got {initial}", "initial"
+            f"durations: expected {n} durations (one per trial), got {len(durations)}",
+            "durations",
         )
-    if len(labels) == 1:
+    if any(not 0 <= b < len(blocks) for ids in trial_blocks for b in ids):
+        raise InputError(
+            f"trial_blocks: expected block indices in [0, {len(blocks)}), got {trial_blocks}",
+            "trial_blocks",
+        )
+    if not -1 <= initial < n:
+        raise InputError(f"initial: expected -1 or an index < {n}, got {initial}", "initial")
+    if n == 1:
         initial = 0
-    scene = [base64.b64encode(umsgpack.packb(c)).decode("ascii") for c in scene_commands]
-    replay = {"trials": trial_animations, "labels": labels, "fps": fps, "initial": initial}
+    replay = {
+        "blocks": blocks,
+        "trials": trial_blocks,
+        "durations": [float(d) for d in durations],
+        "labels": labels,
+        "fps": fps,
+        "initial": initial,
+    }
     return _PAGE.format(
         title=html_lib.escape(title),
         meshcat_js=_script_safe(meshcat_js()),
-        scene=json.dumps(scene),
-        replay=_script_safe(json.dumps(replay, separators=(",", ":"))),
+        meshes=_json(meshes),
+        scene=_json(scene_commands),
+        replay=_json(replay),
     )
+
+
+def _json(value: Any) -> str:
+    return _script_safe(json.dumps(value, separators=(",", ":")))
 
 
 def inline_iframe(page_html: str, height: int = 420) -> Any:

@@ -5,11 +5,14 @@ trial time by linear interpolation of the angles (at most one frame per sample: 
 ``fps`` is lowered to ``1/dt``, and a replay holds at most :data:`MAX_KEYFRAMES` frames);
 each frame's geometry placements become a position track and a quaternion track of a
 three.js ``AnimationClip`` (times in seconds, so the clip's ``fps`` is 1; quaternions are
-interpolated by slerp in the browser).
+interpolated by slerp in the browser). For the HTML page, :func:`encode_block` packs the tracks
+of several nodes on one time grid into three ``float32`` buffers (base64), 28 bytes per node
+and frame; the page turns them back into clips.
 """
 
 from __future__ import annotations
 
+import base64
 from typing import Any
 
 import numpy as np
@@ -20,8 +23,8 @@ from twolink_pin.exceptions import InputError
 
 FloatArray = NDArray[np.float64]
 
-#: most key frames a replay may hold, all trials together (about 230 bytes of HTML each for
-#: the two-link arm and its ghost; a large replay is slow to build and to open in a browser)
+#: most key frames a replay may hold, all trials together (about 40 bytes of HTML per moving
+#: geometry each; a large replay is slow to build and to open in a browser)
 MAX_KEYFRAMES = 200_000
 
 
@@ -161,3 +164,42 @@ def clip(times: FloatArray, positions: FloatArray, quats: FloatArray) -> dict[st
             },
         ],
     }
+
+
+def _b64(x: FloatArray) -> str:
+    return base64.b64encode(np.ascontiguousarray(x, dtype="<f4").tobytes()).decode("ascii")
+
+
+def encode_block(
+    times: FloatArray, tracks: dict[str, tuple[FloatArray, FloatArray]]
+) -> dict[str, Any]:
+    """The key frames of several nodes on one time grid, as ``float32`` buffers (base64).
+
+    Args:
+        times: key frame times, shape (F,) [s].
+        tracks: per meshcat path, positions (F, 3) [m] and quaternions (F, 4) (x, y, z, w).
+
+    Returns:
+        ``{"paths", "times", "position", "quaternion"}``: the paths in order, and the buffers
+        (little-endian ``float32``) of the times (F,), the positions (n_paths, F, 3) and the
+        quaternions (n_paths, F, 4), each path's frames contiguous.
+    """
+    paths = list(tracks)
+    n = len(times)
+    pos = np.stack([tracks[p][0] for p in paths]) if paths else np.zeros((0, n, 3))
+    quat = np.stack([tracks[p][1] for p in paths]) if paths else np.zeros((0, n, 4))
+    return {"paths": paths, "times": _b64(times), "position": _b64(pos), "quaternion": _b64(quat)}
+
+
+def decode_block(
+    block: dict[str, Any],
+) -> tuple[FloatArray, dict[str, tuple[FloatArray, FloatArray]]]:
+    """The inverse of :func:`encode_block` (in ``float64``): ``(times, tracks)``."""
+
+    def read(key: str) -> FloatArray:
+        return np.frombuffer(base64.b64decode(block[key]), dtype="<f4").astype(float)
+
+    times = read("times")
+    n, k = len(times), len(block["paths"])
+    pos, quat = read("position").reshape(k, n, 3), read("quaternion").reshape(k, n, 4)
+    return times, {p: (pos[i], quat[i]) for i, p in enumerate(block["paths"])}

@@ -1,11 +1,15 @@
 """Playback of arm trials in meshcat: one trial, or a whole ILC history, with a reference ghost.
 
 A :class:`Replay` holds the trials (joint trajectories sampled at ``dt``), an optional
-reference trajectory drawn as a translucent "ghost" arm, and the arm's scene. It builds
-meshcat's commands: the scene (:meth:`Replay.scene_commands`) and, per trial or for all trials
-in a row, a ``set_animation`` command (:meth:`Replay.animation`). The same commands go to a live
-viewer (:meth:`Replay.show`) or into one self-contained HTML file (:meth:`Replay.to_html`),
-where every trial is selectable and "all trials" plays them one after the other.
+reference trajectory drawn as a translucent "ghost" arm, and the arm's scene (a payload added by
+``arm.with_payload`` is part of it: a magenta sphere). It builds meshcat's commands: the scene
+(:meth:`Replay.scene_commands`, the camera framing the box the arm and its ghost sweep) and, per
+trial or for all trials in a row, a ``set_animation`` command (:meth:`Replay.animation`). These
+go to a live viewer (:meth:`Replay.show`); a self-contained HTML file (:meth:`Replay.to_html`)
+holds the same scene and key frames compactly (:mod:`twolink_pin.viewer.html`): each distinct
+mesh once, decimated, as binary buffers shared by the arm and its ghost, and the key frames as
+``float32`` buffers, the ghost's stored once for all trials of one length. Every trial is
+selectable there, and "all trials" plays them one after the other.
 
 Trajectories are resampled to ``fps`` frames per second of trial time (linear interpolation of
 the joint angles), so an 8 s trial at 1 ms becomes 241 key frames at 30 fps. There is at most
@@ -31,11 +35,13 @@ from twolink_pin.viewer.keyframes import (
     check_frame_budget,
     check_trials,
     clip,
+    encode_block,
     key_fps,
     pick,
     quaternions,
     resample,
 )
+from twolink_pin.viewer.meshes import DEFAULT_MAX_TRIANGLES
 from twolink_pin.viewer.scene import ArmScene, Command
 from twolink_pin.viewer.stage import _column_major, stage_commands
 
@@ -45,6 +51,11 @@ if TYPE_CHECKING:  # pragma: no cover
 #: meshcat paths of the arm and of its reference ghost
 ARM_PATH = "/meshcat/twolink/arm"
 GHOST_PATH = "/meshcat/twolink/reference"
+
+#: configurations at most that the camera framing looks at (evenly spread over the replay)
+FRAMING_SAMPLES = 600
+
+Tracks = dict[str, tuple[FloatArray, FloatArray]]
 
 
 class Replay:
@@ -62,11 +73,14 @@ class Replay:
         fps: key frames per second of trial time [1/s]; at most one per sample (a larger
             value is lowered to ``1/dt``, and :attr:`fps` holds the rate used).
         ghost_opacity: opacity of the ghost arm in (0, 1].
+        max_triangles: triangle budget per mesh: denser meshes are decimated (see
+            :mod:`twolink_pin.viewer.meshes`); None draws them whole. Ignored when ``arm`` is
+            already an :class:`ArmScene`.
 
     Raises:
         InputError: trajectories of the wrong shape or non-finite, ``dt`` or ``fps`` <= 0 or
             non-finite, more than :data:`~twolink_pin.viewer.keyframes.MAX_KEYFRAMES` key
-            frames in all, labels of the wrong count.
+            frames in all, labels of the wrong count, ``max_triangles`` < 1.
     """
 
     def __init__(
@@ -79,8 +93,9 @@ class Replay:
         labels: Sequence[str] | None = None,
         fps: float = 30.0,
         ghost_opacity: float = 0.3,
+        max_triangles: int | None = DEFAULT_MAX_TRIANGLES,
     ) -> None:
-        self.scene = ArmScene.from_arm(arm)
+        self.scene = ArmScene.from_arm(arm, max_triangles=max_triangles)
         nq = self.scene.nq
         self.trials = check_trials(trials, nq)
         self.dt = as_scalar("dt", dt, low=0.0, strict=True)
@@ -127,14 +142,17 @@ class Replay:
                 one sample after it); None to play the outputs as they are.
             trials: indices of the trials to keep (e.g. ``[0, 1, -1]``: first, second, last);
                 all by default. Labels keep the trials' numbers in the run.
-            **kwargs: passed on to :class:`Replay` (``fps``, ``ghost_opacity``).
+            **kwargs: passed on to :class:`Replay` (``fps``, ``ghost_opacity``,
+                ``max_triangles``).
 
         Raises:
             InputError: ``result.y``, ``reference`` (or ``result.reference``) or ``q0`` of the
                 wrong shape or non-finite, or ``trials`` out of range.
         """
         y = np.asarray(result.y, dtype=float)
-        scene = ArmScene.from_arm(arm)
+        scene = ArmScene.from_arm(
+            arm, max_triangles=kwargs.pop("max_triangles", DEFAULT_MAX_TRIANGLES)
+        )
         nq = scene.nq
         if y.ndim != 3 or y.shape[2] != nq:
             raise InputError(
@@ -174,15 +192,31 @@ class Replay:
         """Duration of each trial [s]."""
         return [(len(q) - 1) * self.dt for q in self.trials]
 
-    def scene_commands(self) -> list[Command]:
-        """Commands that build the scene: stage and camera, the arm, its ghost, first pose."""
+    def framing_configurations(self) -> FloatArray:
+        """The configurations the camera frames: every trial's key frames and the reference,
+        at most :data:`FRAMING_SAMPLES` of them (evenly spread), shape (F, nq) [rad]."""
+        rows = [resample(q, self.dt, self.fps)[1] for q in self.trials]
+        if self.reference is not None:
+            rows.append(self.reference)
+        q = np.vstack(rows)
+        if len(q) > FRAMING_SAMPLES:
+            q = q[np.linspace(0, len(q) - 1, FRAMING_SAMPLES).round().astype(int)]
+        return q
+
+    def scene_commands(self, *, shared: bool = False) -> list[Command]:
+        """Commands that build the scene: stage and camera, the arm, its ghost, first pose.
+
+        Args:
+            shared: meshes as references to :attr:`ArmScene.meshes` (for the HTML page, see
+                :meth:`ArmScene.object_commands`) instead of their arrays.
+        """
         q0 = self.trials[0][0]
-        commands = stage_commands(self.scene, q0)
-        commands += self.scene.object_commands(ARM_PATH)
+        commands = stage_commands(self.scene, q0, configurations=self.framing_configurations())
+        commands += self.scene.object_commands(ARM_PATH, shared=shared)
         poses = [(ARM_PATH, q0)]
         if self.reference is not None:
             commands += self.scene.object_commands(
-                GHOST_PATH, opacity=self.ghost_opacity, lighten=0.3
+                GHOST_PATH, opacity=self.ghost_opacity, lighten=0.3, shared=shared
             )
             poses.append((GHOST_PATH, self.reference[0]))
         for prefix, q in poses:
@@ -196,7 +230,25 @@ class Replay:
                 )
         return commands
 
-    def tracks(self, trial: int) -> tuple[FloatArray, dict[str, tuple[FloatArray, FloatArray]]]:
+    def _node_tracks(self, prefix: str, q: FloatArray) -> Tracks:
+        placements = self.scene.trajectory(q)
+        out: Tracks = {}
+        for i, node in enumerate(self.scene.nodes):
+            if node.moving:
+                m = placements[:, i]
+                out[f"{prefix}/{node.name}"] = (m[:, :3, 3].copy(), quaternions(m[:, :3, :3]))
+        return out
+
+    def _ghost_tracks(self, times: FloatArray) -> Tracks:
+        if self.reference is None:
+            return {}
+        ref_t = np.arange(len(self.reference)) * self.dt
+        ref = np.column_stack(
+            [np.interp(times, ref_t, self.reference[:, j]) for j in range(self.scene.nq)]
+        )
+        return self._node_tracks(GHOST_PATH, ref)
+
+    def tracks(self, trial: int) -> tuple[FloatArray, Tracks]:
         """Key frames of one trial.
 
         Args:
@@ -204,26 +256,36 @@ class Replay:
 
         Returns:
             ``(times, tracks)``: frame times [s], shape (F,), and per animated meshcat path the
-            positions (F, 3) [m] and quaternions (F, 4) (x, y, z, w).
+            positions (F, 3) [m] and quaternions (F, 4) (x, y, z, w): the arm's moving
+            geometries, then the ghost's.
         """
         k = self._index(trial)
         times, q = resample(self.trials[k], self.dt, self.fps)
-        out: dict[str, tuple[FloatArray, FloatArray]] = {}
-        arms = [(ARM_PATH, q)]
-        if self.reference is not None:
-            ref_t = np.arange(len(self.reference)) * self.dt
-            ref = np.column_stack(
-                [np.interp(times, ref_t, self.reference[:, j]) for j in range(self.scene.nq)]
-            )
-            arms.append((GHOST_PATH, ref))
-        for prefix, qs in arms:
-            placements = self.scene.trajectory(qs)
-            for i, node in enumerate(self.scene.nodes):
-                if not node.moving:
-                    continue
-                m = placements[:, i]
-                out[f"{prefix}/{node.name}"] = (m[:, :3, 3].copy(), quaternions(m[:, :3, :3]))
-        return times, out
+        return times, {**self._node_tracks(ARM_PATH, q), **self._ghost_tracks(times)}
+
+    def key_frame_blocks(self) -> tuple[list[dict[str, Any]], list[list[int]]]:
+        """The key frames as compact blocks (:func:`~twolink_pin.viewer.keyframes.encode_block`):
+        one per trial for the arm, one per trial length for the ghost (shared by every trial
+        of that length).
+
+        Returns:
+            ``(blocks, trial_blocks)``: the blocks, and for each trial the indices of its blocks
+            (the arm's, then the ghost's if there is one).
+        """
+        blocks: list[dict[str, Any]] = []
+        ghosts: dict[int, int] = {}
+        trial_blocks: list[list[int]] = []
+        for q in self.trials:
+            times, frames = resample(q, self.dt, self.fps)
+            ids = [len(blocks)]
+            blocks.append(encode_block(times, self._node_tracks(ARM_PATH, frames)))
+            if self.reference is not None:
+                if len(q) not in ghosts:  # the same times: the same ghost
+                    ghosts[len(q)] = len(blocks)
+                    blocks.append(encode_block(times, self._ghost_tracks(times)))
+                ids.append(ghosts[len(q)])
+            trial_blocks.append(ids)
+        return blocks, trial_blocks
 
     def animation(self, trial: int | None = None, repetitions: int = 1) -> Command:
         """The ``set_animation`` command of one trial, or of all trials one after the other.
@@ -269,11 +331,18 @@ class Replay:
             title: the page title.
         """
         initial = -1 if trial is None else self._index(trial)
-        animations = [self.animation(k, repetitions=1) for k in range(self.n_trials)]
+        blocks, trial_blocks = self.key_frame_blocks()
         return page(
-            self.scene_commands(), animations, self.labels, fps=self.fps, initial=initial,
+            self.scene_commands(shared=True),
+            [mesh.encoded() for mesh in self.scene.meshes],
+            blocks,
+            trial_blocks,
+            self.labels,
+            durations=self.durations(),
+            fps=self.fps,
+            initial=initial,
             title=title,
-        )  # fmt: skip
+        )
 
     def to_html(
         self, path: str | Path, *, trial: int | None = None, title: str = "twolink-ilc replay"
@@ -303,7 +372,8 @@ class Replay:
     def inline(self, *, trial: int | None = None, height: int = 420) -> Any:
         """The replay for a notebook cell output (an ``IPython.display.HTML`` iframe).
 
-        It needs no server: the page is embedded in the notebook (about 1 MB).
+        It needs no server: the page is embedded in the notebook (about 1 MB for the paper
+        arm, 2-3 MB for a UR5 or a Panda).
         """
         return inline_iframe(self.html(trial=trial), height=height)
 

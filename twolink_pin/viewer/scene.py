@@ -26,9 +26,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from twolink_pin._validation import as_matrix, as_vector
+from twolink_pin._validation import as_int, as_matrix, as_vector
 from twolink_pin.exceptions import InputError, ModelError
 from twolink_pin.model.arm_like import VisualArmLike
+from twolink_pin.viewer.meshes import DEFAULT_MAX_TRIANGLES, TriangleMesh, triangle_mesh
 
 with warnings.catch_warnings():  # meshcat's package import loads its server (pyzmq deprecation)
     warnings.simplefilter("ignore", DeprecationWarning)
@@ -49,30 +50,25 @@ class _ZCylinder(mg.Cylinder):
         return _Y_TO_Z
 
 
-class _ScaledMesh(mg.MeshGeometry):
-    """A mesh file embedded in the scene (so no file is needed later), with a scale."""
+class _BufferMesh(mg.Geometry):
+    """A triangle mesh (:class:`~twolink_pin.viewer.meshes.TriangleMesh`) as a meshcat geometry."""
 
-    def __init__(self, contents: Any, mesh_format: str, scale: NDArray[np.float64]) -> None:
-        super().__init__(contents, mesh_format)
-        self.scale = scale
+    def __init__(self, mesh: TriangleMesh) -> None:
+        super().__init__()
+        self.mesh = mesh
 
-    def intrinsic_transform(self) -> NDArray[np.float64]:
-        return np.diag([*self.scale, 1.0])
-
-
-def _mesh_geometry(obj: Any) -> mg.Geometry:
-    path = str(obj.meshPath)
-    ext = path.rsplit(".", 1)[-1].lower()
-    if ext not in ("stl", "obj", "dae"):
-        raise ModelError(f"geometry {obj.name!r}: mesh format {ext!r} not supported", obj.name)
-    if ext == "stl":  # binary or ASCII: meshcat sends the bytes as they are
-        contents: Any = Path(path).read_bytes()
-    else:
-        contents = Path(path).read_text(encoding="utf-8", errors="replace")
-    return _ScaledMesh(contents, ext, np.asarray(obj.meshScale, dtype=float))
+    def lower(self, object_data: Any) -> dict[str, Any]:
+        return self.mesh.geometry(self.uuid)
 
 
-def _shape(obj: Any) -> mg.Geometry:
+def _mesh_geometry(obj: Any, max_triangles: int | None) -> mg.Geometry:
+    if not (hasattr(obj.geometry, "vertices") and hasattr(obj.geometry, "tri_indices")):
+        kind = type(obj.geometry).__name__
+        raise ModelError(f"geometry {obj.name!r}: mesh of type {kind} not supported", obj.name)
+    return _BufferMesh(triangle_mesh(obj, max_triangles))
+
+
+def _shape(obj: Any, max_triangles: int | None) -> mg.Geometry:
     """The meshcat geometry of one Pinocchio geometry object."""
     geom = obj.geometry
     kind = type(geom).__name__  # coal (pin 3) or hppfcl (pin 2) shapes, by name
@@ -84,8 +80,8 @@ def _shape(obj: Any) -> mg.Geometry:
         return _ZCylinder(2.0 * float(geom.halfLength), float(geom.radius))
     if kind == "Cone":
         return _ZCylinder(2.0 * float(geom.halfLength), radiusTop=0.0, radiusBottom=geom.radius)
-    if str(obj.meshPath):
-        return _mesh_geometry(obj)
+    if str(obj.meshPath) or hasattr(geom, "tri_indices"):
+        return _mesh_geometry(obj, max_triangles)
     raise ModelError(f"geometry {obj.name!r}: shape {type(geom).__name__} not supported", obj.name)
 
 
@@ -118,22 +114,33 @@ class GeometryNode:
 class ArmScene:
     """The meshcat scene of a Pinocchio model's visual geometry.
 
+    Meshes are drawn from the triangles Pinocchio loaded (any file format), each decimated to
+    at most ``max_triangles`` (:mod:`twolink_pin.viewer.meshes`); :attr:`meshes` lists each
+    distinct mesh once (two geometries of one file share it).
+
     Args:
         model: the kinematic model (``pin.Model``).
         visual_model: its visual geometry (``pin.GeometryModel``).
+        max_triangles: triangle budget per mesh (>= 1); None draws meshes whole.
 
     Raises:
         ModelError: a geometry of a kind meshcat cannot show, or no geometry at all.
+        InputError: ``max_triangles`` not an integer >= 1.
     """
 
-    def __init__(self, model: Any, visual_model: Any) -> None:
+    def __init__(
+        self, model: Any, visual_model: Any, *, max_triangles: int | None = DEFAULT_MAX_TRIANGLES
+    ) -> None:
         if len(visual_model.geometryObjects) == 0:
             raise ModelError(
                 "visual_model: expected at least one visual geometry, got none",
                 argument="visual_model",
             )
+        if max_triangles is not None:
+            max_triangles = as_int("max_triangles", max_triangles, minimum=1)
         self.model = model
         self.visual_model = visual_model
+        self.max_triangles = max_triangles
         self._data = model.createData()
         self._gdata = pin.GeometryData(visual_model)
         self._shapes: list[mg.Geometry] = []
@@ -144,14 +151,26 @@ class ArmScene:
             while name in seen:
                 name += "_"
             seen.add(name)
-            self._shapes.append(_shape(obj))
+            self._shapes.append(_shape(obj, max_triangles))
             r, g, b, a = (float(c) for c in obj.meshColor)
             nodes.append(GeometryNode(name, i, (r, g, b, a), int(obj.parentJoint) != 0))
         self.nodes: tuple[GeometryNode, ...] = tuple(nodes)
+        meshes: list[TriangleMesh] = []
+        for shape in self._shapes:
+            if isinstance(shape, _BufferMesh) and not any(shape.mesh is m for m in meshes):
+                meshes.append(shape.mesh)
+        #: every distinct mesh of the scene, once (the ``twolink_mesh`` index of a shared object)
+        self.meshes: tuple[TriangleMesh, ...] = tuple(meshes)
 
     @classmethod
-    def from_arm(cls, arm: VisualArmLike | ArmScene) -> ArmScene:
+    def from_arm(
+        cls, arm: VisualArmLike | ArmScene, *, max_triangles: int | None = DEFAULT_MAX_TRIANGLES
+    ) -> ArmScene:
         """The scene of an object with ``.model`` and ``.visual_model`` (a ``twolink_pin.Arm``).
+
+        Args:
+            arm: the arm; an :class:`ArmScene` is returned as it is.
+            max_triangles: triangle budget per mesh (see :class:`ArmScene`).
 
         Raises:
             InputError: ``arm`` lacks one of the two attributes.
@@ -167,7 +186,7 @@ class ArmScene:
         if arm.visual_model is None:
             why = getattr(arm, "visual_model_error", None) or "not loaded"
             raise ModelError(f"arm: has no visual geometry to show ({why})", argument="arm")
-        return cls(arm.model, arm.visual_model)
+        return cls(arm.model, arm.visual_model, max_triangles=max_triangles)
 
     @classmethod
     def from_urdf_string(cls, xml: str, package_dirs: Sequence[str] = ()) -> ArmScene:
@@ -202,7 +221,7 @@ class ArmScene:
         return int(self.model.nq)
 
     def object_commands(
-        self, prefix: str, *, opacity: float = 1.0, lighten: float = 0.0
+        self, prefix: str, *, opacity: float = 1.0, lighten: float = 0.0, shared: bool = False
     ) -> list[Command]:
         """``set_object`` commands that create every geometry under ``prefix``.
 
@@ -210,6 +229,9 @@ class ArmScene:
             prefix: meshcat path of the group, e.g. ``"/meshcat/twolink/arm"``.
             opacity: opacity multiplier in (0, 1]; below 1 the materials are transparent.
             lighten: fraction in [0, 1] by which colours are mixed with white (for a ghost).
+            shared: a mesh's geometry is then a reference, ``{"uuid", "type":
+                "BufferGeometry", "twolink_mesh": i}`` with ``i`` its index in :attr:`meshes`
+                (the HTML page fills it in), instead of the mesh's arrays; plain JSON.
 
         Returns:
             One command per geometry node, in the order of :attr:`nodes`.
@@ -223,6 +245,11 @@ class ArmScene:
                 color=_hex(rgb), opacity=alpha, transparent=alpha < 1.0, depthWrite=alpha >= 1.0
             )
             obj = mg.Mesh(shape, material).lower()
+            if shared and isinstance(shape, _BufferMesh):
+                index = next(i for i, m in enumerate(self.meshes) if m is shape.mesh)
+                obj["geometries"] = [
+                    {"uuid": shape.uuid, "type": "BufferGeometry", "twolink_mesh": index}
+                ]
             commands.append({"type": "set_object", "path": f"{prefix}/{node.name}", "object": obj})
         return commands
 
@@ -286,6 +313,34 @@ class ArmScene:
             radius = max(radius, reach)
         return centre, radius
 
+    def swept_corners(self, q: ArrayLike) -> NDArray[np.float64]:
+        """The corners of every geometry's bounding box at every configuration of ``q``.
+
+        Args:
+            q: configurations, shape (F, nq) [rad].
+
+        Returns:
+            World points, shape (F * n_nodes * 8, 3) [m].
+        """
+        placements = self.trajectory(q)  # (F, n, 4, 4)
+        objects = self.visual_model.geometryObjects
+        local = np.stack([local_corners(objects[n.index]) for n in self.nodes])
+        rotation, translation = placements[:, :, :3, :3], placements[:, :, :3, 3]
+        world = np.einsum("fnij,nkj->fnki", rotation, local) + translation[:, :, None, :]
+        return np.asarray(world.reshape(-1, 3), dtype=float)
+
+    def bounding_box(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The world box that holds every geometry's bounding box along a trajectory.
+
+        Args:
+            q: configurations, shape (F, nq) [rad].
+
+        Returns:
+            ``(low, high)``: the box's corners, each of shape (3,) [m].
+        """
+        points = self.swept_corners(q)
+        return points.min(axis=0), points.max(axis=0)
+
     def joint_axes(self, q: ArrayLike | None = None) -> NDArray[np.float64]:
         """World directions of the joint axes (angular part of the joint Jacobian).
 
@@ -301,7 +356,14 @@ class ArmScene:
 
 
 def _corners(obj: Any) -> NDArray[np.float64]:
-    """The 8 corners of a geometry's bounding box in its parent joint's frame, shape (8, 3) [m].
+    """The 8 corners of a geometry's bounding box in its parent joint's frame, shape (8, 3) [m]."""
+    box = local_corners(obj)
+    placement = obj.placement
+    return np.asarray(box @ placement.rotation.T + placement.translation, dtype=float)
+
+
+def local_corners(obj: Any) -> NDArray[np.float64]:
+    """The 8 corners of a geometry's bounding box in its own frame, shape (8, 3) [m].
 
     Pinocchio loads meshes scaled, so their boxes are in metres; a geometry without one counts
     as a 0.1 m cube.
@@ -314,6 +376,4 @@ def _corners(obj: Any) -> NDArray[np.float64]:
         low, high = np.full(3, -0.05), np.full(3, 0.05)
     if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
         low, high = np.full(3, -0.05), np.full(3, 0.05)
-    box = np.array([[(high if (i >> a) & 1 else low)[a] for a in range(3)] for i in range(8)])
-    placement = obj.placement
-    return np.asarray(box @ placement.rotation.T + placement.translation, dtype=float)
+    return np.array([[(high if (i >> a) & 1 else low)[a] for a in range(3)] for i in range(8)])
