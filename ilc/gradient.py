@@ -18,8 +18,10 @@ from typing import Any
 import numpy as np
 
 from ilc import _validate as v
+from ilc.exceptions import NonFiniteError
 from ilc.law import LearningLaw, Trial
 from ilc.model import (
+    LinearModel,
     apply_lifted_adjoint,
     check_finite_model,
     lifted_norm,
@@ -27,6 +29,7 @@ from ilc.model import (
     quiet,
     resolve_model,
 )
+from ilc.plant import Plant
 
 
 class Gradient(LearningLaw):
@@ -39,14 +42,16 @@ class Gradient(LearningLaw):
         model: linear model (:class:`ilc.LinearPlant`); None uses the plant (it must be linear).
     """
 
-    def __init__(self, beta: float | None = None, q: Any = 1.0, model: Any = None) -> None:
+    def __init__(
+        self, beta: float | None = None, q: Any = 1.0, model: LinearModel | None = None
+    ) -> None:
         self._beta_raw = None if beta is None else v.positive("beta", beta)
-        self._q_raw = v.weight_value("q", q)
+        self._q_raw = v.as_weight("q", q)
         self.model_arg = model_argument(model)
         self.beta = float("nan")
 
     @quiet()
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to the plant: resolve the model, the weight and the step size.
 
         Raises:
@@ -55,9 +60,18 @@ class Gradient(LearningLaw):
         super().setup(plant, reference, mask)
         self.model = resolve_model(self.model_arg, plant, "Gradient")
         check_finite_model(self.model, self._model_argument, "Gradient (its adjoint G^T)")
-        self.Q = v.weight("q", self._q_raw, self.n_outputs)
+        self.Q = v.as_weight("q", self._q_raw, self.n_outputs)
         if self._beta_raw is None:
-            scale = float(np.linalg.eigvalsh(self.Q).max()) * lifted_norm(self.model) ** 2
+            norm = lifted_norm(self.model)
+            scale = float(np.linalg.eigvalsh(self.Q).max()) * norm**2
+            if not (np.isfinite(scale) and scale > 0.0):  # no influence, or ||G||^2 underflows
+                raise NonFiniteError(
+                    f"{self._model_argument}: expected a lifted model with ||G||_2^2 in the "
+                    f"floating-point range to pick beta = 1 / (max eig(Q) ||G||_2^2), got "
+                    f"||G||_2 = {norm:.3g} for {self.model!r}; give beta explicitly or rescale "
+                    f"the model",
+                    self._model_argument,
+                )
             self.beta = 1.0 / scale
         else:
             self.beta = self._beta_raw
@@ -66,12 +80,12 @@ class Gradient(LearningLaw):
     def step(self, e: np.ndarray) -> np.ndarray:
         """The input change ``beta G^T Q e`` ``(N, m)``."""
         self._require_setup()
-        ee = np.asarray(e, dtype=float).reshape(self.n_samples, self.n_outputs)
+        ee = self._error(e)
         return self.beta * apply_lifted_adjoint(self.model, ee @ self.Q.T)
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + step(e)``."""
-        return np.asarray(u, dtype=float) + self.step(e)
+        return self._input(u) + self.step(e)
 
     def __repr__(self) -> str:
         return f"Gradient(beta={self.beta:.4g})"

@@ -15,7 +15,7 @@ exceeds 1 at high frequency, and the learned input stays smooth.
 
 from __future__ import annotations
 
-from typing import Any
+import warnings
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from ilc import _validate as v
 from ilc.exceptions import ILCValueError, ShapeError
 from ilc.law import LearningLaw, Trial
 from ilc.model import quiet
+from ilc.plant import Plant
 
 
 class QFilter(LearningLaw):
@@ -37,13 +38,11 @@ class QFilter(LearningLaw):
     input_identity = False
 
     def __init__(self, law: LearningLaw, cutoff: float, order: int = 2) -> None:
-        if not isinstance(law, LearningLaw):
-            raise ILCValueError(f"law: expected a LearningLaw, got {type(law).__name__}", "law")
-        self.law = law
+        self.law: LearningLaw = v.as_instance("law", law, LearningLaw)
         self.cutoff = v.positive("cutoff", cutoff)
-        self.order = v.integer("order", order, 1)
+        self.order = v.as_int("order", order, minimum=1)
 
-    def setup(self, plant: Any, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
+    def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind the inner law and design the filter for the plant's sample time."""
         super().setup(plant, reference, mask)
         self.law.setup(plant, reference, self.mask)
@@ -54,23 +53,35 @@ class QFilter(LearningLaw):
                 f"got {self.cutoff:g}",
                 "cutoff",
             )
-        import scipy.signal  # lazy: keeps `import ilc` cheap
-
-        self.b, self.a = scipy.signal.butter(self.order, self.cutoff, fs=1.0 / self.dt)
-        self.min_samples = 3 * max(len(self.a), len(self.b))
+        self.min_samples = 3 * (self.order + 1)  # filtfilt's padding: 3 max(len(a), len(b))
         if self.n_samples <= self.min_samples:
             raise ShapeError(
                 f"plant.n_samples: expected more than {self.min_samples} samples for an order-"
                 f"{self.order} zero-phase filter, got {self.n_samples}",
                 "n_samples",
             )
+        import scipy.signal  # lazy: keeps `import ilc` cheap
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # overflow: checked below
+            self.b, self.a = scipy.signal.butter(self.order, self.cutoff, fs=1.0 / self.dt)
+        if not (np.all(np.isfinite(self.a)) and np.all(np.isfinite(self.b))):
+            raise ILCValueError(
+                f"order: expected an order whose Butterworth coefficients are finite, got "
+                f"{self.order} (they overflow); use a lower order",
+                "order",
+            )
         self._dead = self.dead_inputs
 
     def filter(self, x: np.ndarray) -> np.ndarray:
         """Apply ``Q`` along time to ``x`` ``(N, k)``."""
+        self._require_setup()
+        xx = v.finite_array("x", x, ndim=2)
+        if xx.shape[0] != self.n_samples:
+            raise ShapeError(f"x: expected shape ({self.n_samples}, k), got {xx.shape}", "x")
         import scipy.signal  # lazy: keeps `import ilc` cheap
 
-        return np.asarray(scipy.signal.filtfilt(self.b, self.a, x, axis=0, method="gust"))
+        return np.asarray(scipy.signal.filtfilt(self.b, self.a, xx, axis=0, method="gust"))
 
     @quiet()
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
@@ -79,7 +90,7 @@ class QFilter(LearningLaw):
         A non-finite inner update is returned unfiltered (:func:`ilc.run` reports divergence).
         """
         self._require_setup()
-        inner = np.asarray(self.law.update(u, e, trial), dtype=float)
+        inner = v.real_array("law.update()", self.law.update(u, e, trial))
         if not np.all(np.isfinite(inner)):  # scipy's filter would raise a raw ValueError
             return inner
         out = self.filter(inner)
@@ -95,7 +106,7 @@ class QFilter(LearningLaw):
         self._require_setup()
         import scipy.signal  # lazy: keeps `import ilc` cheap
 
-        _, h = scipy.signal.freqz(self.b, self.a, worN=np.asarray(w, dtype=float))
+        _, h = scipy.signal.freqz(self.b, self.a, worN=v.finite_array("w", w, ndim=1))
         return np.asarray(np.abs(h) ** 2)
 
     def __repr__(self) -> str:
