@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from twolink_pin import Arm, simulate
+from twolink_pin import Arm, RolloutOptions, simulate
 from twolink_pin.exceptions import FrameNotFound, ModelError
 from twolink_pin.model.example_robots import FIXED_BASE_ARMS, example_robot_urdf, robots_dir
 
@@ -291,9 +291,9 @@ def test_armature_is_in_m_forward_dynamics_linearization_and_the_kernel() -> Non
         np.testing.assert_allclose(b_mat[6:], np.linalg.inv(mass), atol=1e-10)
     t = np.arange(400)[:, None] * 1e-3
     u = rotor.gravity(np.zeros(6)) + 2.0 * np.sin(8.0 * t + np.arange(6))
-    fast = simulate(rotor, u, 1e-3, method="numba")
-    slow = simulate(rotor, u, 1e-3, method="pinocchio")
-    plain = simulate(arm, u, 1e-3, method="numba")
+    fast = simulate(rotor, u, 1e-3, options=RolloutOptions(method="numba"))
+    slow = simulate(rotor, u, 1e-3, options=RolloutOptions(method="pinocchio"))
+    plain = simulate(arm, u, 1e-3, options=RolloutOptions(method="numba"))
     np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-12)
     assert np.abs(fast.q - plain.q).max() > 1e-6  # the kernel does use the armature
 
