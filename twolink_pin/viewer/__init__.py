@@ -5,7 +5,9 @@
 - :meth:`Replay.to_html`: one HTML file that plays in a browser with no server and no
   network; :meth:`Replay.inline` shows it in a notebook cell.
 - :class:`LiveViewer`: a meshcat server bound to 127.0.0.1 only, for live use; closes cleanly.
-- :class:`ArmScene`: meshcat geometry of any Pinocchio visual model.
+- :class:`ArmScene`: meshcat geometry of any Pinocchio visual model (meshes decimated, shared).
+- :class:`Explorer`: an experiment whose payload, link mass, law and gains change and re-run
+  (prediction, learning, plot, live view); :class:`ExplorerControls`: its ipywidgets.
 
 The names load on first use, so meshcat is imported only when the viewer is used.
 
@@ -24,15 +26,19 @@ from typing import TYPE_CHECKING, Any
 #: public name -> module that defines it
 _LAZY: dict[str, str] = {
     "ArmScene": "twolink_pin.viewer.scene",
+    "Explorer": "twolink_pin.viewer.explore",
+    "ExplorerControls": "twolink_pin.viewer.explore_widgets",
     "LiveViewer": "twolink_pin.viewer.live",
     "Replay": "twolink_pin.viewer.playback",
     "ViewerError": "twolink_pin.exceptions",
 }
 
-__all__ = ["ArmScene", "LiveViewer", "Replay", "ViewerError"]
+__all__ = ["ArmScene", "Explorer", "ExplorerControls", "LiveViewer", "Replay", "ViewerError"]
 
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.exceptions import ViewerError
+    from twolink_pin.viewer.explore import Explorer
+    from twolink_pin.viewer.explore_widgets import ExplorerControls
     from twolink_pin.viewer.live import LiveViewer
     from twolink_pin.viewer.playback import Replay
     from twolink_pin.viewer.scene import ArmScene

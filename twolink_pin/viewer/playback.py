@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -45,9 +45,6 @@ from twolink_pin.viewer.meshes import DEFAULT_MAX_TRIANGLES
 from twolink_pin.viewer.scene import ArmScene, Command
 from twolink_pin.viewer.stage import _column_major, stage_commands
 
-if TYPE_CHECKING:  # pragma: no cover
-    from twolink_pin.viewer.live import LiveViewer
-
 #: meshcat paths of the arm and of its reference ghost
 ARM_PATH = "/meshcat/twolink/arm"
 GHOST_PATH = "/meshcat/twolink/reference"
@@ -56,6 +53,15 @@ GHOST_PATH = "/meshcat/twolink/reference"
 FRAMING_SAMPLES = 600
 
 Tracks = dict[str, tuple[FloatArray, FloatArray]]
+
+
+class CommandSink(Protocol):
+    """What :meth:`Replay.show` sends to: a live viewer such as
+    :class:`~twolink_pin.viewer.LiveViewer` (meshcat's commands, and deleting a subtree)."""
+
+    def send(self, command: Command) -> None: ...  # pragma: no cover
+
+    def delete(self, path: str = "/meshcat") -> None: ...  # pragma: no cover
 
 
 class Replay:
@@ -377,7 +383,7 @@ class Replay:
         """
         return inline_iframe(self.html(trial=trial), height=height)
 
-    def show(self, viewer: LiveViewer, trial: int | None = None) -> None:
+    def show(self, viewer: CommandSink, trial: int | None = None) -> None:
         """Send the scene and the animation of ``trial`` (None: all) to a live viewer."""
         viewer.delete("/meshcat/twolink")
         for command in self.commands(trial):
