@@ -22,6 +22,7 @@ EXPECTED = [
     "02_pinocchio_vs_closed_form.ipynb",
     "03_nonlinear_ilc_meshcat.ipynb",
     "04_swap_urdf_parameters.ipynb",
+    "05_your_robot.ipynb",
 ]
 #: seconds per cell before the run fails
 CELL_TIMEOUT = 600
@@ -31,10 +32,11 @@ WRITES = {
     "01_paper_reproduction.ipynb": ["fig3_norm_optimal.png"],
     "03_nonlinear_ilc_meshcat.ipynb": ["nonlinear_ilc.html", "nonlinear_ilc.png"],
     "04_swap_urdf_parameters.ipynb": ["swap_parameters.png"],
+    "05_your_robot.ipynb": ["your_robot.png", "your_robot.html"],
 }
 
 
-def test_the_four_notebooks_are_there() -> None:
+def test_the_notebooks_are_there() -> None:
     assert [p.name for p in NOTEBOOKS] == EXPECTED
 
 
