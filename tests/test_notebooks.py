@@ -23,6 +23,7 @@ EXPECTED = [
     "03_nonlinear_ilc_meshcat.ipynb",
     "04_swap_urdf_parameters.ipynb",
     "05_your_robot.ipynb",
+    "06_learning_session.ipynb",
 ]
 #: seconds per cell before the run fails
 CELL_TIMEOUT = 600
@@ -33,6 +34,7 @@ WRITES = {
     "03_nonlinear_ilc_meshcat.ipynb": ["nonlinear_ilc.html", "nonlinear_ilc.png"],
     "04_swap_urdf_parameters.ipynb": ["swap_parameters.png"],
     "05_your_robot.ipynb": ["your_robot.png", "your_robot.html"],
+    "06_learning_session.ipynb": ["learning_session.png", "learning_session.html"],
 }
 
 

@@ -29,6 +29,7 @@ _LAZY: dict[str, str] = {
     "ModelWarning": "twolink_pin.exceptions",
     "VisualGeometryWarning": "twolink_pin.exceptions",
     "TrialLogError": "twolink_pin.exceptions",
+    "IdentificationWarning": "twolink_pin.exceptions",
     "SessionStoreError": "twolink_pin.exceptions",
     "SessionLockedError": "twolink_pin.exceptions",
     "ReferenceWarning": "twolink_pin.exceptions",
@@ -57,6 +58,12 @@ _LAZY: dict[str, str] = {
     "LawSpec": "twolink_pin.learning.setup",
     "SweepResult": "twolink_pin.learning.sweeps",
     "sweep": "twolink_pin.learning.sweeps",
+    # identification from trials
+    "identify": "twolink_pin.identification.identify",
+    "Identification": "twolink_pin.identification.result",
+    "TrialData": "twolink_pin.identification.trials",
+    # learning on the real robot, one recorded trial at a time
+    "LearningSession": "twolink_pin.session.learning_session",
 }
 
 #: submodules reachable as attributes (``twolink_pin.paper.A``): name -> module
@@ -74,9 +81,12 @@ __all__ = [
     "ArmPlant",
     "FrameNotFound",
     "ILCSetup",
+    "Identification",
+    "IdentificationWarning",
     "InputError",
     "LTVModel",
     "LawSpec",
+    "LearningSession",
     "LiveViewer",
     "ModelBasedILC",
     "ModelError",
@@ -93,6 +103,7 @@ __all__ = [
     "SimulationError",
     "SweepResult",
     "TorqueLimit",
+    "TrialData",
     "TrialLogError",
     "TwoLinkError",
     "TwoLinkWarning",
@@ -104,6 +115,7 @@ __all__ = [
     "closed_form",
     "example_robot_urdf",
     "exceptions",
+    "identify",
     "linearize_trial",
     "ltv_norm_optimal_step",
     "paper",
@@ -119,6 +131,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin import exceptions, paper
     from twolink_pin.exceptions import (
         FrameNotFound,
+        IdentificationWarning,
         InputError,
         ModelError,
         ModelWarning,
@@ -132,6 +145,9 @@ if TYPE_CHECKING:  # pragma: no cover
         ViewerError,
         VisualGeometryWarning,
     )
+    from twolink_pin.identification.identify import identify
+    from twolink_pin.identification.result import Identification
+    from twolink_pin.identification.trials import TrialData
     from twolink_pin.learning.arm_plant import ArmPlant
     from twolink_pin.learning.ltv import LTVModel, linearize_trial
     from twolink_pin.learning.model_based import ModelBasedILC, ltv_norm_optimal_step
@@ -141,6 +157,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.arm import Arm
     from twolink_pin.model.example_robots import example_robot_urdf
     from twolink_pin.model.resources import bundled_urdf_path
+    from twolink_pin.session.learning_session import LearningSession
     from twolink_pin.sim.batch import simulate_batch
     from twolink_pin.sim.options import RolloutOptions, TorqueLimit
     from twolink_pin.sim.references import (
