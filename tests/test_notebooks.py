@@ -22,6 +22,7 @@ EXPECTED = [
     "02_pinocchio_vs_closed_form.ipynb",
     "03_nonlinear_ilc_meshcat.ipynb",
     "04_swap_urdf_parameters.ipynb",
+    "05_your_robot.ipynb",
     "06_learning_session.ipynb",
 ]
 #: seconds per cell before the run fails
@@ -32,6 +33,7 @@ WRITES = {
     "01_paper_reproduction.ipynb": ["fig3_norm_optimal.png"],
     "03_nonlinear_ilc_meshcat.ipynb": ["nonlinear_ilc.html", "nonlinear_ilc.png"],
     "04_swap_urdf_parameters.ipynb": ["swap_parameters.png"],
+    "05_your_robot.ipynb": ["your_robot.png", "your_robot.html"],
     "06_learning_session.ipynb": ["learning_session.png", "learning_session.html"],
 }
 
