@@ -27,7 +27,7 @@ def test_sweep_writes_table_json_plot_and_journal(
     assert data["setup"]["trials"] == 3 and data["samples"] == 2
     assert (tmp_path / "table.txt").read_text().startswith("converged: RMS error < 0.0001")
     assert (tmp_path / "sweep.png").read_bytes()[:4] == b"\x89PNG"
-    assert len((tmp_path / "runs.jsonl").read_text().splitlines()) == 4
+    assert len((tmp_path / "runs.jsonl").read_text().splitlines()) == 1 + 4  # header + runs
 
 
 @pytest.mark.parametrize(

@@ -84,7 +84,7 @@ def test_sweep_summarises_every_law_on_the_same_arms(tmp_path: Path) -> None:
     assert data["summary"] == json.loads(json.dumps(summary))
     assert data["ranges"] == {"m1": [1.0, 1.5], "payload": [0.0, 0.3]} and data["seed"] == 1
     assert res.plot(tmp_path / "sweep.png").read_bytes()[:4] == b"\x89PNG"
-    assert len(journal.read_text().splitlines()) == 6
+    assert len(journal.read_text().splitlines()) == 1 + 6  # the header, then one line per run
 
 
 def test_a_failing_run_is_reported_with_its_parameters_and_the_others_complete() -> None:
@@ -133,7 +133,7 @@ def test_an_executor_that_fails_tasks_loses_nothing_else(tmp_path: Path) -> None
     assert [o.index for o in res.outcomes] == [0, 1, 2, 3]
     assert [o.status == "failed" for o in res.outcomes] == [False, True, False, True]
     assert all("worker lost" in str(o.error) for o in res.failures())
-    assert len(journal.read_text().splitlines()) == 4
+    assert len(journal.read_text().splitlines()) == 1 + 4  # the header, then one line per run
 
 
 def test_a_negative_seed_is_named() -> None:

@@ -13,6 +13,7 @@ import contextlib
 import math
 import os
 import sys
+import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -51,7 +52,9 @@ FLAGS = {
     "robot": "--robot", "locked_joints": "--lock", "true_params": "--true",
     "model_params": "--model", "kp": "--fb-kp", "kd": "--fb-kd", "wn": "--fb-wn",
     "zeta": "--fb-zeta", "q_start": "--q-start", "q_goal": "--q-goal",
-    "reference_file": "--reference-file",
+    "reference_file": "--reference-file", "dt": "--dt", "horizon": "--horizon",
+    "trials": "--trials", "tol": "--tol", "u0": "--u0", "plant": "--plant",
+    "reference": "--reference", "samples": "--samples", "workers": "--workers",
 }  # fmt: skip
 
 
@@ -105,17 +108,44 @@ def check_out_dir(path: Path, option: str = "--out") -> Path:
         raise InputError(f"{option}: cannot create {str(path)!r}: {exc.strerror}", option) from None
     if not os.access(path, os.W_OK | os.X_OK):
         raise InputError(f"{option}: the directory {str(path)!r} is not writable", option)
+    probe_dir(path, option)
     return path
+
+
+def probe_dir(path: Path, option: str) -> None:
+    """Create and remove a temporary file in the directory ``path``: what an atomic write
+    will do there (``os.access`` alone says yes to root in ``/proc``).
+
+    Raises:
+        InputError: the file cannot be created or removed, with the system's reason.
+    """
+    try:
+        fd, name = tempfile.mkstemp(prefix=".twolink-probe.", suffix=".tmp", dir=path)
+        os.close(fd)
+        os.unlink(name)
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise InputError(
+            f"{option}: cannot write files in {str(path)!r}: {reason}", option
+        ) from None
 
 
 def check_out_file(path: Path, option: str = "--html") -> Path:
     """Check that the file ``path`` can be written (its directory is created if needed).
 
     Raises:
-        InputError: ``path`` is a directory, or its directory cannot be created or written to.
+        InputError: ``path`` is a directory or another non-regular file (a device, a pipe),
+            or its directory cannot be created or written to (a temporary file is created and
+            removed there: :func:`probe_dir`).
     """
     if path.is_dir():
         raise InputError(f"{option}: expected a file, got the directory {str(path)!r}", option)
+    if path.exists() and not path.is_file():  # a device or a pipe: the atomic write replaces it
+        raise InputError(
+            f"{option}: expected a regular file, got {str(path)!r}, which is not one (a device, "
+            "a pipe or a socket would be replaced)",
+            option,
+        )
     if path.exists() and not os.access(path, os.W_OK):
         raise InputError(f"{option}: the file {str(path)!r} is not writable", option)
     check_out_dir(path.parent if str(path.parent) else Path("."), option)
@@ -221,8 +251,8 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
 
 def check_experiment(setup: Any) -> tuple[Any, Any]:
     """Build what ``setup`` names before anything runs or is written: the arms (robot, locked
-    joints, edits), the reference (limits, file), the gains (one per joint) and, on the model
-    arm, the sampled PD loop's stability.
+    joints, edits), the memory a run needs (:meth:`~twolink_pin.learning.setup.ILCSetup.
+    check_size`), the reference (limits, file) and the gains (one per joint).
 
     Returns:
         ``(true_arm, model_arm)``.
@@ -232,6 +262,7 @@ def check_experiment(setup: Any) -> tuple[Any, Any]:
     """
     with flag_errors():
         true, model = setup.arms()
+        setup.check_size(model.nv, FLAGS)  # before the reference: N samples must fit
         setup.make_reference(model)
         setup.feedback_gains(model)
     return true, model
@@ -251,6 +282,12 @@ def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None =
     """
     check_number("--dt", args.dt, strict=True)
     check_number("--horizon", args.horizon, strict=True)
+    if not math.isfinite(args.horizon / args.dt):
+        raise InputError(
+            f"--dt: --horizon / --dt = {args.horizon:g} s / {args.dt:g} s is not a finite number "
+            "of samples; raise --dt or shorten --horizon",
+            "--dt",
+        )
     check_number("--tol", args.tol, strict=True)
     for option, values in (("--fb-kp", args.fb_kp), ("--fb-kd", args.fb_kd)):
         for value in values or ():

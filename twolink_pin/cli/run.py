@@ -57,6 +57,7 @@ from twolink_pin.cli._common import (
     report,
     setup_from_args,
 )
+from twolink_pin.cli._law_options import check_law_options
 
 DEFAULT_OUT = Path("results") / "run"
 
@@ -131,6 +132,7 @@ def run(args: argparse.Namespace) -> int:
     setup = setup_from_args(args, args.law, parse_edits(args.true, "--true"))
     setup.law.check_plant(setup.plant)
     true, model = check_experiment(setup)
+    check_law_options(setup, model, [setup.law.name])
     with flag_errors():
         setup.check_feedback(true)  # an unstable sampled PD loop: fail before running
     check_out_dir(args.out)

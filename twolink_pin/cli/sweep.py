@@ -22,12 +22,17 @@ ranges edit, the model arm's PD loop) and ``--out`` are checked before any run. 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
+from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from twolink_pin._validation import as_seed
 from twolink_pin.cli._common import (
+    FLAGS,
     add_out_argument,
     add_setup_arguments,
     check_count,
@@ -69,19 +74,50 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--trials", type=int, default=10, help="maximum trials per run (default 10)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     add_out_argument(p, DEFAULT_OUT)
+    p.add_argument("--resume", action="store_true",
+                   help="keep the runs already in DIR/runs.jsonl (the same sweep: refused "
+                   "otherwise) and run only the others")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_setup_arguments(p)
     p.set_defaults(func=run)
 
 
+def _check_range_ends(
+    base: Any, ranges: dict[str, tuple[float, float]], flags: dict[str, str]
+) -> None:
+    """Build the true arm at both ends of each range: a value the arm refuses (a negative
+    payload, a zero mass) would fail every run drawn near it, so it is refused here."""
+    from twolink_pin.exceptions import ModelError
+
+    for key, (low, high) in ranges.items():
+        for end, value in (("min", low), ("max", high)):
+            try:
+                base.with_true({key: value}).arms()
+            except (InputError, ModelError) as exc:
+                flag = flags[key]
+                raise InputError(
+                    f"{flag}: the range's {end} {value:g} gives no valid true arm ({exc}); "
+                    "every run drawn there would fail",
+                    flag,
+                ) from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc sweep``."""
-    from concurrent.futures import ProcessPoolExecutor
-
-    from twolink_pin._io import atomic_write_text
+    from twolink_pin.cli._law_options import check_law_options
     from twolink_pin.learning.edit_spec import check_names, parse_vary
     from twolink_pin.learning.setup import ARM_KEYS, LAWS, LawSpec
-    from twolink_pin.learning.sweeps import parse_range, sweep
+    from twolink_pin.learning.size_check import check_sweep_size
+    from twolink_pin.learning.sweep_journal import Journal, sweep_key
+    from twolink_pin.learning.sweep_outputs import (
+        JOURNAL,
+        clean_temporaries,
+        clear_outputs,
+        sweep_lock,
+        write_outputs,
+    )
+    from twolink_pin.learning.sweep_pool import process_pool
+    from twolink_pin.learning.sweeps import check_ranges, parse_range, sweep
 
     names = parse_list(args.laws)
     unknown = [name for name in names if name not in LAWS]
@@ -89,7 +125,10 @@ def run(args: argparse.Namespace) -> int:
         got = unknown[0] if unknown else args.laws
         raise InputError(f"--laws: expected names from {', '.join(LAWS)}, got {got!r}", "--laws")
     ranges = {k: parse_range(getattr(args, k), k) for k in ARM_KEYS if getattr(args, k)}
-    ranges.update(parse_vary(text) for text in args.vary)
+    flags = {k: f"--{k}" for k in ranges}
+    for text in args.vary:
+        key, bounds = parse_vary(text)
+        ranges[key], flags[key] = bounds, f"--vary {key}"
     check_count("--workers", args.workers)
     check_count("--samples", args.samples)
     as_seed("--seed", args.seed)
@@ -101,35 +140,58 @@ def run(args: argparse.Namespace) -> int:
             "payload=0:2@FRAME or --vary LINK.mass*=0.8:1.2)",
             "--vary",
         )
-    ranges = ranges or dict(DEFAULT_RANGES)
+    if not ranges:
+        ranges = dict(DEFAULT_RANGES)
+        flags = {k: f"--{k}" for k in ranges}
     laws = [LawSpec(**{**vars(base.law), "name": name}) for name in names]
     for spec in laws:
         spec.check_plant(base.plant)  # a law the plant cannot run fails here, before any run
     check_names(base.robot, list(ranges), base.locked_joints, "--vary")
     _, model = check_experiment(base)
+    workers = args.workers or os.cpu_count() or 1
+    with flag_errors():
+        for spec in laws:
+            replace(base, law=spec).check_size(model.nv, FLAGS)
+        check_sweep_size(
+            base, model.nv, runs=args.samples * len(laws), keys=len(ranges), workers=workers,
+            laws=names, names=FLAGS,
+        )  # fmt: skip
+    check_law_options(base, model, names)
+    _check_range_ends(base, ranges, flags)
     with flag_errors():
         base.check_feedback(model)  # the loop unstable on the model arm: every run would fail
-    check_out_dir(args.out)
-    journal = atomic_write_text(args.out / "runs.jsonl", "")
-    executor = None
-    if args.workers is not None:
-        import multiprocessing
-
-        executor = ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context())
-    try:
-        result = sweep(
-            base, ranges, laws=laws, samples=args.samples, seed=args.seed, executor=executor,
-            progress=not args.no_progress, journal=journal,
-        )  # fmt: skip
-    finally:
-        if executor is not None:
-            executor.shutdown()
-    text = result.table()
-    atomic_write_text(args.out / "table.txt", text + "\n")
-    result.to_json(args.out / "sweep.json")
-    result.plot(args.out / "sweep.png")
+    out = check_out_dir(args.out)
+    specs = {spec.name: spec for spec in laws}
+    journal_key = sweep_key(base, specs, check_ranges(ranges), args.samples, args.seed)
+    with sweep_lock(out, "--out"), _resume_errors():
+        if args.resume:
+            Journal.check(out / JOURNAL, journal_key)  # refused before anything in DIR changes
+        clean_temporaries(out)
+        clear_outputs(out)  # never the new journal beside an older sweep's outputs
+        executor = None if args.workers is None else process_pool(args.workers)
+        try:
+            result = sweep(
+                base, ranges, laws=laws, samples=args.samples, seed=args.seed,
+                executor=executor, progress=not args.no_progress, journal=out / JOURNAL,
+                resume=args.resume,
+            )  # fmt: skip
+        finally:
+            if executor is not None:
+                executor.shutdown(cancel_futures=True)
+        text = write_outputs(result, out)
     print(text)
     for o in result.failures():
         print(f"failed: {o.law} arm {o.index} {o.params}: {o.error}", file=sys.stderr)
-    print(f"wrote {args.out}/table.txt, sweep.json, sweep.png, runs.jsonl")
+    print(f"wrote {args.out}/table.txt, sweep.png, sweep.json, {JOURNAL}")
     return 2 if result.failures() else 0
+
+
+@contextlib.contextmanager
+def _resume_errors() -> Iterator[None]:
+    """``resume: ...`` errors of the journal, as ``--resume: ...``."""
+    try:
+        yield
+    except InputError as exc:
+        if exc.argument != "resume":
+            raise
+        raise InputError("--resume" + str(exc).removeprefix("resume"), "--resume") from None

@@ -41,6 +41,7 @@ from twolink_pin.learning.robot_spec import (
     default_move,
     per_joint,
 )
+from twolink_pin.learning.size_check import check_grid, check_run_size
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
@@ -121,6 +122,7 @@ class ILCSetup:
         as_choice("reference", self.reference, REFERENCES)
         object.__setattr__(self, "true_params", check_edits(self.true_params, "true_params"))
         object.__setattr__(self, "model_params", check_edits(self.model_params, "model_params"))
+        check_grid(self.horizon, self.dt)
         if not (self.dt > 0 and self.horizon >= 2 * self.dt):
             raise InputError(
                 f"horizon, dt: expected dt > 0 and horizon >= 2 dt, got {self.horizon}, {self.dt}",
@@ -173,6 +175,23 @@ class ILCSetup:
     def n_samples(self) -> int:
         """Samples per trial."""
         return round(self.horizon / self.dt)
+
+    def check_size(self, nv: int, names: Mapping[str, str] | None = None) -> float:
+        """Refuse a run that cannot fit in memory, before anything is allocated.
+
+        Args:
+            nv: joints of the arm.
+            names: how to call ``dt``, ``horizon`` and ``trials`` in the message (the CLI's
+                flags); default the field names.
+
+        Returns:
+            The estimate [bytes] (:func:`~twolink_pin.learning.memory_budget.run_bytes`).
+
+        Raises:
+            InputError: the estimate exceeds :func:`~twolink_pin.learning.memory_budget.
+                memory_budget` (the message gives both and names what to change).
+        """
+        return check_run_size(self, nv, names)
 
     def with_true(self, params: Mapping[str, float]) -> ILCSetup:
         """The same set-up on another true arm (``params`` update :attr:`true_params`)."""
@@ -341,6 +360,7 @@ class ILCSetup:
         from twolink_pin.sim.records import PDFeedback
 
         true, model = self.arms()
+        self.check_size(true.nv)
         self.check_feedback(true)
         ref = self.make_reference(model)
         start = ref.q[0]

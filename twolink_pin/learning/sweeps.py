@@ -6,11 +6,13 @@ arm, and reports per law the fraction of runs that converged, the trials they to
 tolerance and the final RMS error (:class:`SweepResult`: a table, JSON, a plot).
 
 Runs go through any :class:`concurrent.futures.Executor`: by default a process pool over the
-local cores (forked on Linux, so a plain script works; see :func:`sweep`); a Dask cluster's
-``client.get_executor()`` works the same and gives the same numbers. A run that raises is
-reported as ``status="failed"`` with its law, parameters and error while the others complete;
-each finished run can be appended to a JSON-lines ``journal`` as it arrives, so nothing computed
-is lost if the sweep itself is stopped.
+local cores (forked on Linux, so a plain script works; its workers exit if this process dies:
+:mod:`~twolink_pin.learning.sweep_pool`); a Dask cluster's ``client.get_executor()`` works the
+same and gives the same numbers. At most a few runs per worker are submitted at a time. A run
+that raises is reported as ``status="failed"`` with its law, parameters and error while the
+others complete; each finished run is appended to a ``journal`` as it arrives
+(:mod:`~twolink_pin.learning.sweep_journal`), so a stopped sweep loses only the runs in flight
+and ``resume=True`` runs only the others, with the same result.
 """
 
 from __future__ import annotations
@@ -20,8 +22,8 @@ import math
 import os
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from concurrent.futures import Executor, Future, as_completed
-from dataclasses import asdict, dataclass, field, replace
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +34,13 @@ from twolink_pin._validation import as_int, as_seed
 from twolink_pin.exceptions import InputError
 from twolink_pin.learning.edit_spec import check_names, parse_key
 from twolink_pin.learning.setup import ILCSetup, LawSpec
+from twolink_pin.learning.sweep_journal import Journal, sweep_key
+from twolink_pin.learning.sweep_pool import (
+    MAIN_GUARD_HINT,
+    bootstrap_failure,
+    check_not_bootstrapping,
+    default_executor,
+)
 from twolink_pin.learning.sweep_report import plot_sweep, summarize, table
 
 
@@ -201,66 +210,6 @@ class SweepResult:
         return plot_sweep(self.outcomes, list(self.laws), self.setup.tol, Path(path))
 
 
-#: what a script must do when the default pool cannot fork (see :func:`_default_executor`)
-_MAIN_GUARD_HINT = (
-    "sweep: the default process pool starts its workers by re-importing the main script, so a "
-    'script that calls sweep() must do it under `if __name__ == "__main__":` (or pass '
-    "executor=..., e.g. a ThreadPoolExecutor or a Dask client.get_executor())"
-)
-
-
-def _fork_is_safe() -> bool:
-    """Whether the default pool may ``fork``: on Linux, with no other thread running (forking a
-    multi-threaded process can deadlock the children; macOS has no safe ``fork``)."""
-    import multiprocessing
-    import sys
-    import threading
-
-    return (
-        sys.platform.startswith("linux")
-        and "fork" in multiprocessing.get_all_start_methods()
-        and threading.active_count() == 1
-    )
-
-
-def _default_executor() -> Executor:
-    """A process pool over the local cores.
-
-    On Linux, when this process runs no other thread, the workers are forked (and started at
-    once, before any progress-bar thread): they inherit the loaded modules and the compiled
-    kernels, and a plain script without a ``__main__`` guard works. Otherwise the workers start
-    by ``forkserver`` (or ``spawn``), which re-imports the main script in each: without a guard
-    the script's body would run again there, and :func:`sweep` raises a clear error instead.
-    """
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    workers = os.cpu_count() or 1
-    if _fork_is_safe():
-        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
-        pool.submit(os.getpid).result()  # with fork, every worker starts on the first task
-        return pool
-    methods = multiprocessing.get_all_start_methods()
-    context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-    return ProcessPoolExecutor(max_workers=workers, mp_context=context)
-
-
-def _check_not_bootstrapping() -> None:
-    """Raise if this process is a pool worker still importing the main script (no guard)."""
-    import multiprocessing
-
-    if getattr(multiprocessing.current_process(), "_inheriting", False):
-        raise RuntimeError(_MAIN_GUARD_HINT + " (called again while a worker imports the script)")
-
-
-def _bootstrap_failure(outcomes: Sequence[Outcome]) -> bool:
-    """Whether every run failed because the pool's workers could not start."""
-    markers = ("bootstrapping phase", "BrokenProcessPool", "terminated abruptly")
-    return bool(outcomes) and all(
-        o.status == "failed" and any(m in (o.error or "") for m in markers) for o in outcomes
-    )
-
-
 def _specs(laws: Iterable[str | LawSpec]) -> dict[str, LawSpec]:
     specs: dict[str, LawSpec] = {}
     for law in laws:
@@ -269,6 +218,12 @@ def _specs(laws: Iterable[str | LawSpec]) -> dict[str, LawSpec]:
     if not specs:
         raise InputError("laws: expected at least one law, got none", "laws")
     return specs
+
+
+def _window(pool: Executor) -> int:
+    """Runs in flight at a time: a few per worker (Dask and other executors: 64)."""
+    workers = getattr(pool, "_max_workers", None)
+    return 2 * workers if isinstance(workers, int) and workers > 0 else 64
 
 
 def sweep(
@@ -281,6 +236,7 @@ def sweep(
     executor: Executor | None = None,
     progress: bool = True,
     journal: str | os.PathLike[str] | None = None,
+    resume: bool = False,
 ) -> SweepResult:
     """Run every law of ``laws`` on ``samples`` true arms drawn from ``ranges``.
 
@@ -299,62 +255,106 @@ def sweep(
             its workers re-import the main script, so call :func:`sweep` under
             ``if __name__ == "__main__":`` (without it a :class:`RuntimeError` says so).
         progress: show a tqdm progress bar.
-        journal: JSON-lines file each finished run is appended to as it arrives.
+        journal: the JSON-lines journal (:mod:`~twolink_pin.learning.sweep_journal`): started
+            afresh (a header naming the sweep), then each finished run appended as it arrives.
+        resume: with ``journal``, keep the runs already in it (same sweep, same arms: refused
+            otherwise) and run only the others; the result is that of an uninterrupted sweep.
 
     Returns:
         The :class:`SweepResult`.
 
     Raises:
         InputError: bad ranges (unknown parameter, a link or frame the robot lacks, min > max),
-            samples, seed or laws.
+            samples, seed or laws; more runs than fit in memory (``argument="samples"``,
+            :func:`~twolink_pin.learning.size_check.check_sweep_size`); ``resume`` without a
+            journal, or with the journal of another sweep (``argument="resume"``).
         RuntimeError: the default pool's workers could not start (a script without a
             ``__main__`` guard on a platform where the pool cannot fork).
     """
     from tqdm.auto import tqdm
 
+    from twolink_pin.learning.size_check import check_sweep_size
+
     checked = check_ranges(ranges)
     check_names(setup.robot, list(checked), setup.locked_joints, "ranges")
     specs = _specs(laws)
+    samples = as_int("samples", samples, minimum=1)
+    check_sweep_size(
+        setup, setup.model_arm().nv, runs=samples * len(specs), keys=len(checked), workers=0,
+        laws=list(specs),
+    )  # fmt: skip
+    if resume and journal is None:
+        raise InputError("resume: expected a journal to resume from, got journal=None", "resume")
     arms = sample_arms(checked, samples, seed)
-    tasks = [(spec, i, p) for spec in specs.values() for i, p in enumerate(arms)]
+    outcomes: list[Outcome] = []
+    sink: Journal | None = None
+    if journal is not None:
+        key = sweep_key(setup, specs, checked, samples, seed)
+        if resume:
+            sink, runs = Journal.resume(journal, key, arms, list(specs))
+            outcomes = [_outcome(run) for run in runs]
+        else:
+            sink = Journal.start(journal, key)
+    done = {(o.law, o.index) for o in outcomes}
+    tasks = (
+        (spec, i, p)
+        for spec in specs.values()
+        for i, p in enumerate(arms)
+        if (spec.name, i) not in done
+    )
     own = executor is None
     if own:
-        _check_not_bootstrapping()
-    pool = _default_executor() if executor is None else executor
-    outcomes: list[Outcome] = []
+        check_not_bootstrapping()
+    pool = default_executor() if executor is None else executor
+    fresh: list[Outcome] = []
     pending: dict[Future[Outcome], tuple[LawSpec, int, dict[str, float]]] = {}
-    sink = open(journal, "a", encoding="utf-8") if journal is not None else None  # noqa: SIM115
+    total = len(specs) * samples
     try:
-        with tqdm(total=len(tasks), desc="sweep", unit="run", disable=not progress) as bar:
+        with tqdm(total=total, initial=len(done), desc="sweep", unit="run",
+                  disable=not progress) as bar:  # fmt: skip
 
             def record(outcome: Outcome) -> None:
-                outcomes.append(outcome)
+                fresh.append(outcome)
                 if sink is not None:
-                    sink.write(json.dumps(asdict(outcome)) + "\n")
-                    sink.flush()
+                    sink.append({**asdict(outcome), "seed": seed})
                 bar.update(1)
 
-            for spec, i, params in tasks:
-                try:
-                    future = pool.submit(run_one, replace(setup, law=spec).with_true(params), i)
-                except Exception as exc:  # e.g. a broken pool: report the run, go on
-                    record(Outcome(spec.name, i, dict(params), "failed", error=repr(exc)))
-                    continue
-                pending[future] = (spec, i, params)
-            for future in as_completed(pending):
-                spec, i, params = pending[future]
-                try:
-                    outcome = future.result()
-                except Exception as exc:  # a failed run is reported, the others go on
-                    outcome = Outcome(spec.name, i, dict(params), "failed", error=repr(exc))
-                record(outcome)
+            def fill() -> None:
+                for spec, i, params in tasks:
+                    try:
+                        future = pool.submit(run_one, replace(setup, law=spec).with_true(params), i)
+                    except Exception as exc:  # e.g. a broken pool: report the run, go on
+                        record(Outcome(spec.name, i, dict(params), "failed", error=repr(exc)))
+                        continue
+                    pending[future] = (spec, i, params)
+                    if len(pending) >= _window(pool):
+                        return
+
+            fill()
+            while pending:
+                finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+                for future in finished:
+                    spec, i, params = pending.pop(future)
+                    try:
+                        outcome = future.result()
+                    except Exception as exc:  # a failed run is reported, the others go on
+                        outcome = Outcome(spec.name, i, dict(params), "failed", error=repr(exc))
+                    record(outcome)
+                fill()
     finally:
         if sink is not None:
             sink.close()
         if own:
             pool.shutdown(wait=True, cancel_futures=True)
-    if own and _bootstrap_failure(outcomes):
-        raise RuntimeError(f"{_MAIN_GUARD_HINT}; first error: {outcomes[0].error}")
+    if own and bootstrap_failure(fresh):
+        raise RuntimeError(f"{MAIN_GUARD_HINT}; first error: {fresh[0].error}")
+    outcomes += fresh
     order = {name: k for k, name in enumerate(specs)}
     outcomes.sort(key=lambda o: (order[o.law], o.index))
     return SweepResult(setup, specs, checked, samples, seed, outcomes)
+
+
+def _outcome(run: Mapping[str, Any]) -> Outcome:
+    """The :class:`Outcome` of a journal line (its extra ``seed`` dropped)."""
+    names = {f.name for f in fields(Outcome)}
+    return Outcome(**{k: v for k, v in run.items() if k in names})
