@@ -147,15 +147,16 @@ def run(args: argparse.Namespace) -> int:
     for spec in laws:
         spec.check_plant(base.plant)  # a law the plant cannot run fails here, before any run
     check_names(base.robot, list(ranges), base.locked_joints, "--vary")
-    _, model = check_experiment(base)
     workers = args.workers or os.cpu_count() or 1
-    with flag_errors():
+    with flag_errors():  # what cannot fit in memory, before the reference is built
+        nv = base.model_arm().nv
         for spec in laws:
-            replace(base, law=spec).check_size(model.nv, FLAGS)
+            replace(base, law=spec).check_size(nv, FLAGS)
         check_sweep_size(
-            base, model.nv, runs=args.samples * len(laws), keys=len(ranges), workers=workers,
+            base, nv, runs=args.samples * len(laws), keys=len(ranges), workers=workers,
             laws=names, names=FLAGS,
         )  # fmt: skip
+    _, model = check_experiment(base)
     check_law_options(base, model, names)
     _check_range_ends(base, ranges, flags)
     with flag_errors():

@@ -87,9 +87,11 @@ def sweep_record_bytes(runs: float, trials: int, keys: int) -> float:
 
     Each run is an :class:`~twolink_pin.learning.sweeps.Outcome` (two lists of ``trials``
     floats, the drawn ``keys`` parameters), held three times at the end (the outcomes, their
-    ``sweep.json`` dictionary and its text): about ``1500 + 250 trials + 300 keys`` bytes.
+    ``sweep.json`` dictionary and its indented text): about ``5000 + 350 trials + 300 keys``
+    bytes (measured with ``tracemalloc``: 4.9 KB at 2 trials and 1 key, 7.9 KB at 10 and 3,
+    21 KB at 50 and 6).
     """
-    return float(runs) * (1500.0 + 250.0 * float(trials) + 300.0 * float(keys))
+    return float(runs) * (5000.0 + 350.0 * float(trials) + 300.0 * float(keys))
 
 
 def machine_memory() -> int | None:

@@ -75,14 +75,14 @@ def parse_range(text: str, name: str = "range") -> tuple[float, float]:
     """``"1.0:1.5"`` -> ``(1.0, 1.5)``; ``"1.2"`` -> ``(1.2, 1.2)``.
 
     Raises:
-        InputError: not ``MIN:MAX`` numbers, or ``MIN > MAX``.
+        InputError: not ``MIN:MAX`` finite numbers, or ``MIN > MAX``.
     """
     parts = text.split(":")
     try:
         values = [float(p) for p in parts]
     except ValueError:
         raise InputError(f"--{name}: expected MIN:MAX numbers, got {text!r}", name) from None
-    if len(values) not in (1, 2):
+    if len(values) not in (1, 2) or not all(math.isfinite(v) for v in values):
         raise InputError(f"--{name}: expected MIN:MAX numbers, got {text!r}", name)
     low, high = values[0], values[-1]
     if low > high:
