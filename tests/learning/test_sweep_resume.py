@@ -96,7 +96,7 @@ def test_resume_runs_only_the_missing_runs_and_gives_the_same_result(
     # a stopped sweep: two runs in, the third cut short mid-line by the kill
     journal.write_text("\n".join(lines[:3]) + "\n" + lines[3][: len(lines[3]) // 2])
     res, pool = _run(journal, resume=True)
-    assert pool.submitted == 4  # 6 runs, 2 kept
+    assert pool.submitted == 4 and res.resumed == 2  # 6 runs, 2 kept
     assert _comparable(res) == reference
     rewritten = [json.loads(line) for line in journal.read_text().splitlines()]
     assert len(rewritten) == 7  # header + 6 whole lines

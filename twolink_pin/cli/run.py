@@ -25,8 +25,13 @@ arm's). Wall times [s]:
   ``model-based``) shows in one interval only, so the median leaves it out.
 
 ``--html FILE`` also writes the Meshcat replay of the trials (a self-contained page, trials
-labelled from 1). Every option (the robot, the edits, the reference, the sampled PD loop) and
-output path is checked before any computation or output. Exit status
+labelled from 1). Every option (the robot, the edits, the memory the run needs, the reference,
+the law options, the sampled PD loop) and output path is checked before any computation or
+output: a run that cannot fit in memory (:mod:`~twolink_pin.learning.memory_budget`; the budget
+is half the machine's memory, or ``TWOLINK_ILC_MEMORY_BUDGET``, e.g. ``16G``) is refused with
+the estimate and the flag to change, a lead of ``N`` samples or more, a Q-filter order that
+cannot be built at ``--q-cutoff`` and ``--dt``, or a gain that overflows is refused naming
+its flag, and the directories of ``--out`` and ``--html`` must take a temporary file. Exit status
 0 unless the run diverged (2, with its reason on stderr) or an option was bad (1, with a
 one-line reason on stderr).
 

@@ -6,17 +6,33 @@ Examples::
         --samples 32 --seed 0 --out results/sweep
     twolink-ilc sweep --robot ur5_robot --vary payload=0:2@tool0 \\
         --vary forearm_link.mass*=0.8:1.2 --samples 32
+    twolink-ilc sweep ... --resume      # after a kill: the same command, plus --resume
 
 draws ``--samples`` true arms uniformly from the ranges (seeded), runs every law on each with
-the experiment options of ``twolink-ilc run`` and writes into ``--out``: ``table.txt`` (also
-printed), ``sweep.json`` (the summary and every run), ``sweep.png`` (RMS error against trial)
-and ``runs.jsonl`` (one line per finished run, written as runs arrive). ``--vary KEY=MIN:MAX``
-(repeatable) takes any edit key of ``--true`` (``payload=MIN:MAX@FRAME``, ``LINK.mass*=MIN:MAX``,
-...); on the paper arm ``--m1 MIN:MAX`` etc. work too, and without any range the sweep uses
-``--m1 1.0:1.5 --m2 1.0:1.5 --payload 0:0.3``; other robots need a ``--vary``. Runs use
-``--workers`` local processes (default: all cores). Every option (the robot, the names the
-ranges edit, the model arm's PD loop) and ``--out`` are checked before any run. Exit status 0;
-1 on a bad option; 2 if any run failed.
+the experiment options of ``twolink-ilc run`` and writes into ``--out``: ``runs.jsonl`` (the
+journal: a header naming the sweep, then one line per finished run, written as runs arrive;
+:mod:`~twolink_pin.learning.sweep_journal`), then, when every run is in, ``table.txt`` (also
+printed), ``sweep.png`` (RMS error against trial) and last ``sweep.json`` (the summary and every
+run). ``--vary KEY=MIN:MAX`` (repeatable) takes any edit key of ``--true``
+(``payload=MIN:MAX@FRAME``, ``LINK.mass*=MIN:MAX``, ...); on the paper arm ``--m1 MIN:MAX`` etc.
+work too, and without any range the sweep uses ``--m1 1.0:1.5 --m2 1.0:1.5 --payload 0:0.3``;
+other robots need a ``--vary``. Runs use ``--workers`` local processes (default: all cores),
+which exit if the sweep dies.
+
+Before any run, every option is checked: the robot, the names the ranges edit, the true arm at
+both ends of every range (a negative payload would fail every run drawn there), the law options
+(:mod:`twolink_pin.cli._law_options`), the memory the runs and their records need against the
+budget (:mod:`~twolink_pin.learning.memory_budget`: half the machine's memory, or
+``TWOLINK_ILC_MEMORY_BUDGET``), the model arm's PD loop and ``--out``.
+
+Stopped at any point (``SIGKILL`` included), the directory still describes one sweep, with no
+file half-written (:mod:`~twolink_pin.learning.sweep_outputs`): the previous outputs are removed
+before the new journal starts, and ``sweep.json`` is written last. ``--resume`` keeps the runs
+already in the journal (same seeds and arms) and runs only the others, for the same
+``sweep.json`` as an uninterrupted sweep (wall times aside); a journal of a sweep with other
+options is refused, saying what differs. Temporary files a kill left are removed by the next
+sweep; ``.sweep.lock`` keeps two sweeps out of one directory. Exit status 0; 1 on a bad option;
+2 if any run failed.
 """
 
 from __future__ import annotations
@@ -41,6 +57,7 @@ from twolink_pin.cli._common import (
     check_setup_arguments,
     flag_errors,
     parse_list,
+    report,
     setup_from_args,
 )
 from twolink_pin.exceptions import InputError
@@ -181,6 +198,10 @@ def run(args: argparse.Namespace) -> int:
                 executor.shutdown(cancel_futures=True)
         text = write_outputs(result, out)
     print(text)
+    if args.resume:
+        report(
+            "sweep", f"resumed: {result.resumed} of {len(result.outcomes)} runs were in {JOURNAL}"
+        )
     for o in result.failures():
         print(f"failed: {o.law} arm {o.index} {o.params}: {o.error}", file=sys.stderr)
     print(f"wrote {args.out}/table.txt, sweep.png, sweep.json, {JOURNAL}")

@@ -14,4 +14,9 @@ the experiment set-up and sweeps.
 - :mod:`~twolink_pin.learning.reference_file`: a reference from a waypoint or trajectory file.
 - :mod:`~twolink_pin.learning.sweeps`: :func:`sweep` over parameter samples, on any executor.
 - :mod:`~twolink_pin.learning.sweep_report`: the sweep's summary, table and plot.
+- :mod:`~twolink_pin.learning.sweep_journal`: the sweep's journal, what makes it resumable.
+- :mod:`~twolink_pin.learning.sweep_outputs`: the sweep's files, written as one consistent set.
+- :mod:`~twolink_pin.learning.sweep_pool`: the process pool whose workers die with the sweep.
+- :mod:`~twolink_pin.learning.memory_budget`: the memory a run needs, and the budget.
+- :mod:`~twolink_pin.learning.size_check`: runs and sweeps refused when they cannot fit.
 """

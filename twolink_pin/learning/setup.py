@@ -177,20 +177,9 @@ class ILCSetup:
         return round(self.horizon / self.dt)
 
     def check_size(self, nv: int, names: Mapping[str, str] | None = None) -> float:
-        """Refuse a run that cannot fit in memory, before anything is allocated.
-
-        Args:
-            nv: joints of the arm.
-            names: how to call ``dt``, ``horizon`` and ``trials`` in the message (the CLI's
-                flags); default the field names.
-
-        Returns:
-            The estimate [bytes] (:func:`~twolink_pin.learning.memory_budget.run_bytes`).
-
-        Raises:
-            InputError: the estimate exceeds :func:`~twolink_pin.learning.memory_budget.
-                memory_budget` (the message gives both and names what to change).
-        """
+        """The memory one run on an arm of ``nv`` joints needs [bytes], refused (``InputError``
+        naming ``dt``, ``horizon`` or ``trials``, or ``names`` of them) over the budget:
+        :func:`~twolink_pin.learning.size_check.check_run_size`."""
         return check_run_size(self, nv, names)
 
     def with_true(self, params: Mapping[str, float]) -> ILCSetup:

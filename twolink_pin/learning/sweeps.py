@@ -166,6 +166,7 @@ class SweepResult:
         samples: arms drawn.
         seed: the draw's seed.
         outcomes: one :class:`Outcome` per (law, arm), sorted by law then arm.
+        resumed: how many of them came from the journal (``resume=True``), not from a run.
     """
 
     setup: ILCSetup
@@ -174,6 +175,7 @@ class SweepResult:
     samples: int
     seed: int | None
     outcomes: list[Outcome]
+    resumed: int = 0
 
     def summary(self) -> dict[str, dict[str, Any]]:
         """Per law: runs, failures, fraction converged, trials to tolerance, final RMS."""
@@ -348,10 +350,11 @@ def sweep(
             pool.shutdown(wait=True, cancel_futures=True)
     if own and bootstrap_failure(fresh):
         raise RuntimeError(f"{MAIN_GUARD_HINT}; first error: {fresh[0].error}")
+    resumed = len(outcomes)
     outcomes += fresh
     order = {name: k for k, name in enumerate(specs)}
     outcomes.sort(key=lambda o: (order[o.law], o.index))
-    return SweepResult(setup, specs, checked, samples, seed, outcomes)
+    return SweepResult(setup, specs, checked, samples, seed, outcomes, resumed)
 
 
 def _outcome(run: Mapping[str, Any]) -> Outcome:
