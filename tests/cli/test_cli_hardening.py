@@ -71,13 +71,14 @@ SIZES = [
      "samples on 2 joints, 100000 trials of law 'model-based', needs about 95.4 GiB, over the "
      f"memory budget of 8 GiB {BUDGET}; at most about 8,372 trials fit: lower --trials (or "
      "raise --dt, or shorten --horizon)"),
-    (["sweep", "--samples", "1000000000"],
+    (["sweep", "--samples", "1000000000", "--workers", "2"],
      "twolink-ilc sweep: error: --samples: 2,000,000,000 runs (2 laws) of 10 trials each, kept "
      f"for the summary, needs about 17.1 TiB, over the memory budget of 8 GiB {BUDGET}; at most "
-     "about 908,239 runs fit: lower --samples or --trials"),
+     "about 879,682 runs fit: lower --samples or --trials"),
     (["sweep", "--workers", "4", "--dt", "1e-5", "--horizon", "10"],
      "twolink-ilc sweep: error: --workers: a sweep of 4 workers each running N = 1,000,000 "
-     "samples on 2 joints (3.05 GiB per run) needs about 12.2 GiB, over the memory budget of "
+     "samples on 2 joints (3.18 GiB per worker and run) needs about 12.7 GiB, over the memory "
+     "budget of "
      f"8 GiB {BUDGET}; use fewer --workers, or shorter runs (--dt, --horizon, --trials)"),
 ]  # fmt: skip
 
@@ -258,3 +259,91 @@ def test_the_library_refuses_what_cannot_fit(monkeypatch: pytest.MonkeyPatch) ->
         ILCSetup(horizon=1e300, dt=1e-300)
     with pytest.raises(InputError, match="horizon, dt: expected finite numbers"):
         ILCSetup(horizon=float("inf"))
+
+
+ARMS_AND_GAINS = [
+    (["run", "--law", "pd", "--true", "m1=-1"],
+     "twolink-ilc run: error: --true: m1: expected a value > 0, got -1"),
+    (["run", "--law", "pd", "--model", "l1=1e308"],
+     "twolink-ilc run: error: --model: the values given overflow (Numerical result out of "
+     "range); expected smaller ones"),
+    (["run", "--law", "pd", "--fb-wn", "1e308"],
+     "twolink-ilc run: error: --fb-wn: the values given overflow (Numerical result out of "
+     "range); expected smaller ones"),
+    (["run", "--law", "pd", "--fb-zeta", "1e308"],
+     "twolink-ilc run: error: --fb-zeta: the PD gains designed with --fb-wn 10 rad/s and "
+     "--fb-zeta 1e+308 are not finite (kp [23.999999999999996, 3.0], kd [inf, inf]); expected "
+     "a smaller --fb-zeta"),
+    (["sweep", "--laws", "pd", "--vary", "l1=0.3:1e308"],
+     "twolink-ilc sweep: error: --vary l1: the range's max 1e+308 gives no valid true arm (it "
+     "overflows: Numerical result out of range); every run drawn there would fail"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("argv", "line"), ARMS_AND_GAINS)
+def test_arms_and_designed_gains_that_cannot_be_built_name_their_flag(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], line: str
+) -> None:
+    assert _error(capsys, argv, tmp_path) == line
+
+
+class _Accepted(Exception):
+    """Raised in place of a run: the options passed every check."""
+
+
+#: hostile values per flag (the arm's own ``g=1e308`` and ``damping=1e308`` are the URDF
+#: loader's to refuse and are left out here)
+HOSTILE = {
+    "--trials": ["0", "-5", "99999999999999999999"], "--tol": ["0", "nan", "-1", "1e308"],
+    "--dt": ["0", "-1", "nan", "inf", "1e308", "0.3", "1e-300"],
+    "--horizon": ["0", "nan", "inf", "0.004", "1e-300", "1e300"],
+    "--fb-kp": ["inf", "nan", "-1", "1e308", "1,2,3"], "--fb-kd": ["1e308", "nan"],
+    "--fb-wn": ["0", "inf", "1e308"], "--fb-zeta": ["0", "1e308"],
+    "--gain": ["-1", "nan", "inf", "1e308"], "--kp": ["1e308", "nan"], "--kd": ["1e308"],
+    "--q-cutoff": ["-1", "nan", "inf", "1e308", "124"], "--q-order": ["0", "5", "10**20"],
+    "--lead": ["-1", "49", "50", "99999999999999999999"],
+    "--r-weight": ["0", "-1", "inf", "1e308"], "--q-start": ["nan", "1e308", "1,2,3"],
+    "--q-goal": ["inf", "100"], "--true": ["m1=-1", "m1=nan", "m1=1e308", "payload=1e308", "m1"],
+    "--model": ["m1=0", "l1=1e308"], "--reference-file": ["/nonexistent", "/tmp"],
+}  # fmt: skip
+
+
+def _fuzz_cases(n: int = 60, seed: int = 14) -> list[list[str]]:
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    flags = sorted(HOSTILE)
+    cases = []
+    for _ in range(n):
+        law = str(rng.choice(["p", "d", "pd", "norm-optimal", "model-based"]))
+        picked = rng.choice(flags, size=int(rng.integers(1, 3)), replace=False)
+        argv = ["run", "--law", law, "--horizon", "0.2", "--dt", "0.004"]
+        for flag in picked:
+            argv.append(
+                f"{flag}={rng.choice(HOSTILE[str(flag)]).replace('10**20', '1' + '0' * 20)}"
+            )
+        cases.append(argv)
+    return cases
+
+
+@pytest.mark.parametrize("argv", _fuzz_cases(), ids=lambda a: " ".join(a[2:3] + a[7:]))
+def test_seeded_hostile_options_are_refused_in_one_named_line_or_accepted(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch,
+    argv: list[str],
+) -> None:  # fmt: skip
+    import warnings
+
+    def accepted(*args: object, **kwargs: object) -> None:
+        raise _Accepted
+
+    monkeypatch.setattr(ILCSetup, "run", accepted)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            rc = main([*argv, "--out", str(tmp_path / "out")])
+        except _Accepted:
+            return
+    err = capsys.readouterr().err.strip().splitlines()
+    assert not caught, [str(w.message) for w in caught]
+    assert rc == 1 and len(err) == 1, err
+    assert err[0].startswith("twolink-ilc run: error: --"), err[0]

@@ -59,16 +59,34 @@ FLAGS = {
 
 
 @contextlib.contextmanager
-def flag_errors() -> Iterator[None]:
+def flag_errors(default: str | None = None) -> Iterator[None]:
     """Re-raise an :class:`InputError` about an ``ILCSetup`` field with its flag in front
-    (``--true: true_params: ...``), so the one-line report names what to change."""
+    (``--true: true_params: ...``), so the one-line report names what to change.
+
+    Args:
+        default: the flag to name for any other error of the block: an :class:`InputError`
+            about no field, a :class:`~twolink_pin.exceptions.ModelError` (an arm that is not
+            physical) or an overflow (``ArithmeticError``), e.g. ``"--true"`` around building
+            the true arm.
+    """
+    from twolink_pin.exceptions import ModelError
+
     try:
         yield
     except InputError as exc:
-        flag = FLAGS.get(str(exc.argument))
+        flag = FLAGS.get(str(exc.argument), default)
         if flag is None or str(exc).startswith(flag):
             raise
         raise InputError(f"{flag}: {exc}", flag) from None
+    except (ModelError, ArithmeticError) as exc:
+        if default is None:
+            raise
+        what = (
+            str(exc)
+            if isinstance(exc, ModelError)
+            else f"the values given overflow ({exc.args[-1]}); expected smaller ones"
+        )
+        raise InputError(f"{default}: {what}", default) from None
 
 
 def check_number(
@@ -260,12 +278,34 @@ def check_experiment(setup: Any) -> tuple[Any, Any]:
     Raises:
         InputError: the first problem, named by its flag.
     """
-    with flag_errors():
+    with flag_errors("--model"):
+        setup.model_arm()
+    with flag_errors("--true"):
         true, model = setup.arms()
+    with flag_errors():
         setup.check_size(model.nv, FLAGS)  # before the reference: N samples must fit
         setup.make_reference(model)
-        setup.feedback_gains(model)
+    _check_gains(setup, model)
     return true, model
+
+
+def _check_gains(setup: Any, model: Any) -> None:
+    """The PD gains as given or designed (``--fb-wn``, ``--fb-zeta``), finite."""
+    import numpy as np
+
+    flag = "--fb-wn" if setup.wn is not None else "--fb-zeta" if setup.zeta is not None else None
+    with flag_errors(flag or "--fb-kp"):
+        kp, kd = setup.feedback_gains(model)
+    if flag is not None and not (np.all(np.isfinite(kp)) and np.all(np.isfinite(kd))):
+        from twolink_pin.learning.feedback_design import DEFAULT_WN, DEFAULT_ZETA
+
+        wn = DEFAULT_WN if setup.wn is None else setup.wn
+        zeta = DEFAULT_ZETA if setup.zeta is None else setup.zeta
+        raise InputError(
+            f"{flag}: the PD gains designed with --fb-wn {wn:g} rad/s and --fb-zeta {zeta:g} "
+            f"are not finite (kp {kp.tolist()}, kd {kd.tolist()}); expected a smaller {flag}",
+            flag,
+        )
 
 
 def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None = None) -> None:

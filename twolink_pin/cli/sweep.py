@@ -110,10 +110,11 @@ def _check_range_ends(
         for end, value in (("min", low), ("max", high)):
             try:
                 base.with_true({key: value}).arms()
-            except (InputError, ModelError) as exc:
+            except (InputError, ModelError, ArithmeticError) as exc:
                 flag = flags[key]
+                why = f"it overflows: {exc.args[-1]}" if isinstance(exc, ArithmeticError) else exc
                 raise InputError(
-                    f"{flag}: the range's {end} {value:g} gives no valid true arm ({exc}); "
+                    f"{flag}: the range's {end} {value:g} gives no valid true arm ({why}); "
                     "every run drawn there would fail",
                     flag,
                 ) from None

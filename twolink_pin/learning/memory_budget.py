@@ -18,7 +18,8 @@ p/d/pd, and the lifted term for ``norm-optimal`` where :class:`ilc.NormOptimal` 
 lifted ``G`` (``N nv <= 2000``). The coefficients bound what was measured (peak of
 ``tracemalloc`` and of the resident set, the paper arm and a UR5, N from 1000 to 200000) by
 a margin of 1.1 to 2; the interpreter and the libraries take some 0.3 GiB more, not counted.
-A sweep keeps every finished run too (:func:`sweep_record_bytes`).
+A sweep keeps every finished run too (:func:`sweep_record_bytes`), and each of its worker
+processes takes :data:`WORKER_BYTES` of its own.
 
 The budget (:func:`memory_budget`) is half the machine's memory (the smaller of the physical
 memory and the cgroup limit) unless the environment variable ``TWOLINK_ILC_MEMORY_BUDGET``
@@ -37,6 +38,7 @@ from twolink_pin.exceptions import InputError
 __all__ = [
     "BUDGET_ENV",
     "BUDGET_FRACTION",
+    "WORKER_BYTES",
     "format_size",
     "machine_memory",
     "memory_budget",
@@ -57,6 +59,9 @@ BASE_BYTES = 200
 TRIAL_BYTES = 64
 #: per sample and nv^2, by law: the model-based LTV model, the norm-optimal Riccati gains [bytes]
 LAW_BYTES = {"model-based": 400, "norm-optimal": 320}
+#: private memory of one pool worker before it runs anything [bytes] (measured: 75 MiB forked,
+#: the interpreter, NumPy, Pinocchio and the compiled kernels loaded)
+WORKER_BYTES = 128 * 2**20
 #: ``ilc.NormOptimal`` factors the lifted ``G`` when ``N nv`` is at most this ...
 LIFTED_MAX = 2000
 #: ... with about this many bytes per entry of ``G`` (G, G^T Q, the normal matrix, its factor)

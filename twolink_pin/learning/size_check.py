@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 from twolink_pin.exceptions import InputError
 from twolink_pin.learning.memory_budget import (
     BUDGET_ENV,
+    WORKER_BYTES,
     format_size,
     memory_budget,
     run_bytes,
@@ -122,7 +123,8 @@ def check_sweep_size(
 
     The sweep's process keeps every finished run (:func:`~twolink_pin.learning.memory_budget.
     sweep_record_bytes`) and its workers each hold one run of the largest law
-    (:func:`~twolink_pin.learning.memory_budget.run_bytes`).
+    (:func:`~twolink_pin.learning.memory_budget.run_bytes`) besides their own
+    :data:`~twolink_pin.learning.memory_budget.WORKER_BYTES`.
 
     Args:
         setup: the base experiment.
@@ -142,7 +144,7 @@ def check_sweep_size(
     """
     name = {k: k for k in ("samples", "workers", *_DEFAULTS)} | dict(names or {})
     n = setup.horizon / setup.dt
-    per_run = max(run_bytes(n, nv, setup.trials, law) for law in laws)
+    per_run = max(run_bytes(n, nv, setup.trials, law) for law in laws) + WORKER_BYTES
     records = sweep_record_bytes(runs, setup.trials, keys)
     need = records + workers * per_run
     budget, source = memory_budget()
@@ -160,7 +162,7 @@ def check_sweep_size(
         )
     raise InputError(
         f"{name['workers']}: a sweep of {workers} workers each running N = {_samples(n)} "
-        f"samples on {nv} joints ({format_size(per_run)} per run) "
+        f"samples on {nv} joints ({format_size(per_run)} per worker and run) "
         f"{_over(need, budget, source)}; use fewer "
         f"{name['workers']}, or shorter runs ({name['dt']}, {name['horizon']}, "
         f"{name['trials']})",
