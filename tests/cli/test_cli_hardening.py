@@ -264,9 +264,8 @@ def test_the_library_refuses_what_cannot_fit(monkeypatch: pytest.MonkeyPatch) ->
 ARMS_AND_GAINS = [
     (["run", "--law", "pd", "--true", "m1=-1"],
      "twolink-ilc run: error: --true: m1: expected a value > 0, got -1"),
-    (["run", "--law", "pd", "--model", "l1=1e308"],
-     "twolink-ilc run: error: --model: the values given overflow (Numerical result out of "
-     "range); expected smaller ones"),
+    (["run", "--law", "pd", "--model", "m1=0"],
+     "twolink-ilc run: error: --model: m1: expected a value > 0, got 0"),
     (["run", "--law", "pd", "--fb-wn", "1e308"],
      "twolink-ilc run: error: --fb-wn: the values given overflow (Numerical result out of "
      "range); expected smaller ones"),
@@ -274,9 +273,12 @@ ARMS_AND_GAINS = [
      "twolink-ilc run: error: --fb-zeta: the PD gains designed with --fb-wn 10 rad/s and "
      "--fb-zeta 1e+308 are not finite (kp [23.999999999999996, 3.0], kd [inf, inf]); expected "
      "a smaller --fb-zeta"),
-    (["sweep", "--laws", "pd", "--vary", "l1=0.3:1e308"],
-     "twolink-ilc sweep: error: --vary l1: the range's max 1e+308 gives no valid true arm (it "
-     "overflows: Numerical result out of range); every run drawn there would fail"),
+    (["sweep", "--laws", "pd", "--vary", "m1=0.5:1e308"],
+     "twolink-ilc sweep: error: --vary m1: the range's max 1e+308 gives no valid true arm (mass "
+     "matrix is ill-conditioned at the neutral configuration: condition number 1e+308 (at most "
+     "1e+12); eigenvalues 0.03 to 3e+306 [kg m^2] (weakest direction 'joint2' +1.00); every "
+     "joint moves inertia, from 0.03 ('joint2') to 3e+306 ('joint1') [kg m^2]: bring the "
+     "masses, lengths and inertias to closer scales); every run drawn there would fail"),
 ]  # fmt: skip
 
 
