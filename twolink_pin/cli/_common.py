@@ -13,6 +13,7 @@ import contextlib
 import math
 import os
 import sys
+import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -51,21 +52,41 @@ FLAGS = {
     "robot": "--robot", "locked_joints": "--lock", "true_params": "--true",
     "model_params": "--model", "kp": "--fb-kp", "kd": "--fb-kd", "wn": "--fb-wn",
     "zeta": "--fb-zeta", "q_start": "--q-start", "q_goal": "--q-goal",
-    "reference_file": "--reference-file",
+    "reference_file": "--reference-file", "dt": "--dt", "horizon": "--horizon",
+    "trials": "--trials", "tol": "--tol", "u0": "--u0", "plant": "--plant",
+    "reference": "--reference", "samples": "--samples", "workers": "--workers",
 }  # fmt: skip
 
 
 @contextlib.contextmanager
-def flag_errors() -> Iterator[None]:
+def flag_errors(default: str | None = None) -> Iterator[None]:
     """Re-raise an :class:`InputError` about an ``ILCSetup`` field with its flag in front
-    (``--true: true_params: ...``), so the one-line report names what to change."""
+    (``--true: true_params: ...``), so the one-line report names what to change.
+
+    Args:
+        default: the flag to name for any other error of the block: an :class:`InputError`
+            about no field, a :class:`~twolink_pin.exceptions.ModelError` (an arm that is not
+            physical) or an overflow (``ArithmeticError``), e.g. ``"--true"`` around building
+            the true arm.
+    """
+    from twolink_pin.exceptions import ModelError
+
     try:
         yield
     except InputError as exc:
-        flag = FLAGS.get(str(exc.argument))
+        flag = FLAGS.get(str(exc.argument), default)
         if flag is None or str(exc).startswith(flag):
             raise
         raise InputError(f"{flag}: {exc}", flag) from None
+    except (ModelError, ArithmeticError) as exc:
+        if default is None:
+            raise
+        what = (
+            str(exc)
+            if isinstance(exc, ModelError)
+            else f"the values given overflow ({exc.args[-1]}); expected smaller ones"
+        )
+        raise InputError(f"{default}: {what}", default) from None
 
 
 def check_number(
@@ -105,17 +126,44 @@ def check_out_dir(path: Path, option: str = "--out") -> Path:
         raise InputError(f"{option}: cannot create {str(path)!r}: {exc.strerror}", option) from None
     if not os.access(path, os.W_OK | os.X_OK):
         raise InputError(f"{option}: the directory {str(path)!r} is not writable", option)
+    probe_dir(path, option)
     return path
+
+
+def probe_dir(path: Path, option: str) -> None:
+    """Create and remove a temporary file in the directory ``path``: what an atomic write
+    will do there (``os.access`` alone says yes to root in ``/proc``).
+
+    Raises:
+        InputError: the file cannot be created or removed, with the system's reason.
+    """
+    try:
+        fd, name = tempfile.mkstemp(prefix=".twolink-probe.", suffix=".tmp", dir=path)
+        os.close(fd)
+        os.unlink(name)
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise InputError(
+            f"{option}: cannot write files in {str(path)!r}: {reason}", option
+        ) from None
 
 
 def check_out_file(path: Path, option: str = "--html") -> Path:
     """Check that the file ``path`` can be written (its directory is created if needed).
 
     Raises:
-        InputError: ``path`` is a directory, or its directory cannot be created or written to.
+        InputError: ``path`` is a directory or another non-regular file (a device, a pipe),
+            or its directory cannot be created or written to (a temporary file is created and
+            removed there: :func:`probe_dir`).
     """
     if path.is_dir():
         raise InputError(f"{option}: expected a file, got the directory {str(path)!r}", option)
+    if path.exists() and not path.is_file():  # a device or a pipe: the atomic write replaces it
+        raise InputError(
+            f"{option}: expected a regular file, got {str(path)!r}, which is not one (a device, "
+            "a pipe or a socket would be replaced)",
+            option,
+        )
     if path.exists() and not os.access(path, os.W_OK):
         raise InputError(f"{option}: the file {str(path)!r} is not writable", option)
     check_out_dir(path.parent if str(path.parent) else Path("."), option)
@@ -221,8 +269,8 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
 
 def check_experiment(setup: Any) -> tuple[Any, Any]:
     """Build what ``setup`` names before anything runs or is written: the arms (robot, locked
-    joints, edits), the reference (limits, file), the gains (one per joint) and, on the model
-    arm, the sampled PD loop's stability.
+    joints, edits), the memory a run needs (:meth:`~twolink_pin.learning.setup.ILCSetup.
+    check_size`), the reference (limits, file) and the gains (one per joint).
 
     Returns:
         ``(true_arm, model_arm)``.
@@ -230,11 +278,34 @@ def check_experiment(setup: Any) -> tuple[Any, Any]:
     Raises:
         InputError: the first problem, named by its flag.
     """
-    with flag_errors():
+    with flag_errors("--model"):
+        setup.model_arm()
+    with flag_errors("--true"):
         true, model = setup.arms()
+    with flag_errors():
+        setup.check_size(model.nv, FLAGS)  # before the reference: N samples must fit
         setup.make_reference(model)
-        setup.feedback_gains(model)
+    _check_gains(setup, model)
     return true, model
+
+
+def _check_gains(setup: Any, model: Any) -> None:
+    """The PD gains as given or designed (``--fb-wn``, ``--fb-zeta``), finite."""
+    import numpy as np
+
+    flag = "--fb-wn" if setup.wn is not None else "--fb-zeta" if setup.zeta is not None else None
+    with flag_errors(flag or "--fb-kp"):
+        kp, kd = setup.feedback_gains(model)
+    if flag is not None and not (np.all(np.isfinite(kp)) and np.all(np.isfinite(kd))):
+        from twolink_pin.learning.feedback_design import DEFAULT_WN, DEFAULT_ZETA
+
+        wn = DEFAULT_WN if setup.wn is None else setup.wn
+        zeta = DEFAULT_ZETA if setup.zeta is None else setup.zeta
+        raise InputError(
+            f"{flag}: the PD gains designed with --fb-wn {wn:g} rad/s and --fb-zeta {zeta:g} "
+            f"are not finite (kp {kp.tolist()}, kd {kd.tolist()}); expected a smaller {flag}",
+            flag,
+        )
 
 
 def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None = None) -> None:
@@ -251,6 +322,12 @@ def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None =
     """
     check_number("--dt", args.dt, strict=True)
     check_number("--horizon", args.horizon, strict=True)
+    if not math.isfinite(args.horizon / args.dt):
+        raise InputError(
+            f"--dt: --horizon / --dt = {args.horizon:g} s / {args.dt:g} s is not a finite number "
+            "of samples; raise --dt or shorten --horizon",
+            "--dt",
+        )
     check_number("--tol", args.tol, strict=True)
     for option, values in (("--fb-kp", args.fb_kp), ("--fb-kd", args.fb_kd)):
         for value in values or ():

@@ -6,28 +6,49 @@ Examples::
         --samples 32 --seed 0 --out results/sweep
     twolink-ilc sweep --robot ur5_robot --vary payload=0:2@tool0 \\
         --vary forearm_link.mass*=0.8:1.2 --samples 32
+    twolink-ilc sweep ... --resume      # after a kill: the same command, plus --resume
 
 draws ``--samples`` true arms uniformly from the ranges (seeded), runs every law on each with
-the experiment options of ``twolink-ilc run`` and writes into ``--out``: ``table.txt`` (also
-printed), ``sweep.json`` (the summary and every run), ``sweep.png`` (RMS error against trial)
-and ``runs.jsonl`` (one line per finished run, written as runs arrive). ``--vary KEY=MIN:MAX``
-(repeatable) takes any edit key of ``--true`` (``payload=MIN:MAX@FRAME``, ``LINK.mass*=MIN:MAX``,
-...); on the paper arm ``--m1 MIN:MAX`` etc. work too, and without any range the sweep uses
-``--m1 1.0:1.5 --m2 1.0:1.5 --payload 0:0.3``; other robots need a ``--vary``. Runs use
-``--workers`` local processes (default: all cores). Every option (the robot, the names the
-ranges edit, the model arm's PD loop) and ``--out`` are checked before any run. Exit status 0;
-1 on a bad option; 2 if any run failed.
+the experiment options of ``twolink-ilc run`` and writes into ``--out``: ``runs.jsonl`` (the
+journal: a header naming the sweep, then one line per finished run, written as runs arrive;
+:mod:`~twolink_pin.learning.sweep_journal`), then, when every run is in, ``table.txt`` (also
+printed), ``sweep.png`` (RMS error against trial) and last ``sweep.json`` (the summary and every
+run). ``--vary KEY=MIN:MAX`` (repeatable) takes any edit key of ``--true``
+(``payload=MIN:MAX@FRAME``, ``LINK.mass*=MIN:MAX``, ...); on the paper arm ``--m1 MIN:MAX`` etc.
+work too, and without any range the sweep uses ``--m1 1.0:1.5 --m2 1.0:1.5 --payload 0:0.3``;
+other robots need a ``--vary``. Runs use ``--workers`` local processes (default: all cores),
+which exit if the sweep dies.
+
+Before any run, every option is checked: the robot, the names the ranges edit, the true arm at
+both ends of every range (a negative payload would fail every run drawn there), the law options
+(:mod:`twolink_pin.cli._law_options`), the memory the runs and their records need against the
+budget (:mod:`~twolink_pin.learning.memory_budget`: half the machine's memory, or
+``TWOLINK_ILC_MEMORY_BUDGET``), the model arm's PD loop and ``--out``.
+
+Stopped at any point (``SIGKILL`` included), the directory still describes one sweep, with no
+file half-written (:mod:`~twolink_pin.learning.sweep_outputs`): the previous outputs are removed
+before the new journal starts, and ``sweep.json`` is written last. ``--resume`` keeps the runs
+already in the journal (same seeds and arms) and runs only the others, for the same
+``sweep.json`` as an uninterrupted sweep (wall times aside); a journal of a sweep with other
+options is refused, saying what differs. Temporary files a kill left are removed by the next
+sweep; ``.sweep.lock`` keeps two sweeps out of one directory. Exit status 0; 1 on a bad option;
+2 if any run failed.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
+from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from twolink_pin._validation import as_seed
 from twolink_pin.cli._common import (
+    FLAGS,
     add_out_argument,
     add_setup_arguments,
     check_count,
@@ -36,6 +57,7 @@ from twolink_pin.cli._common import (
     check_setup_arguments,
     flag_errors,
     parse_list,
+    report,
     setup_from_args,
 )
 from twolink_pin.exceptions import InputError
@@ -69,19 +91,51 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--trials", type=int, default=10, help="maximum trials per run (default 10)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     add_out_argument(p, DEFAULT_OUT)
+    p.add_argument("--resume", action="store_true",
+                   help="keep the runs already in DIR/runs.jsonl (the same sweep: refused "
+                   "otherwise) and run only the others")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_setup_arguments(p)
     p.set_defaults(func=run)
 
 
+def _check_range_ends(
+    base: Any, ranges: dict[str, tuple[float, float]], flags: dict[str, str]
+) -> None:
+    """Build the true arm at both ends of each range: a value the arm refuses (a negative
+    payload, a zero mass) would fail every run drawn near it, so it is refused here."""
+    from twolink_pin.exceptions import ModelError
+
+    for key, (low, high) in ranges.items():
+        for end, value in (("min", low), ("max", high)):
+            try:
+                base.with_true({key: value}).arms()
+            except (InputError, ModelError, ArithmeticError) as exc:
+                flag = flags[key]
+                why = f"it overflows: {exc.args[-1]}" if isinstance(exc, ArithmeticError) else exc
+                raise InputError(
+                    f"{flag}: the range's {end} {value:g} gives no valid true arm ({why}); "
+                    "every run drawn there would fail",
+                    flag,
+                ) from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc sweep``."""
-    from concurrent.futures import ProcessPoolExecutor
-
-    from twolink_pin._io import atomic_write_text
+    from twolink_pin.cli._law_options import check_law_options
     from twolink_pin.learning.edit_spec import check_names, parse_vary
     from twolink_pin.learning.setup import ARM_KEYS, LAWS, LawSpec
-    from twolink_pin.learning.sweeps import parse_range, sweep
+    from twolink_pin.learning.size_check import check_sweep_size
+    from twolink_pin.learning.sweep_journal import Journal, sweep_key
+    from twolink_pin.learning.sweep_outputs import (
+        JOURNAL,
+        clean_temporaries,
+        clear_outputs,
+        sweep_lock,
+        write_outputs,
+    )
+    from twolink_pin.learning.sweep_pool import process_pool
+    from twolink_pin.learning.sweeps import check_ranges, parse_range, sweep
 
     names = parse_list(args.laws)
     unknown = [name for name in names if name not in LAWS]
@@ -89,7 +143,10 @@ def run(args: argparse.Namespace) -> int:
         got = unknown[0] if unknown else args.laws
         raise InputError(f"--laws: expected names from {', '.join(LAWS)}, got {got!r}", "--laws")
     ranges = {k: parse_range(getattr(args, k), k) for k in ARM_KEYS if getattr(args, k)}
-    ranges.update(parse_vary(text) for text in args.vary)
+    flags = {k: f"--{k}" for k in ranges}
+    for text in args.vary:
+        key, bounds = parse_vary(text)
+        ranges[key], flags[key] = bounds, f"--vary {key}"
     check_count("--workers", args.workers)
     check_count("--samples", args.samples)
     as_seed("--seed", args.seed)
@@ -101,35 +158,63 @@ def run(args: argparse.Namespace) -> int:
             "payload=0:2@FRAME or --vary LINK.mass*=0.8:1.2)",
             "--vary",
         )
-    ranges = ranges or dict(DEFAULT_RANGES)
+    if not ranges:
+        ranges = dict(DEFAULT_RANGES)
+        flags = {k: f"--{k}" for k in ranges}
     laws = [LawSpec(**{**vars(base.law), "name": name}) for name in names]
     for spec in laws:
         spec.check_plant(base.plant)  # a law the plant cannot run fails here, before any run
     check_names(base.robot, list(ranges), base.locked_joints, "--vary")
+    workers = args.workers or os.cpu_count() or 1
+    with flag_errors():  # what cannot fit in memory, before the reference is built
+        nv = base.model_arm().nv
+        for spec in laws:
+            replace(base, law=spec).check_size(nv, FLAGS)
+        check_sweep_size(
+            base, nv, runs=args.samples * len(laws), keys=len(ranges), workers=workers,
+            laws=names, names=FLAGS,
+        )  # fmt: skip
     _, model = check_experiment(base)
+    check_law_options(base, model, names)
+    _check_range_ends(base, ranges, flags)
     with flag_errors():
         base.check_feedback(model)  # the loop unstable on the model arm: every run would fail
-    check_out_dir(args.out)
-    journal = atomic_write_text(args.out / "runs.jsonl", "")
-    executor = None
-    if args.workers is not None:
-        import multiprocessing
-
-        executor = ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context())
-    try:
-        result = sweep(
-            base, ranges, laws=laws, samples=args.samples, seed=args.seed, executor=executor,
-            progress=not args.no_progress, journal=journal,
-        )  # fmt: skip
-    finally:
-        if executor is not None:
-            executor.shutdown()
-    text = result.table()
-    atomic_write_text(args.out / "table.txt", text + "\n")
-    result.to_json(args.out / "sweep.json")
-    result.plot(args.out / "sweep.png")
+    out = check_out_dir(args.out)
+    specs = {spec.name: spec for spec in laws}
+    journal_key = sweep_key(base, specs, check_ranges(ranges), args.samples, args.seed)
+    with sweep_lock(out, "--out"), _resume_errors():
+        if args.resume:
+            Journal.check(out / JOURNAL, journal_key)  # refused before anything in DIR changes
+        clean_temporaries(out)
+        clear_outputs(out)  # never the new journal beside an older sweep's outputs
+        executor = None if args.workers is None else process_pool(args.workers)
+        try:
+            result = sweep(
+                base, ranges, laws=laws, samples=args.samples, seed=args.seed,
+                executor=executor, progress=not args.no_progress, journal=out / JOURNAL,
+                resume=args.resume,
+            )  # fmt: skip
+        finally:
+            if executor is not None:
+                executor.shutdown(cancel_futures=True)
+        text = write_outputs(result, out)
     print(text)
+    if args.resume:
+        report(
+            "sweep", f"resumed: {result.resumed} of {len(result.outcomes)} runs were in {JOURNAL}"
+        )
     for o in result.failures():
         print(f"failed: {o.law} arm {o.index} {o.params}: {o.error}", file=sys.stderr)
-    print(f"wrote {args.out}/table.txt, sweep.json, sweep.png, runs.jsonl")
+    print(f"wrote {args.out}/table.txt, sweep.png, sweep.json, {JOURNAL}")
     return 2 if result.failures() else 0
+
+
+@contextlib.contextmanager
+def _resume_errors() -> Iterator[None]:
+    """``resume: ...`` errors of the journal, as ``--resume: ...``."""
+    try:
+        yield
+    except InputError as exc:
+        if exc.argument != "resume":
+            raise
+        raise InputError("--resume" + str(exc).removeprefix("resume"), "--resume") from None
