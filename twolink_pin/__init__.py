@@ -39,6 +39,13 @@ _LAZY: dict[str, str] = {
     "Noise": "twolink_pin.sim.rollout",
     "RolloutOptions": "twolink_pin.sim.options",
     "TorqueLimit": "twolink_pin.sim.options",
+    "ActuatorLag": "twolink_pin.sim.effects",
+    "Effects": "twolink_pin.sim.effects",
+    "Friction": "twolink_pin.sim.effects",
+    "InitialStateVariation": "twolink_pin.sim.effects",
+    "LoadDisturbance": "twolink_pin.sim.effects",
+    "Quantization": "twolink_pin.sim.effects",
+    "TorqueRateLimit": "twolink_pin.sim.effects",
     "simulate_batch": "twolink_pin.sim.batch",
     "ArmPlant": "twolink_pin.learning.arm_plant",
     "Reference": "twolink_pin.sim.references",
@@ -70,19 +77,25 @@ _SUBMODULES: dict[str, str] = {
 #: written out (not computed) so that linters and IDEs see the public names;
 #: tests/test_imports.py checks that it matches _LAZY and _SUBMODULES
 __all__ = [
+    "ActuatorLag",
     "Arm",
     "ArmPlant",
+    "Effects",
     "FrameNotFound",
+    "Friction",
     "ILCSetup",
+    "InitialStateVariation",
     "InputError",
     "LTVModel",
     "LawSpec",
     "LiveViewer",
+    "LoadDisturbance",
     "ModelBasedILC",
     "ModelError",
     "ModelWarning",
     "Noise",
     "PDFeedback",
+    "Quantization",
     "Reference",
     "ReferenceWarning",
     "Replay",
@@ -93,6 +106,7 @@ __all__ = [
     "SimulationError",
     "SweepResult",
     "TorqueLimit",
+    "TorqueRateLimit",
     "TrialLogError",
     "TwoLinkError",
     "TwoLinkWarning",
@@ -142,6 +156,15 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.example_robots import example_robot_urdf
     from twolink_pin.model.resources import bundled_urdf_path
     from twolink_pin.sim.batch import simulate_batch
+    from twolink_pin.sim.effects import (
+        ActuatorLag,
+        Effects,
+        Friction,
+        InitialStateVariation,
+        LoadDisturbance,
+        Quantization,
+        TorqueRateLimit,
+    )
     from twolink_pin.sim.options import RolloutOptions, TorqueLimit
     from twolink_pin.sim.references import (
         Reference,

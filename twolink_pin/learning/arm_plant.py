@@ -52,8 +52,9 @@ class ArmPlant:
         reference: a :class:`~twolink_pin.sim.references.Reference` or positions ``(N+1, nq)``
             [rad] for the feedback; :attr:`output_reference` gives the ILC reference from it.
         options: the :class:`~twolink_pin.sim.options.RolloutOptions` of every trial (torque
-            limit, noise, sub-steps, speed guard, path, strictness); ``None`` for the defaults.
-            With noise, every trial draws fresh from one stream of ``seed``.
+            limit, noise, effects of the true arm, sub-steps, speed guard, path, strictness);
+            ``None`` for the defaults. With noise or random effects (initial-state spread, a
+            random load), every trial draws fresh from one stream of ``seed``.
         seed: seed of the noise stream.
         offset: 0 (default, ``y_j = q(t_j)``) or 1 (``y_j = q(t_{j+1})``).
         on_divergence: ``"nan"`` (NaN outputs from the divergence on) or ``"raise"``.
@@ -62,7 +63,8 @@ class ArmPlant:
         last_result: the :class:`~twolink_pin.SimResult` of the last trial (``None`` before the
             first): its ``q``, ``v`` and ``tau`` are what a model-based law linearises along.
         trials_run: number of trials simulated so far.
-        q0: the initial positions every trial starts from [rad]; ``v0`` the velocities.
+        q0: the nominal initial positions of every trial [rad]; ``v0`` the velocities (a trial
+            starts there plus its draw of ``options.effects.initial_state``, if any).
         options: the rollout options of every trial.
     """
 
@@ -121,8 +123,8 @@ class ArmPlant:
             [arm], np.zeros((self._n, self._nv)), self._dt, q0, v0, feedback, self.reference,
             self.options, seeds=[0], batched=False,
         )  # fmt: skip
-        self.q0: FloatArray = problem.inputs.q0[0].copy()
-        self.v0: FloatArray = problem.inputs.v0[0].copy()
+        self.q0: FloatArray = problem.q0[0].copy()  # nominal: a trial adds its variation
+        self.v0: FloatArray = problem.v0[0].copy()
 
     @classmethod
     def from_reference(cls, arm: Any, reference: Reference, **kwargs: Any) -> ArmPlant:

@@ -29,6 +29,9 @@ sample (input held: ZOH), :math:`h = \Delta t / s` with ``s`` sub-steps:
 The trial's outputs are the joint angles at the sample times, as :class:`ilc.Plant` and
 :class:`~twolink_pin.ArmPlant` define them: :math:`y_t = C x_t`, :math:`C = [I\; 0]`, so input
 :math:`t` first shows in :math:`y_{t+1}` and :math:`y_0` is fixed by the initial state.
+
+A known actuator lag and transport delay (``lag=``, ``delay=``) extend the state
+(:mod:`~twolink_pin.learning.ltv_actuator`); by default the model is the rigid arm alone.
 """
 
 from __future__ import annotations
@@ -246,6 +249,8 @@ def linearize_trial(
     saturated: NDArray[np.bool_] | None = None,
     damping: ArrayLike | None = None,
     substeps: int = 1,
+    lag: ArrayLike | None = None,
+    delay: int = 0,
 ) -> LTVModel:
     r"""The closed-loop LTV model of a trial, from feedforward input to joint angles.
 
@@ -264,22 +269,39 @@ def linearize_trial(
         saturated: ``(N, nv)`` mask of torques clipped at a limit (their derivative is zero).
         damping: joint damping [N m s/rad], default the arm's.
         substeps: RK4 steps per sample in the simulation.
+        lag: the actuator's first-order lag the model assumes, time constants [s] (a scalar or
+            ``(nv,)``; 0 on a joint: none), or ``None``; ``tau`` is then the lag's torque.
+        delay: the transport delay of the command the model assumes [samples], >= 0 (sampled
+            feedback or none).
 
     Returns:
-        The :class:`LTVModel` with ``C = [I 0]``.
+        The :class:`LTVModel` with ``C = [I 0]`` (zeros on the lag and delay states).
     """
+    from twolink_pin.learning import ltv_actuator as act
+
     as_choice("feedback_mode", feedback_mode, ("continuous", "sampled"))
+    delay = act.check_delay(delay)
+    if delay and feedback is not None and feedback_mode == "continuous":
+        raise InputError("delay: a delayed command needs feedback_mode='sampled'", "delay")
     a, b = linearize_along(arm, q, v, tau, damping)
     nv = b.shape[2]
-    if saturated is not None:
-        mask = np.asarray(saturated, dtype=bool)
-        b = b * (~mask)[:, None, :]
     if feedback is not None:
         feedback = as_matrix("feedback", feedback, (nv, 2 * nv))
+    lags = act.lag_constants(lag, nv)
+    if lags is not None:
+        a, b = act.add_lag(a, b, lags)
+    nx = a.shape[1]
+    k = np.zeros((nv, nx)) if feedback is None else np.pad(feedback, ((0, 0), (0, nx - 2 * nv)))
+    unsaturated = None if saturated is None else ~np.asarray(saturated, dtype=bool)
+    if unsaturated is not None and not delay:
+        b = b * unsaturated[:, None, :]
     if feedback is not None and feedback_mode == "continuous":
-        a = a - b @ feedback
+        a = a - b @ k
     ad, bd = discretize_rk4(a, b, dt, substeps)
-    if feedback is not None and feedback_mode == "sampled":
-        ad = ad - bd @ feedback
-    c = np.hstack([np.eye(nv), np.zeros((nv, nv))])
+    if delay:
+        ad, bd = act.add_delay(ad, bd, k, delay, unsaturated)
+    elif feedback is not None and feedback_mode == "sampled":
+        ad = ad - bd @ k
+    c = np.zeros((nv, ad.shape[1]))
+    c[:, :nv] = np.eye(nv)
     return LTVModel(A=ad, B=bd, C=c, dt=float(dt))

@@ -125,6 +125,10 @@ class ModelBasedILC(LearningLaw):
             smaller is faster and less robust to model error.
         method: ``"riccati"`` (O(N), default) or ``"lifted"`` (short horizons).
         step: factor on the norm-optimal step, in ``(0, 1]`` [-].
+        lag: an actuator lag the model assumes, time constants [s] (scalar or ``(nv,)``), or
+            ``None`` (the default: the rigid model arm alone); see
+            :mod:`~twolink_pin.learning.ltv_actuator`.
+        delay: a transport delay of the command the model assumes [samples], >= 0.
     """
 
     def __init__(
@@ -135,7 +139,11 @@ class ModelBasedILC(LearningLaw):
         r_weight: ArrayLike = 1e-8,
         method: StepMethod = "riccati",
         step: float = 1.0,
+        lag: ArrayLike | None = None,
+        delay: int = 0,
     ) -> None:
+        from twolink_pin.learning.ltv_actuator import check_delay, lag_constants
+
         if not hasattr(model_arm, "model"):
             raise InputError(
                 f"model_arm: expected an Arm (with a .model), got {type(model_arm).__name__}",
@@ -151,6 +159,9 @@ class ModelBasedILC(LearningLaw):
         self.r_weight = r_weight
         self.method: StepMethod = method
         self.step = float(step)
+        lag_constants(lag, int(model_arm.model.nv))
+        self.lag = lag
+        self.delay = check_delay(delay)
         self.last_model: LTVModel | None = None
 
     def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
@@ -178,7 +189,8 @@ class ModelBasedILC(LearningLaw):
 
     def linearize(self, u: np.ndarray, trial: Trial) -> LTVModel:
         """The model arm's closed-loop LTV model along the trial just run."""
-        return trial_ltv(self.model_arm, cast("ArmPlant", trial.plant))  # checked in setup
+        plant = cast("ArmPlant", trial.plant)  # checked in setup
+        return trial_ltv(self.model_arm, plant, lag=self.lag, delay=self.delay)
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + step * du``, ``du`` the norm-optimal step on the model along ``trial``."""
@@ -191,7 +203,9 @@ class ModelBasedILC(LearningLaw):
         return np.asarray(u, dtype=float) + self.step * du
 
 
-def trial_ltv(model_arm: ArmLike, plant: ArmPlant) -> LTVModel:
+def trial_ltv(
+    model_arm: ArmLike, plant: ArmPlant, *, lag: ArrayLike | None = None, delay: int = 0
+) -> LTVModel:
     r"""The model arm's closed-loop LTV model along the last trial the arm plant ran.
 
     The linearisation point of sample :math:`t` is the *measured* state of the true arm and the
@@ -202,6 +216,9 @@ def trial_ltv(model_arm: ArmLike, plant: ArmPlant) -> LTVModel:
     Args:
         model_arm: the arm used for learning.
         plant: an :class:`~twolink_pin.ArmPlant` that has run at least one trial.
+        lag: an actuator lag the model assumes [s] (:func:`~twolink_pin.learning.ltv.
+            linearize_trial`); the plant's own effects are the true arm's and not read.
+        delay: a command delay the model assumes [samples].
 
     Returns:
         The :class:`~twolink_pin.learning.ltv.LTVModel` over the plant's horizon.
@@ -231,8 +248,9 @@ def trial_ltv(model_arm: ArmLike, plant: ArmPlant) -> LTVModel:
     limit = getattr(options, "torque_limit", None)
     if limit is not None:
         lim = np.broadcast_to(np.asarray(limit.peak, dtype=float), (nv,))
-        saturated = np.abs(tau) >= lim * (1.0 - 1e-12)
+        command = tau if result.tau_cmd is None else result.tau_cmd[:n]  # before delay / lag
+        saturated = np.abs(command) >= lim * (1.0 - 1e-12)
     return linearize_trial(
         model_arm, q, v, tau, float(plant.dt), feedback=k_fb, feedback_mode=mode,
-        saturated=saturated, substeps=int(getattr(options, "substeps", 1)),
+        saturated=saturated, substeps=int(getattr(options, "substeps", 1)), lag=lag, delay=delay,
     )  # fmt: skip

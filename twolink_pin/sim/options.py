@@ -11,10 +11,11 @@ field), so one can be shared by many rollouts::
     options = RolloutOptions(torque_limit=TorqueLimit([3.0, 2.0]), noise=Noise(position=1e-3))
     simulate(arm, U, dt, feedback=fb, reference=ref, options=options, seed=1)
 
-The record groups what belongs together, so that effects of the true arm can be added as
-further optional parts (friction, actuator lag, delay, quantization, trial-to-trial
-variation) without changing a signature: each part is its own record, ``None`` when absent.
-Checks that need the arm's joint count run when a rollout is set up.
+The record groups what belongs together: the effects of the true arm beyond the rigid body
+(friction, actuator lag, delay, encoder quantization, torque-rate limit, trial-to-trial
+variation of the initial state and of a load) are one further part,
+``effects=Effects(...)`` (:mod:`twolink_pin.sim.effects`), each of its parts ``None`` when
+absent. Checks that need the arm's joint count run when a rollout is set up.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from numpy.typing import ArrayLike
 
 from twolink_pin._validation import FloatArray, as_scalar
 from twolink_pin.exceptions import InputError
+from twolink_pin.sim.effects import Effects
 from twolink_pin.sim.records import MAX_SPEED, Method, Noise
 
 _METHODS = ("auto", "numba", "pinocchio")
@@ -98,6 +100,10 @@ class RolloutOptions:
             compiled kernel, or an error) or ``"pinocchio"`` (the reference Python RK4 over
             ``pin.aba``).
         strict: raise, instead of warning, when the reference starts away from ``q0``.
+        effects: friction, actuator lag, delay, quantization, torque-rate limit and
+            trial-to-trial variation of the true arm (an :class:`~twolink_pin.sim.effects.
+            Effects`), or ``None`` for the rigid body; random parts draw from the entry
+            point's ``seed`` after the noise.
 
     Raises:
         InputError: a bad field, named in the message and in ``.argument``.
@@ -109,10 +115,12 @@ class RolloutOptions:
     max_speed: float = MAX_SPEED
     method: Method = "auto"
     strict: bool = False
+    effects: Effects | None = None
 
     def __post_init__(self) -> None:
         _check_part("torque_limit", self.torque_limit, TorqueLimit)
         _check_part("noise", self.noise, Noise)
+        _check_part("effects", self.effects, Effects)
         steps = self.substeps
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
             raise InputError(f"substeps: expected an integer >= 1, got {steps!r}", "substeps")

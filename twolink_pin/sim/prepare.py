@@ -17,13 +17,16 @@ from numpy.typing import ArrayLike
 from twolink_pin._validation import FloatArray, as_scalar, check_finite
 from twolink_pin.exceptions import InputError
 from twolink_pin.model.arm_like import arm_parts
+from twolink_pin.sim import effect_inputs as fx
 from twolink_pin.sim._kernels.inputs import (
     FB_CONTINUOUS,
     FB_NONE,
     FB_SAMPLED,
+    FX_QUANTIZE,
     JOINT_FIELDS,
     KD,
     KP,
+    Q_STEP,
     TAU_HI,
     TAU_LO,
     KernelInputs,
@@ -41,13 +44,19 @@ START_ATOL = 1e-9
 
 @dataclass(frozen=True)
 class Problem:
-    """B trials ready for a kernel: the models and the packed kernel inputs (leading axis B)."""
+    """B trials ready for a kernel: the models and the packed kernel inputs (leading axis B).
+
+    ``q0`` and ``v0`` are the nominal initial states ``(B, nq)``, ``(B, nv)``; the kernel
+    inputs carry them with each trial's initial-state variation (if any) added.
+    """
 
     models: list[Any]  # one pin.Model per arm (1 or B)
     dampings: list[FloatArray]
     packed: list[PackedModel] | None  # None: the Pinocchio path
     inputs: KernelInputs
     settings: KernelSettings
+    q0: FloatArray
+    v0: FloatArray
 
 
 def _kernel_array(x: Any) -> FloatArray:
@@ -137,10 +146,12 @@ def _check_structure(models: Sequence[Any]) -> None:
 
 
 def _joint_table(
-    feedback: PDFeedback | None, options: RolloutOptions, b: int, nv: int
+    feedback: PDFeedback | None, options: RolloutOptions, b: int, model: Any, dt: float
 ) -> FloatArray:
     """The kernels' per-joint parameters ``(B, nv, JOINT_FIELDS)`` (:mod:`._kernels.inputs`)."""
+    nv = int(model.nv)
     joints = np.zeros((b, nv, JOINT_FIELDS))
+    fx.fill_joint_table(joints, options.effects, model, dt, options.substeps)
     if feedback is not None:
         joints[:, :, KP], joints[:, :, KD] = feedback.gains(nv)
     limit = options.torque_limit
@@ -204,32 +215,57 @@ def prepare(
         if reference is not None and nq == nv:
             _check_start(qref, q0_, opts.strict)
     v0_ = np.zeros((b, nv)) if v0 is None else _per_trial("v0", v0, (nv,), b, batched)
-    joints = _joint_table(feedback, opts, b, nv)
+    joints = _joint_table(feedback, opts, b, models[0], dt_)
     mode = FB_NONE
     if feedback is not None:
         mode = FB_SAMPLED if feedback.mode == "sampled" else FB_CONTINUOUS
+    effects = opts.effects
+    fx.check_feedback_mode(effects, mode == FB_CONTINUOUS)
+    fx.warn_stiff_friction(effects, models[0], q0_[0], dt_ / opts.substeps)
     w, noise_q, noise_v = np.zeros((b, n, nv)), np.zeros((b, n + 1, nv)), np.zeros((b, n + 1, nv))
-    if opts.noise is not None:
+    q_start, v_start = _kernel_array(q0_), _kernel_array(v0_)
+    random = effects is not None and effects.random
+    if opts.noise is not None or random:
+        q_start, v_start = q_start.copy(), v_start.copy()
         for i in range(b):
             seed = seeds[i]
             rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-            w[i], noise_q[i], noise_v[i] = opts.noise.draw(rng, n, nv)
+            if opts.noise is not None:
+                w[i], noise_q[i], noise_v[i] = opts.noise.draw(rng, n, nv)
+            if random:
+                assert effects is not None
+                dq0, dv0, eta = fx.draw_trial(effects, rng, n, nv, dt_)
+                q_start[i] = _shift(models[0], q_start[i], dq0)
+                v_start[i] += dv0
+                w[i] += eta
+    if effects is not None and effects.load is not None:
+        w += fx.repeating_load(effects.load, n, nv, dt_)
+    tau0 = fx.torque_before(effects, models, q_start, joints)
     packed = _pack(models, [p[1] for p in parts], opts.method)
     inputs = KernelInputs(
         joints=joints,
-        q0=_kernel_array(q0_),
-        v0=_kernel_array(v0_),
+        q0=q_start,
+        v0=v_start,
         u=u,
         q_ref=qref,
         v_ref=vref,
         w=w,
         noise_q=noise_q,
         noise_v=noise_v,
+        tau0=tau0,
     )
     settings = KernelSettings(
-        dt=dt_, substeps=opts.substeps, feedback=mode, max_speed=float(opts.max_speed)
-    )
-    return Problem(models, [p[1] for p in parts], packed, inputs, settings)
+        dt=dt_, substeps=opts.substeps, feedback=mode, max_speed=float(opts.max_speed),
+        delay=0 if effects is None else effects.delay, effects=fx.flags(effects),
+    )  # fmt: skip
+    return Problem(models, [p[1] for p in parts], packed, inputs, settings, _kernel_array(q0_), v0_)
+
+
+def _shift(model: Any, q: FloatArray, dq: FloatArray) -> FloatArray:
+    """``q`` moved by the tangent vector ``dq`` (plain addition when ``nq == nv``)."""
+    if model.nq == model.nv:
+        return q + dq
+    return np.asarray(pin.integrate(model, q, dq))
 
 
 def _pack(models: list[Any], dampings: list[FloatArray], method: str) -> list[PackedModel] | None:
@@ -285,6 +321,7 @@ def run(problem: Problem, threads: int) -> SimResult:
         v=np.empty((b, n + 1, nv)),
         tau=np.empty((b, n, nv)),
         status=np.full(b, -1, dtype=np.int64),
+        tau_cmd=np.empty((b, n, nv)),
     )
     if p.packed is not None:
         _run_compiled(p, threads, out)
@@ -293,7 +330,11 @@ def run(problem: Problem, threads: int) -> SimResult:
 
         rk4_pinocchio.rollout_trials(p.models, p.dampings, x, p.settings, out)
     q, v = out.q, out.v
-    if nq == nv:
+    if nq == nv and p.settings.effects & FX_QUANTIZE:
+        q_meas = np.stack(
+            [fx.measured_positions(q[i], x.noise_q[i], x.joints[i, :, Q_STEP]) for i in range(b)]
+        )
+    elif nq == nv:
         q_meas = q + x.noise_q
     else:
         model = p.models[0]
@@ -305,7 +346,8 @@ def run(problem: Problem, threads: int) -> SimResult:
         ).reshape(q.shape)
     at = tuple(None if s < 0 else int(s) for s in out.status)
     return SimResult(
-        t=np.arange(n + 1) * p.settings.dt, q=q, v=v, tau=out.tau, q_meas=q_meas,
+        t=np.arange(n + 1) * p.settings.dt, q=q, v=v, tau=out.tau, tau_cmd=out.tau_cmd,
+        q_meas=q_meas,
         v_meas=v + x.noise_v, status=tuple("ok" if a is None else "diverged" for a in at),
         diverged_at=at, method="pinocchio" if p.packed is None else "numba", dt=p.settings.dt,
     )  # fmt: skip

@@ -142,7 +142,9 @@ class SimResult:
         q: joint positions ``(N+1, nq)`` [rad], or ``(B, N+1, nq)``.
         v: joint velocities ``(N+1, nv)`` [rad/s], or ``(B, N+1, nv)``.
         tau: applied torque of each sample ``(N, nv)`` [N m] (feedforward + feedback after the
-            limits, without process noise; in continuous feedback mode, at the sample's start).
+            limits, without process noise; in continuous feedback mode, at the sample's start;
+            with an actuator delay or lag the torque the actuator gives at the sample's start,
+            without load or friction).
         q_meas: measured positions ``q + n_q`` (equal to ``q`` without noise) [rad].
         v_meas: measured velocities ``v + n_v`` [rad/s].
         status: ``"ok"`` or ``"diverged"``; for a batch, a tuple of one per trial.
@@ -150,6 +152,9 @@ class SimResult:
             From it on, ``q`` and ``v`` hold the last valid sample and ``tau`` is zero.
         method: ``"numba"`` or ``"pinocchio"``, the path that computed it.
         dt: sample time [s].
+        tau_cmd: commanded torque of each sample ``(N, nv)`` [N m], after the amplitude and
+            rate limits and before the delay and the lag (equal to ``tau`` without them), or
+            ``None`` (a result made by hand).
     """
 
     t: FloatArray
@@ -162,6 +167,7 @@ class SimResult:
     diverged_at: int | tuple[int | None, ...] | None
     method: str
     dt: float
+    tau_cmd: FloatArray | None = None
 
     @property
     def n_samples(self) -> int:
@@ -196,4 +202,5 @@ class SimResult:
             t=self.t, q=self.q[b], v=self.v[b], tau=self.tau[b], q_meas=self.q_meas[b],
             v_meas=self.v_meas[b], status=self.status[b], diverged_at=self.diverged_at[b],
             method=self.method, dt=self.dt,
+            tau_cmd=None if self.tau_cmd is None else self.tau_cmd[b],
         )  # fmt: skip

@@ -8,14 +8,24 @@ of a few seconds, later processes load the cached machine code.
 One sample ``k`` (length ``dt``, split into ``substeps`` RK4 steps of ``h = dt / substeps``):
 
 .. math::
-    \\tau_k = \\operatorname{clip}\\big(u_k + K_p (r_k - \\tilde q_k) + K_d (\\dot r_k -
-    \\tilde v_k),\\ \\tau_{lo}, \\tau_{hi}\\big) + w_k
+    c_k = \\operatorname{rate}\\Big(\\operatorname{clip}\\big(u_k + K_p (r_k - \\tilde q_k) +
+    K_d (\\dot r_k - \\tilde v_k),\\ \\tau_{lo}, \\tau_{hi}\\big)\\Big), \\qquad
+    \\tau = \\tau_a + w_k + \\tau_f(\\dot q)
 
-with measured state :math:`\\tilde q_k = q_k + n^q_k`, :math:`\\tilde v_k = v_k + n^v_k` and
-process noise :math:`w_k`. In ``sampled`` feedback mode :math:`\\tau_k` is held over the sample;
-in ``continuous`` mode the same law is evaluated at every RK4 stage on the stage state (plus the
-sample's measurement noise). The returned torque of sample ``k`` is the clipped command at the
-start of the sample, without :math:`w_k`.
+with measured state :math:`\\tilde q_k = Q(q_k + n^q_k)` (:math:`Q` the encoder, identity
+without quantization), :math:`\\tilde v_k = v_k + n^v_k`, the rate limit
+:math:`|c_k - c_{k-1}| \\le r\\,\\Delta t`, and process noise plus load :math:`w_k`. The actuator
+gets the command of ``delay`` samples before, :math:`c_{k-d}` (:math:`c_{j<0} = \\tau_0`, the
+torque before the trial, also where the rate limit of :math:`c_0` counts from); with a lag its
+torque :math:`\\tau_a` is an RK4 state, :math:`\\dot\\tau_a = (c_{k-d} - \\tau_a) / T_a`,
+starting at :math:`\\tau_0`; without one :math:`\\tau_a = c_{k-d}`. Friction
+:math:`\\tau_f` is evaluated at every RK4 stage on the stage velocity. Effects that are off
+(:attr:`~.inputs.KernelSettings.effects`) cost nothing: without friction, lag and continuous
+feedback the torque is formed once per sample. In ``sampled`` feedback mode :math:`c_k` is held
+over the sample; in ``continuous`` mode the same law is evaluated at every RK4 stage on the stage
+state (plus the sample's measurement noise; no delay or rate limit then). The returned torques
+of sample ``k`` are the command :math:`c_k` (``tau_cmd``) and the actuator's torque at the
+sample's start (``tau``), both without :math:`w_k`.
 
 The inputs come packed (:mod:`.inputs`): per-joint parameters in one table, the per-sample
 signals and initial states in :class:`~.inputs.KernelInputs`, the scalars in
@@ -36,17 +46,54 @@ import numpy as np
 from numba import njit
 
 from twolink_pin.sim._kernels.dynamics_numba import forward_dynamics, make_work
-from twolink_pin.sim._kernels.inputs import FB_CONTINUOUS, KD, KP, TAU_HI, TAU_LO
+from twolink_pin.sim._kernels.inputs import (
+    DTAU_MAX,
+    F_COULOMB,
+    F_INV_VEPS,
+    F_INV_VS,
+    F_STRIBECK,
+    F_VISCOUS,
+    FB_CONTINUOUS,
+    FX_FRICTION,
+    FX_LAG,
+    FX_QUANTIZE,
+    FX_RATE,
+    KD,
+    KP,
+    LAG_RATE,
+    Q_STEP,
+    TAU_HI,
+    TAU_LO,
+)
 
 
 @njit(cache=True)
 def _command(
-    u: Any, joints: Any, rq: Any, rv: Any, q: Any, v: Any, nq: Any, nv: Any, out: Any
-) -> None:
-    """``out = clip(u + kp (rq - q - nq) + kd (rv - v - nv), lo, hi)``, gains from ``joints``."""
+    u: Any, joints: Any, rq: Any, rv: Any, q: Any, v: Any, nq: Any, nv: Any, quantize: bool,
+    out: Any,
+) -> None:  # fmt: skip
+    """``out = clip(u + kp (rq - q~) + kd (rv - v - nv), lo, hi)``, gains from ``joints``.
+
+    ``q~ = q + nq``, quantized to the encoder step ``joints[:, Q_STEP]`` with ``quantize``.
+    """
     for i in range(u.shape[0]):
-        t = u[i] + joints[i, KP] * (rq[i] - q[i] - nq[i]) + joints[i, KD] * (rv[i] - v[i] - nv[i])
+        step = joints[i, Q_STEP]
+        if quantize and step > 0.0:
+            e = rq[i] - step * math.floor((q[i] + nq[i]) / step + 0.5)
+        else:
+            e = rq[i] - q[i] - nq[i]
+        t = u[i] + joints[i, KP] * e + joints[i, KD] * (rv[i] - v[i] - nv[i])
         out[i] = min(max(t, joints[i, TAU_LO]), joints[i, TAU_HI])
+
+
+@njit(cache=True)
+def _friction(v: float, row: Any) -> float:
+    """The smooth Coulomb-Stribeck-viscous friction torque at velocity ``v`` (one joint)."""
+    x = v * row[F_INV_VS]
+    return (
+        -(row[F_COULOMB] + row[F_STRIBECK] * math.exp(-(x * x))) * math.tanh(v * row[F_INV_VEPS])
+        - row[F_VISCOUS] * v
+    )
 
 
 @njit(cache=True)
@@ -68,24 +115,48 @@ def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b:
     w, noise_q, noise_v = inputs.w[b], inputs.noise_q[b], inputs.noise_v[b]
     q_out, v_out, tau_out = outputs.q[b], outputs.v[b], outputs.tau[b]
     n_samples, nv = u.shape
+    hist = outputs.tau_cmd[b] if outputs.tau_cmd.shape[0] > b else np.empty((n_samples, nv))
     work = make_work(ints.shape[0], nv)
     h = settings.dt / settings.substeps
     max_speed = settings.max_speed
+    continuous = settings.feedback == FB_CONTINUOUS
+    friction = (settings.effects & FX_FRICTION) != 0
+    lag = (settings.effects & FX_LAG) != 0
+    quantize = (settings.effects & FX_QUANTIZE) != 0
+    rate = (settings.effects & FX_RATE) != 0
+    delay = settings.delay
+    per_stage = continuous or friction or lag
     q = inputs.q0[b].copy()
     v = inputs.v0[b].copy()
     qs = np.empty(nv)
     vs = np.empty(nv)
     tau = np.empty(nv)  # command
-    tau_w = np.empty(nv)  # command + process noise
+    tau_w = np.empty(nv)  # applied torque + process noise (+ friction)
+    tau0 = inputs.tau0[b]  # the actuator's torque before the trial
+    ta = tau0.copy()  # the lag's state: applied torque
     ka = np.empty((4, nv))  # stage accelerations
     kv = np.empty((4, nv))  # stage velocities
+    kt = np.zeros((4, nv))  # stage torque rates of the lag
     q_out[0] = q
     v_out[0] = v
     for k in range(n_samples):
-        _command(u[k], joints, q_ref[k], v_ref[k], q, v, noise_q[k], noise_v[k], tau)
-        tau_out[k] = tau
+        _command(u[k], joints, q_ref[k], v_ref[k], q, v, noise_q[k], noise_v[k], quantize, tau)
+        if rate:
+            prev = hist[k - 1] if k > 0 else tau0
+            for i in range(nv):
+                step = joints[i, DTAU_MAX]
+                tau[i] = min(max(tau[i], prev[i] - step), prev[i] + step)
+        hist[k] = tau
+        src = hist[k - delay] if k >= delay else tau0  # the command the actuator gets
+        if lag:
+            for i in range(nv):
+                if joints[i, LAG_RATE] == 0.0:  # no lag on this joint
+                    ta[i] = src[i]
+            tau_out[k] = ta
+        else:
+            tau_out[k] = src
         for i in range(nv):
-            tau_w[i] = tau[i] + w[k, i]
+            tau_w[i] = src[i] + w[k, i]
         for _ in range(settings.substeps):
             for s in range(4):
                 c = 0.5 * h if s < 3 else h
@@ -97,15 +168,28 @@ def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b:
                         qs[i] = q[i] + c * kv[s - 1, i]
                         vs[i] = v[i] + c * ka[s - 1, i]
                     kv[s, i] = vs[i]
-                if settings.feedback == FB_CONTINUOUS:
-                    _command(u[k], joints, q_ref[k], v_ref[k], qs, vs, noise_q[k], noise_v[k], tau)
+                if per_stage:
+                    if continuous:
+                        _command(
+                            u[k], joints, q_ref[k], v_ref[k], qs, vs, noise_q[k], noise_v[k],
+                            quantize, tau,
+                        )  # fmt: skip
+                        src = tau
                     for i in range(nv):
-                        tau_w[i] = tau[i] + w[k, i]
+                        applied = src[i]
+                        if lag and joints[i, LAG_RATE] > 0.0:
+                            applied = ta[i] if s == 0 else ta[i] + c * kt[s - 1, i]
+                            kt[s, i] = (src[i] - applied) * joints[i, LAG_RATE]
+                        tau_w[i] = applied + w[k, i]
+                        if friction:
+                            tau_w[i] += _friction(vs[i], joints[i])
                 forward_dynamics(ints, params, qs, vs, tau_w, work, ka[s])
             valid = True
             for i in range(nv):
                 q[i] += h / 6.0 * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
                 v[i] += h / 6.0 * (ka[0, i] + 2.0 * ka[1, i] + 2.0 * ka[2, i] + ka[3, i])
+                if lag:
+                    ta[i] += h / 6.0 * (kt[0, i] + 2.0 * kt[1, i] + 2.0 * kt[2, i] + kt[3, i])
                 if not (math.isfinite(q[i]) and math.isfinite(v[i]) and abs(v[i]) <= max_speed):
                     valid = False
             if not valid:
@@ -114,6 +198,7 @@ def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b:
                     v_out[j] = v_out[k]
                 for j in range(k + 1, n_samples):
                     tau_out[j] = 0.0
+                    hist[j] = 0.0
                 return k + 1
         q_out[k + 1] = q
         v_out[k + 1] = v

@@ -20,7 +20,25 @@ import numpy as np
 import pinocchio as pin
 
 from twolink_pin._validation import FloatArray
-from twolink_pin.sim._kernels.inputs import FB_CONTINUOUS, KD, KP, TAU_HI, TAU_LO
+from twolink_pin.sim._kernels.inputs import (
+    DTAU_MAX,
+    F_COULOMB,
+    F_INV_VEPS,
+    F_INV_VS,
+    F_STRIBECK,
+    F_VISCOUS,
+    FB_CONTINUOUS,
+    FX_FRICTION,
+    FX_LAG,
+    FX_QUANTIZE,
+    FX_RATE,
+    KD,
+    KP,
+    LAG_RATE,
+    Q_STEP,
+    TAU_HI,
+    TAU_LO,
+)
 
 
 def _command(
@@ -43,48 +61,92 @@ def rollout(
         -1 if the rollout stayed valid, else the index of the first invalid sample.
     """
     u, qref, vref = inputs.u[b], inputs.q_ref[b], inputs.v_ref[b]
-    kp, kd, lo, hi = (inputs.joints[b, :, c].copy() for c in (KP, KD, TAU_LO, TAU_HI))
+    table = inputs.joints[b]
+    kp, kd, lo, hi = (table[:, c].copy() for c in (KP, KD, TAU_LO, TAU_HI))
+    fc, dfs, inv_vs, inv_eps, fv = (
+        table[:, c].copy() for c in (F_COULOMB, F_STRIBECK, F_INV_VS, F_INV_VEPS, F_VISCOUS)
+    )
+    lag_rate, step, dtau = table[:, LAG_RATE].copy(), table[:, Q_STEP], table[:, DTAU_MAX]
     w, noise_q, noise_v = inputs.w[b], inputs.noise_q[b], inputs.noise_v[b]
     q_out, v_out, tau_out = outputs.q[b], outputs.v[b], outputs.tau[b]
+    n_samples = u.shape[0]
+    hist = outputs.tau_cmd[b] if outputs.tau_cmd.shape[0] > b else np.empty((n_samples, model.nv))
     data = model.createData()
     euclidean = model.nq == model.nv
     substeps, max_speed = settings.substeps, settings.max_speed
     h = settings.dt / substeps
+    continuous = settings.feedback == FB_CONTINUOUS
+    friction = (settings.effects & FX_FRICTION) != 0
+    lag = (settings.effects & FX_LAG) != 0
+    rate = (settings.effects & FX_RATE) != 0
+    quantized = np.nonzero(step > 0.0)[0] if settings.effects & FX_QUANTIZE else None
+    lagged = lag_rate > 0.0
+    delay = settings.delay
+    per_stage = continuous or friction or lag
 
     def add(q: FloatArray, dq: FloatArray) -> FloatArray:
         return q + dq if euclidean else pin.integrate(model, q, dq)
 
-    def error(qs: FloatArray, k: int) -> FloatArray:  # r_k - (q + n_q), in the tangent space
-        if euclidean:
-            return qref[k] - qs - noise_q[k]
-        return pin.difference(model, pin.integrate(model, qs, noise_q[k]), qref[k])
+    def error(qs: FloatArray, k: int) -> FloatArray:  # r_k - q~, in the tangent space
+        if not euclidean:
+            return pin.difference(model, pin.integrate(model, qs, noise_q[k]), qref[k])
+        e = qref[k] - qs - noise_q[k]
+        if quantized is not None:  # the encoder: q~ = step floor((q + n) / step + 1/2)
+            j = quantized
+            e[j] = qref[k][j] - step[j] * np.floor((qs[j] + noise_q[k][j]) / step[j] + 0.5)
+        return e
+
+    def friction_torque(vs: FloatArray) -> FloatArray:
+        x = vs * inv_vs
+        return np.asarray(-(fc + dfs * np.exp(-(x * x))) * np.tanh(vs * inv_eps) - fv * vs)
 
     def accel(qs: FloatArray, vs: FloatArray, tau: FloatArray) -> FloatArray:
         return np.asarray(pin.aba(model, data, qs, vs, tau - damping * vs))
 
     with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is the status, not a warning
         q, v = inputs.q0[b].copy(), inputs.v0[b].copy()
+        tau0 = inputs.tau0[b]  # the actuator's torque before the trial
+        ta = tau0.copy()  # the lag's state: applied torque
         q_out[0], v_out[0] = q, v
-        for k in range(u.shape[0]):
+        for k in range(n_samples):
             tau = _command(u[k], kp, kd, error(q, k), vref[k] - v - noise_v[k], lo, hi)
-            tau_out[k] = tau
-            tau_w = tau + w[k]
+            if rate:
+                prev = hist[k - 1] if k > 0 else tau0
+                tau = np.minimum(np.maximum(tau, prev - dtau), prev + dtau)
+            hist[k] = tau
+            src = hist[k - delay] if k >= delay else tau0  # a view: hist[k] stays as is
+            if lag:
+                ta = np.where(lagged, ta, src)
+                tau_out[k] = ta
+            else:
+                tau_out[k] = src
+            tau_w = src + w[k]
             for _ in range(substeps):
                 kv: list[FloatArray] = []
                 ka: list[FloatArray] = []
+                kt: list[FloatArray] = []
                 for s in range(4):
                     c = 0.5 * h if s < 3 else h
                     qs = q if s == 0 else add(q, c * kv[-1])
                     vs = v if s == 0 else v + c * ka[-1]
-                    if settings.feedback == FB_CONTINUOUS:
-                        tau = _command(
-                            u[k], kp, kd, error(qs, k), vref[k] - vs - noise_v[k], lo, hi
-                        )
-                        tau_w = tau + w[k]
+                    if per_stage:
+                        if continuous:
+                            src = _command(
+                                u[k], kp, kd, error(qs, k), vref[k] - vs - noise_v[k], lo, hi
+                            )
+                        applied = src
+                        if lag:
+                            applied = np.where(lagged, ta if s == 0 else ta + c * kt[-1], src)
+                            kt.append(np.where(lagged, (src - applied) * lag_rate, 0.0))
+                        tau_w = applied + w[k]
+                        if friction:
+                            tau_w = tau_w + friction_torque(vs)
                     kv.append(vs)
                     ka.append(accel(qs, vs, tau_w))
                 q = add(q, h / 6.0 * (kv[0] + 2.0 * kv[1] + 2.0 * kv[2] + kv[3]))
                 v = v + h / 6.0 * (ka[0] + 2.0 * ka[1] + 2.0 * ka[2] + ka[3])
+                if lag:
+                    ta = ta + h / 6.0 * (kt[0] + 2.0 * kt[1] + 2.0 * kt[2] + kt[3])
                 if not (
                     np.all(np.isfinite(q))
                     and np.all(np.isfinite(v))
@@ -93,6 +155,7 @@ def rollout(
                     q_out[k + 1 :] = q_out[k]
                     v_out[k + 1 :] = v_out[k]
                     tau_out[k + 1 :] = 0.0
+                    hist[k + 1 :] = 0.0
                     return k + 1
             q_out[k + 1], v_out[k + 1] = q, v
         return -1
