@@ -77,28 +77,96 @@ def _command(
     ``q~ = q + nq``, quantized to the encoder step ``joints[:, Q_STEP]`` with ``quantize``.
     """
     for i in range(u.shape[0]):
-        step = joints[i, Q_STEP]
-        if quantize and step > 0.0:
-            e = rq[i] - step * math.floor((q[i] + nq[i]) / step + 0.5)
-        else:
-            e = rq[i] - q[i] - nq[i]
+        e = rq[i] - q[i] - nq[i]
+        if quantize:
+            step = joints[i, Q_STEP]
+            if step > 0.0:
+                e = rq[i] - step * math.floor((q[i] + nq[i]) / step + 0.5)
         t = u[i] + joints[i, KP] * e + joints[i, KD] * (rv[i] - v[i] - nv[i])
         out[i] = min(max(t, joints[i, TAU_LO]), joints[i, TAU_HI])
 
 
 @njit(cache=True)
-def _friction(v: float, row: Any) -> float:
-    """The smooth Coulomb-Stribeck-viscous friction torque at velocity ``v`` (one joint)."""
-    x = v * row[F_INV_VS]
-    return (
-        -(row[F_COULOMB] + row[F_STRIBECK] * math.exp(-(x * x))) * math.tanh(v * row[F_INV_VEPS])
-        - row[F_VISCOUS] * v
-    )
+def _friction(v: float, joints: Any, i: int) -> float:
+    """The smooth Coulomb-Stribeck-viscous friction torque of joint ``i`` at velocity ``v``."""
+    x = v * joints[i, F_INV_VS]
+    level = joints[i, F_COULOMB] + joints[i, F_STRIBECK] * math.exp(-(x * x))
+    return -level * math.tanh(v * joints[i, F_INV_VEPS]) - joints[i, F_VISCOUS] * v
+
+
+@njit(cache=True)
+def _rollout_plain(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b: int) -> int:
+    """:func:`rollout` without effects: the torque is the command, formed once per sample."""
+    u, joints, q_ref, v_ref = inputs.u[b], inputs.joints[b], inputs.q_ref[b], inputs.v_ref[b]
+    w, noise_q, noise_v = inputs.w[b], inputs.noise_q[b], inputs.noise_v[b]
+    q_out, v_out, tau_out = outputs.q[b], outputs.v[b], outputs.tau[b]
+    n_samples, nv = u.shape
+    has_cmd = outputs.tau_cmd.shape[0] > b
+    work = make_work(ints.shape[0], nv)
+    h = settings.dt / settings.substeps
+    max_speed = settings.max_speed
+    q = inputs.q0[b].copy()
+    v = inputs.v0[b].copy()
+    qs = np.empty(nv)
+    vs = np.empty(nv)
+    tau = np.empty(nv)  # command
+    tau_w = np.empty(nv)  # command + process noise
+    ka = np.empty((4, nv))  # stage accelerations
+    kv = np.empty((4, nv))  # stage velocities
+    q_out[0] = q
+    v_out[0] = v
+    for k in range(n_samples):
+        _command(u[k], joints, q_ref[k], v_ref[k], q, v, noise_q[k], noise_v[k], False, tau)
+        for i in range(nv):
+            tau_out[k, i] = tau[i]
+            if has_cmd:
+                outputs.tau_cmd[b, k, i] = tau[i]
+            tau_w[i] = tau[i] + w[k, i]
+        for _ in range(settings.substeps):
+            for s in range(4):
+                c = 0.5 * h if s < 3 else h
+                for i in range(nv):
+                    if s == 0:
+                        qs[i] = q[i]
+                        vs[i] = v[i]
+                    else:
+                        qs[i] = q[i] + c * kv[s - 1, i]
+                        vs[i] = v[i] + c * ka[s - 1, i]
+                    kv[s, i] = vs[i]
+                if settings.feedback == FB_CONTINUOUS:
+                    _command(
+                        u[k], joints, q_ref[k], v_ref[k], qs, vs, noise_q[k], noise_v[k], False,
+                        tau,
+                    )  # fmt: skip
+                    for i in range(nv):
+                        tau_w[i] = tau[i] + w[k, i]
+                forward_dynamics(ints, params, qs, vs, tau_w, work, ka[s])
+            valid = True
+            for i in range(nv):
+                q[i] += h / 6.0 * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
+                v[i] += h / 6.0 * (ka[0, i] + 2.0 * ka[1, i] + 2.0 * ka[2, i] + ka[3, i])
+                if not (math.isfinite(q[i]) and math.isfinite(v[i]) and abs(v[i]) <= max_speed):
+                    valid = False
+            if not valid:
+                for j in range(k + 1, n_samples + 1):
+                    q_out[j] = q_out[k]
+                    v_out[j] = v_out[k]
+                for j in range(k + 1, n_samples):
+                    tau_out[j] = 0.0
+                    if has_cmd:
+                        outputs.tau_cmd[b, j] = 0.0
+                return k + 1
+        q_out[k + 1] = q
+        v_out[k + 1] = v
+    return -1
 
 
 @njit(cache=True)
 def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b: int) -> int:
     """Trial ``b`` of ``inputs`` (a :class:`~.inputs.KernelInputs`) into row ``b`` of ``outputs``.
+
+    Without effects (``settings.effects == 0`` and no delay) the plain loop runs, with them the
+    loop that has them; both follow the module's algorithm.
 
     Args:
         ints: the packed model's integer table ``(nj, 4)``.
@@ -111,6 +179,16 @@ def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b:
     Returns:
         -1 if the rollout stayed valid, else the index of the first invalid sample.
     """
+    if settings.effects == 0 and settings.delay == 0:
+        return _rollout_plain(ints, params, inputs, settings, outputs, b)
+    return _rollout_effects(ints, params, inputs, settings, outputs, b)
+
+
+@njit(cache=True)
+def _rollout_effects(
+    ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b: int
+) -> int:
+    """:func:`rollout` with effects (friction, lag, delay, quantization, rate limit) on."""
     u, joints, q_ref, v_ref = inputs.u[b], inputs.joints[b], inputs.q_ref[b], inputs.v_ref[b]
     w, noise_q, noise_v = inputs.w[b], inputs.noise_q[b], inputs.noise_v[b]
     q_out, v_out, tau_out = outputs.q[b], outputs.v[b], outputs.tau[b]
@@ -131,6 +209,7 @@ def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b:
     qs = np.empty(nv)
     vs = np.empty(nv)
     tau = np.empty(nv)  # command
+    src = np.empty(nv)  # the command the actuator gets (delayed)
     tau_w = np.empty(nv)  # applied torque + process noise (+ friction)
     tau0 = inputs.tau0[b]  # the actuator's torque before the trial
     ta = tau0.copy()  # the lag's state: applied torque
@@ -141,22 +220,22 @@ def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b:
     v_out[0] = v
     for k in range(n_samples):
         _command(u[k], joints, q_ref[k], v_ref[k], q, v, noise_q[k], noise_v[k], quantize, tau)
-        if rate:
-            prev = hist[k - 1] if k > 0 else tau0
-            for i in range(nv):
-                step = joints[i, DTAU_MAX]
-                tau[i] = min(max(tau[i], prev[i] - step), prev[i] + step)
-        hist[k] = tau
-        src = hist[k - delay] if k >= delay else tau0  # the command the actuator gets
-        if lag:
-            for i in range(nv):
-                if joints[i, LAG_RATE] == 0.0:  # no lag on this joint
-                    ta[i] = src[i]
-            tau_out[k] = ta
-        else:
-            tau_out[k] = src
+        for i in range(nv):  # explicit loops: no array slices in the time loop
+            t = tau[i]
+            if rate:
+                prev = hist[k - 1, i] if k > 0 else tau0[i]
+                t = min(max(t, prev - joints[i, DTAU_MAX]), prev + joints[i, DTAU_MAX])
+            hist[k, i] = t
         for i in range(nv):
-            tau_w[i] = src[i] + w[k, i]
+            cmd = hist[k - delay, i] if k >= delay else tau0[i]  # what the actuator gets
+            src[i] = cmd
+            if lag:
+                if joints[i, LAG_RATE] == 0.0:  # no lag on this joint
+                    ta[i] = cmd
+                tau_out[k, i] = ta[i]
+            else:
+                tau_out[k, i] = cmd
+            tau_w[i] = cmd + w[k, i]
         for _ in range(settings.substeps):
             for s in range(4):
                 c = 0.5 * h if s < 3 else h
@@ -169,12 +248,11 @@ def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b:
                         vs[i] = v[i] + c * ka[s - 1, i]
                     kv[s, i] = vs[i]
                 if per_stage:
-                    if continuous:
+                    if continuous:  # no delay or rate limit here: the command is applied
                         _command(
                             u[k], joints, q_ref[k], v_ref[k], qs, vs, noise_q[k], noise_v[k],
-                            quantize, tau,
+                            quantize, src,
                         )  # fmt: skip
-                        src = tau
                     for i in range(nv):
                         applied = src[i]
                         if lag and joints[i, LAG_RATE] > 0.0:
@@ -182,14 +260,15 @@ def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b:
                             kt[s, i] = (src[i] - applied) * joints[i, LAG_RATE]
                         tau_w[i] = applied + w[k, i]
                         if friction:
-                            tau_w[i] += _friction(vs[i], joints[i])
+                            tau_w[i] += _friction(vs[i], joints, i)
                 forward_dynamics(ints, params, qs, vs, tau_w, work, ka[s])
+            if lag:
+                for i in range(nv):
+                    ta[i] += h / 6.0 * (kt[0, i] + 2.0 * kt[1, i] + 2.0 * kt[2, i] + kt[3, i])
             valid = True
             for i in range(nv):
                 q[i] += h / 6.0 * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
                 v[i] += h / 6.0 * (ka[0, i] + 2.0 * ka[1, i] + 2.0 * ka[2, i] + ka[3, i])
-                if lag:
-                    ta[i] += h / 6.0 * (kt[0, i] + 2.0 * kt[1, i] + 2.0 * kt[2, i] + kt[3, i])
                 if not (math.isfinite(q[i]) and math.isfinite(v[i]) and abs(v[i]) <= max_speed):
                     valid = False
             if not valid:
