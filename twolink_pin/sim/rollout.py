@@ -13,7 +13,10 @@ with the feedforward :math:`u_k` (the ILC input), optional PD feedback on a refe
 :math:`\tilde q_k = q_k + n^q_k`, :math:`\tilde v_k = v_k + n^v_k` and process noise
 :math:`w_k` (a torque disturbance), all noise Gaussian and seeded. With
 ``PDFeedback(mode="continuous")`` the PD term is evaluated on the state at every RK4 stage
-instead of once per sample.
+instead of once per sample. The effects of a real arm beyond the rigid body (friction,
+actuator lag, command delay, encoder quantization, torque-rate limit, trial-to-trial variation
+of the initial state and of a load) are ``RolloutOptions(effects=Effects(...))``
+(:mod:`twolink_pin.sim.effects`, ``docs/effects.md``).
 
 Arguments: the everyday ones (arm, input, sample time, initial state, feedback, reference) are
 arguments of :func:`simulate`; the rest (torque limit, noise, ``substeps``, ``max_speed``,
