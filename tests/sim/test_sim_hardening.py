@@ -2,9 +2,9 @@
 argument, never numpy's "truth value of an array is ambiguous", a silently dropped imaginary
 part or a leaked overflow warning.
 
-The fixes belong to ``twolink_pin/sim/options.py``, ``prepare.py`` and ``records.py`` (another
-helper's room when these tests were written): the cases still open are marked ``xfail(strict=
-True)`` with the fix in the reason, so that they fail loudly, to be unmarked, once fixed.
+The fixes are in ``twolink_pin/sim/options.py`` (``max_speed`` checked as a real scalar before
+the ``inf`` test), ``prepare.py`` (complex torques refused before the float cast) and
+``records.py`` (noise deviations bounded by ``NOISE_MAX``).
 """
 
 from __future__ import annotations
@@ -37,24 +37,11 @@ def test_complex_initial_state_is_an_input_error() -> None:
         simulate(ARM, U, DT, q0=[1j, 0.0])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,  # numpy's "truth value of an array ... is ambiguous"
-    reason="sim/options.py: RolloutOptions compares `max_speed != np.inf` on an array; check "
-    "that it is a real scalar first (as_scalar's type check), then allow inf",
-)
 def test_an_array_max_speed_is_an_input_error() -> None:
     with pytest.raises(InputError, match=r"^max_speed: expected a real number, got array"):
         RolloutOptions(max_speed=np.array([1.0, 2.0]))  # type: ignore[arg-type]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="sim/prepare.py: _float_array casts with np.asarray(x, dtype=float), dropping "
-    "imaginary parts with a ComplexWarning; refuse dtype kinds other than 'iuf' as "
-    "twolink_pin._validation does (as_matrix('U', U, (None, nv)))",
-    raises=np.exceptions.ComplexWarning,
-)
 def test_complex_torques_are_refused_not_truncated() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -62,13 +49,6 @@ def test_complex_torques_are_refused_not_truncated() -> None:
             simulate(ARM, U + 1j, DT)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="sim/records.py: Noise.draw multiplies standard normals by 1e308 (overflow "
-    "warning); bound the deviations in _check_gain_values or draw under np.errstate and "
-    "raise InputError naming noise.process",
-    raises=RuntimeWarning,
-)
 def test_huge_process_noise_leaks_no_overflow_warning() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -125,7 +125,8 @@ class RolloutOptions:
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
             raise InputError(f"substeps: expected an integer >= 1, got {steps!r}", "substeps")
         object.__setattr__(self, "substeps", int(steps))
-        if self.max_speed != np.inf:
+        speed_is_inf = isinstance(self.max_speed, (float, np.floating)) and self.max_speed == np.inf
+        if not speed_is_inf:
             try:
                 speed = as_scalar("max_speed", self.max_speed, low=0.0, strict=True)
             except InputError as exc:  # as_scalar's errors do not carry the argument's name

@@ -68,6 +68,10 @@ def _float_array(name: str, x: Any) -> FloatArray:
     """``x`` as a float array, or an :class:`InputError` naming ``name``."""
     if isinstance(x, np.ndarray) and x.dtype == np.float64:
         return x
+    if np.iscomplexobj(x):  # before the cast, which would drop the imaginary part
+        raise InputError(
+            f"{name}: expected real numbers, got dtype {np.asarray(x).dtype} (complex)", name
+        )
     try:
         return np.asarray(x, dtype=float)
     except (TypeError, ValueError) as exc:

@@ -97,6 +97,11 @@ class PDFeedback:
         return _gain("feedback.kp", self.kp, nv), _gain("feedback.kd", self.kd, nv)
 
 
+#: largest noise deviation accepted [N m], [rad] or [rad/s]: standard normals times more
+#: than this can overflow a float
+NOISE_MAX = 1e100
+
+
 @dataclass(frozen=True)
 class Noise:
     """Gaussian noise standard deviations; a scalar or one per joint each.
@@ -116,9 +121,13 @@ class Noise:
     velocity: ArrayLike = 0.0
 
     def __post_init__(self) -> None:
-        _check_gain_values("process", self.process)
-        _check_gain_values("position", self.position)
-        _check_gain_values("velocity", self.velocity)
+        for name in ("process", "position", "velocity"):
+            value = getattr(self, name)
+            _check_gain_values(name, value)
+            if np.any(np.asarray(value, dtype=float) > NOISE_MAX):  # draws would overflow
+                raise InputError(
+                    f"{name}: expected deviations <= {NOISE_MAX:g}, got {value!r}", name
+                )
 
     def draw(
         self, rng: np.random.Generator, n_samples: int, nv: int
