@@ -14,12 +14,20 @@ Interface in brief (read the module docstrings for details):
   any law), :class:`NormOptimal`, :class:`Gradient`, :class:`ModelInverse`; model-based ones take
   ``model=`` (a :class:`LinearPlant`) and default to the plant when it is linear.
   :func:`norm_optimal_step` is the Riccati (LTV-capable) norm-optimal update.
-- :func:`analyze` predicts convergence on the lifted model; :func:`pick_gain` tunes P/D/PD gains.
+- :class:`ConstrainedNormOptimal` adds input amplitude/rate limits (a sparse QP;
+  :func:`constrained_norm_optimal_step` is its LTI/LTV step); :class:`DecreasingGain` and
+  :class:`TrialAveraging` wrap any law against measurement noise (:class:`NoisyPlant` adds it).
+- :func:`analyze` predicts convergence on the lifted model (``noise_sigma=``: also the
+  stationary error covariance, :func:`noise_covariance`); :func:`pick_gain` tunes P/D/PD gains.
 """
 
 from __future__ import annotations
 
 from ilc.analysis import Analysis, analyze
+from ilc.averaging import TrialAveraging
+from ilc.constrained import ConstrainedNormOptimal
+from ilc.constrained_step import StepInfo, constrained_norm_optimal_step
+from ilc.decreasing_gain import DecreasingGain
 from ilc.exceptions import (
     ILCError,
     ILCValueError,
@@ -33,14 +41,18 @@ from ilc.exceptions import (
 )
 from ilc.gradient import Gradient
 from ilc.law import LearningLaw, Trial
+from ilc.limits import InputLimits, input_limits
 from ilc.linear import LinearPlant
 from ilc.model import resolve_model
 from ilc.model_free import ModelFree
 from ilc.model_inverse import ModelInverse
+from ilc.noise import NoiseCovariance, noise_covariance
+from ilc.noisy_plant import NoisyPlant
 from ilc.norm_optimal import NormOptimal
 from ilc.pd import DType, PDType, PType
 from ilc.plant import Plant, influence_mask, plant_relative_degree
 from ilc.qfilter import QFilter
+from ilc.qp_solve import ClarabelSolver, QPSolveError, WarmStart
 from ilc.riccati import norm_optimal_step
 from ilc.runner import ILCResult, run
 from ilc.tuning import GainChoice, pick_gain
@@ -49,7 +61,10 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Analysis",
+    "ClarabelSolver",
+    "ConstrainedNormOptimal",
     "DType",
+    "DecreasingGain",
     "GainChoice",
     "Gradient",
     "ILCError",
@@ -57,12 +72,15 @@ __all__ = [
     "ILCValueError",
     "ILCWarning",
     "InitialOutputWarning",
+    "InputLimits",
     "LearningLaw",
     "LinearPlant",
     "ModelFree",
     "ModelInverse",
     "ModelRequiredError",
     "NoMonotonicGainError",
+    "NoiseCovariance",
+    "NoisyPlant",
     "NonFiniteError",
     "NormOptimal",
     "NotSetUpError",
@@ -70,11 +88,18 @@ __all__ = [
     "PType",
     "Plant",
     "QFilter",
+    "QPSolveError",
     "ShapeError",
+    "StepInfo",
     "Trial",
+    "TrialAveraging",
+    "WarmStart",
     "__version__",
     "analyze",
+    "constrained_norm_optimal_step",
     "influence_mask",
+    "input_limits",
+    "noise_covariance",
     "norm_optimal_step",
     "pick_gain",
     "plant_relative_degree",

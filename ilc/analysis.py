@@ -57,6 +57,9 @@ class Analysis:
             ``max_trials`` and ``divergence_factor`` (None without a reference).
         frequency_norm: ``sup_w sigma_max(Q (I - L P))`` for LTI plant and law, else None.
         mask: ``(N, p)`` analysed samples (the stop rule's).
+        noise: the stationary error covariance under output noise
+            (:class:`ilc.noise.NoiseCovariance`) when ``analyze`` was given ``noise_sigma``,
+            else None.
     """
 
     map: np.ndarray
@@ -71,6 +74,7 @@ class Analysis:
     predicted_status: str | None
     frequency_norm: float | None
     mask: np.ndarray
+    noise: Any = None
 
     def __repr__(self) -> str:
         freq = "None" if self.frequency_norm is None else f"{self.frequency_norm:.6g}"
@@ -100,6 +104,7 @@ def analyze(
     n_frequencies: int = 2048,
     divergence_factor: float = 1e6,
     max_bytes: float = MAX_BYTES,
+    noise_sigma: Any = None,
 ) -> Analysis:
     """Predict how ``law`` converges on a linear plant (or model) before running a trial.
 
@@ -120,6 +125,9 @@ def analyze(
         divergence_factor: as in :func:`ilc.run`: the predicted run stops as ``"diverged"``
             when ``max |e|`` exceeds this times the first trial's.
         max_bytes: largest memory estimate allowed [bytes] (default 2 GiB).
+        noise_sigma: white output-noise standard deviation, scalar or ``(p,)`` [output units]:
+            also predict the stationary error covariance (:func:`ilc.noise_covariance`, in
+            :attr:`Analysis.noise`); None (default) skips it.
 
     Returns:
         The :class:`Analysis`.
@@ -148,9 +156,14 @@ def analyze(
         )
     check_finite_model(plant, "plant_or_model", "analyze (the lifted error map)")
     with quiet():
-        return _analyze(
+        result = _analyze(
             plant, law, reference, u0, tol, max_trials, samples, n_frequencies, divergence_factor
         )
+    if noise_sigma is not None:
+        from ilc.noise import noise_covariance  # lazy: ilc.noise imports this module
+
+        result.noise = noise_covariance(plant, law, noise_sigma, reference, samples, limit)
+    return result
 
 
 def _analyze(

@@ -1,0 +1,176 @@
+"""The constrained norm-optimal step: :func:`constrained_norm_optimal_step` (LTI or LTV model).
+
+.. math::
+
+    u_{k+1} = \\arg\\min_{u'} \\|e_k - G (u' - u_k)\\|_Q^2 + \\|u' - u_k\\|_R^2
+    \\quad\\text{s.t.}\\quad u_{\\min} \\le u'_j \\le u_{\\max},\\
+    |u'_{j+1} - u'_j| \\le \\Delta u_{\\max},
+
+the :class:`ilc.NormOptimal` step with the limits of :mod:`ilc.limits` on the next input. The
+lifted ``G`` is never formed: the QP has the model's states as variables (the dynamics as
+equality constraints, :mod:`ilc.qp`), so its KKT system is banded with O(N) non-zeros; it is
+solved by an interior-point method, then polished exactly on the active set
+(:mod:`ilc.qp_solve`). The solver's rounding-level violations of the limits are checked against
+``feasibility_tol`` and removed by :meth:`ilc.limits.InputLimits.project`.
+
+The step is stateless and takes per-sample ``(A_j, B_j, C_j)`` as :func:`ilc.norm_optimal_step`
+does: a robot-side law calls it with the linearization of each trial, passing the previous
+step's ``info.warm_start``. :class:`ilc.ConstrainedNormOptimal` is the law on a linear model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ilc import _validate as v
+from ilc.exceptions import ShapeError
+from ilc.limits import InputLimits, input_limits
+from ilc.qp import QPModel, SparseQP, build_qp, build_vectors, qp_model
+from ilc.qp_solve import ClarabelSolver, QPInfo, QPSolveError, QPSolver, WarmStart, solve
+
+
+@dataclass
+class StepInfo:
+    """What one constrained step did (:class:`ilc.qp_solve.QPInfo` plus the limit checks).
+
+    Attributes:
+        qp: how the QP was solved (solver, status, iterations, polish, active rows, time [s]).
+        violation: largest violation of the limits by the QP's solution [input units], before
+            the projection.
+        correction: largest change the projection made [input units].
+        warm_start: the solution, to pass as ``warm_start`` to the next step.
+    """
+
+    qp: QPInfo
+    violation: float
+    correction: float
+    warm_start: WarmStart
+
+
+def limit_tolerance(limits: InputLimits, feasibility_tol: float) -> float:
+    """``feasibility_tol`` scaled to the limits: times ``1 + max |finite limit|``."""
+    finite = np.concatenate([limits.u_min, limits.u_max, limits.du_max])
+    finite = finite[np.isfinite(finite)]
+    return feasibility_tol * (1.0 + float(np.max(np.abs(finite), initial=0.0)))
+
+
+def solve_step(
+    qp: SparseQP,
+    limits: InputLimits,
+    u: np.ndarray,
+    solver: QPSolver,
+    warm_start: WarmStart | None = None,
+    polish_iterations: int = 3,
+    feasibility_tol: float = 1e-6,
+) -> tuple[np.ndarray, StepInfo]:
+    """Solve a built QP and return the checked next input ``u + du`` (within the limits).
+
+    Raises:
+        QPSolveError: the solver failed, or its result violates the limits by more than
+            ``feasibility_tol`` (relative to the largest finite limit).
+    """
+    sol, info = solve(qp, solver, warm_start, polish_iterations)
+    u_next = u + qp.du(sol.x)
+    worst = limits.violation(u_next)
+    allowed = limit_tolerance(limits, feasibility_tol)
+    if worst > allowed:
+        raise QPSolveError(
+            f"{solver.name}: the QP's solution violates the input limits by {worst:.3g} "
+            f"(allowed {allowed:.3g}; status {info.status!r}, polished {info.polished})",
+            info.status,
+        )
+    projected = limits.project(u_next) if worst > 0.0 else u_next
+    correction = float(np.max(np.abs(projected - u_next), initial=0.0))
+    return projected, StepInfo(info, worst, correction, sol)
+
+
+def constrained_norm_optimal_step(
+    A: Any,
+    B: Any,
+    C: Any,
+    e: Any,
+    u: Any,
+    Q: Any,
+    R: Any,
+    u_min: Any = None,
+    u_max: Any = None,
+    du_max: Any = None,
+    warm_start: WarmStart | None = None,
+    *,
+    D: Any = None,
+    solver: QPSolver | None = None,
+    polish_iterations: int = 3,
+    feasibility_tol: float = 1e-6,
+) -> tuple[np.ndarray, StepInfo]:
+    """The next input of a norm-optimal step with input limits, on an LTI or LTV model.
+
+    Args:
+        A: discrete state matrix ``(n, n)`` or per sample ``(N, n, n)``.
+        B: ``(n, m)`` or ``(N, n, m)``.
+        C: ``(p, n)`` or ``(N, p, n)``.
+        e: last trial's error ``(N, p)`` [output units]; its length is the horizon N.
+        u: last trial's input ``(N, m)`` [input units].
+        Q: error weight: scalar, ``(p,)`` or ``(p, p)`` positive semi-definite.
+        R: input-change weight: scalar, ``(m,)`` or ``(m, m)`` positive definite.
+        u_min, u_max: amplitude limits of the next input, scalar or ``(m,)``; None: none.
+        du_max: largest ``|u_{j+1} - u_j|`` of the next input, scalar or ``(m,)`` [input units
+            per sample], >= 0; None: none.
+        warm_start: ``info.warm_start`` of the previous step (same N and limits), or None.
+        D: feedthrough ``(p, m)`` or ``(N, p, m)``; None for zero.
+        solver: a :class:`ilc.qp_solve.QPSolver`; None for a new
+            :class:`ilc.qp_solve.ClarabelSolver`.
+        polish_iterations: KKT solves of the active-set polish at most.
+        feasibility_tol: largest violation of the limits accepted from the solver, relative to
+            ``1 + max |finite limit|`` (then removed by projection).
+
+    Returns:
+        ``(u_next (N, m), StepInfo)``; ``u_next`` is within the limits (to rounding).
+
+    Raises:
+        ShapeError: a matrix, ``e``, ``u`` or a limit of the wrong shape.
+        NonFiniteError: NaN/inf in a matrix, ``e``, ``u``, or NaN in a limit.
+        ILCValueError: ``u_min > u_max``, a negative ``du_max``, a weight that is not
+            (semi-)definite.
+        QPSolveError: the QP solver failed (never a solver's own exception).
+    """
+    ee = v.finite_array("e", e, ndim=2)
+    n_samples = ee.shape[0]
+    model = qp_model(A, B, C, Q, R, n_samples, D)
+    _, _, m, p = model.shape
+    if ee.shape[1] != p:
+        raise ShapeError(f"e: expected shape ({n_samples}, {p}) (N, p), got {ee.shape}", "e")
+    uu = v.trajectory("u", u, n_samples, m)
+    limits = input_limits(u_min, u_max, du_max, m)
+    return solve_step(
+        build_qp(model, limits, ee, uu),
+        limits,
+        uu,
+        ClarabelSolver() if solver is None else solver,
+        warm_start,
+        v.integer("polish_iterations", polish_iterations, 1),
+        v.positive("feasibility_tol", feasibility_tol),
+    )
+
+
+def limits_arguments(u_min: Any, u_max: Any, du_max: Any) -> int:
+    """Check the limits as far as possible without the input count; return the implied m."""
+    sizes = {int(np.size(x)) for x in (u_min, u_max, du_max) if x is not None and np.ndim(x)}
+    m = sizes.pop() if len(sizes) == 1 else 1
+    if len(sizes) > 0:
+        raise ShapeError(
+            f"u_min, u_max, du_max: expected scalars or arrays of one length (n_inputs), got "
+            f"shapes {[np.shape(x) for x in (u_min, u_max, du_max)]}",
+            "u_max",
+        )
+    input_limits(u_min, u_max, du_max, m)
+    return m
+
+
+def replace_vectors(qp: SparseQP, model: QPModel, limits: InputLimits, e: Any, u: Any) -> SparseQP:
+    """``qp`` with the error and input of another trial (same matrices)."""
+    q, low, high = build_vectors(model, limits, e, u)
+    return dataclasses.replace(qp, q=q, low=low, high=high)
