@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from ilc.analysis import Analysis, analyze
 from ilc.averaging import TrialAveraging
+from ilc.clarabel_solver import ClarabelSolver
 from ilc.constrained import ConstrainedNormOptimal
 from ilc.constrained_step import StepInfo, constrained_norm_optimal_step
 from ilc.decreasing_gain import DecreasingGain
@@ -52,7 +53,7 @@ from ilc.norm_optimal import NormOptimal
 from ilc.pd import DType, PDType, PType
 from ilc.plant import Plant, influence_mask, plant_relative_degree
 from ilc.qfilter import QFilter
-from ilc.qp_solve import ClarabelSolver, QPSolveError, WarmStart
+from ilc.qp_solve import QPSolveError, WarmStart
 from ilc.riccati import norm_optimal_step
 from ilc.runner import ILCResult, run
 from ilc.tuning import GainChoice, pick_gain

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ilc import _validate as v
+from ilc.clarabel_solver import ClarabelSolver
 from ilc.constrained_step import (
     StepInfo,
     limit_tolerance,
@@ -32,7 +33,7 @@ from ilc.limits import input_limits
 from ilc.model import check_finite_model, lifted_norm, model_argument, quiet, resolve_model
 from ilc.norm_optimal import R_REL, NormOptimal
 from ilc.qp import SparseQP, build_matrices, limit_rows, qp_model
-from ilc.qp_solve import ClarabelSolver, QPSolveError, QPSolver, WarmStart
+from ilc.qp_solve import QPSolveError, QPSolver, WarmStart
 
 ON_FAILURE = ("raise", "diverge")
 
@@ -53,7 +54,7 @@ class ConstrainedNormOptimal(LearningLaw):
         on_failure: ``"raise"`` (default) raises :class:`ilc.QPSolveError` when the QP fails;
             ``"diverge"`` returns a NaN input instead, so :func:`ilc.run` stops with status
             ``"diverged"`` (the message is kept in :attr:`failure`).
-        polish_iterations, feasibility_tol: as in :func:`ilc.constrained_norm_optimal_step`.
+        feasibility_tol: as in :func:`ilc.constrained_norm_optimal_step`.
 
     Attributes:
         last_info: the :class:`ilc.constrained_step.StepInfo` of the last update (None before).
@@ -72,7 +73,6 @@ class ConstrainedNormOptimal(LearningLaw):
         solver: QPSolver | None = None,
         warm_start: bool = True,
         on_failure: str = "raise",
-        polish_iterations: int = 3,
         feasibility_tol: float = 1e-6,
     ) -> None:
         self._q_raw = v.weight_value("q", q)
@@ -83,7 +83,6 @@ class ConstrainedNormOptimal(LearningLaw):
         self.solver: QPSolver = ClarabelSolver() if solver is None else solver
         self.use_warm_start = bool(warm_start)
         self.on_failure = v.choice("on_failure", on_failure, ON_FAILURE)
-        self.polish_iterations = v.integer("polish_iterations", polish_iterations, 1)
         self.feasibility_tol = v.positive("feasibility_tol", feasibility_tol)
         self.last_info: StepInfo | None = None
         self.failure = ""
@@ -155,7 +154,6 @@ class ConstrainedNormOptimal(LearningLaw):
                 uu,
                 self.solver,
                 warm,
-                self.polish_iterations,
                 self.feasibility_tol,
             )
         except QPSolveError as exc:

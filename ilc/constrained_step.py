@@ -27,10 +27,11 @@ from typing import Any
 import numpy as np
 
 from ilc import _validate as v
+from ilc.clarabel_solver import ClarabelSolver
 from ilc.exceptions import ShapeError
 from ilc.limits import InputLimits, input_limits
 from ilc.qp import QPModel, SparseQP, build_qp, build_vectors, qp_model
-from ilc.qp_solve import ClarabelSolver, QPInfo, QPSolveError, QPSolver, WarmStart, solve
+from ilc.qp_solve import QPInfo, QPSolveError, QPSolver, WarmStart, solve
 
 
 @dataclass
@@ -64,7 +65,6 @@ def solve_step(
     u: np.ndarray,
     solver: QPSolver,
     warm_start: WarmStart | None = None,
-    polish_iterations: int = 3,
     feasibility_tol: float = 1e-6,
 ) -> tuple[np.ndarray, StepInfo]:
     """Solve a built QP and return the checked next input ``u + du`` (within the limits).
@@ -73,7 +73,7 @@ def solve_step(
         QPSolveError: the solver failed, or its result violates the limits by more than
             ``feasibility_tol`` (relative to the largest finite limit).
     """
-    sol, info = solve(qp, solver, warm_start, polish_iterations)
+    sol, info = solve(qp, solver, warm_start)
     u_next = u + qp.du(sol.x)
     worst = limits.violation(u_next)
     allowed = limit_tolerance(limits, feasibility_tol)
@@ -103,7 +103,6 @@ def constrained_norm_optimal_step(
     *,
     D: Any = None,
     solver: QPSolver | None = None,
-    polish_iterations: int = 3,
     feasibility_tol: float = 1e-6,
 ) -> tuple[np.ndarray, StepInfo]:
     """The next input of a norm-optimal step with input limits, on an LTI or LTV model.
@@ -123,7 +122,6 @@ def constrained_norm_optimal_step(
         D: feedthrough ``(p, m)`` or ``(N, p, m)``; None for zero.
         solver: a :class:`ilc.qp_solve.QPSolver`; None for a new
             :class:`ilc.qp_solve.ClarabelSolver`.
-        polish_iterations: KKT solves of the active-set polish at most.
         feasibility_tol: largest violation of the limits accepted from the solver, relative to
             ``1 + max |finite limit|`` (then removed by projection).
 
@@ -151,7 +149,6 @@ def constrained_norm_optimal_step(
         uu,
         ClarabelSolver() if solver is None else solver,
         warm_start,
-        v.integer("polish_iterations", polish_iterations, 1),
         v.positive("feasibility_tol", feasibility_tol),
     )
 
