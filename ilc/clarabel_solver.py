@@ -66,7 +66,8 @@ class ClarabelSolver:
             solver.update(q=qp.q, b=b)
         else:
             self._cache = None
-            a = sp.vstack([qp.A_eq, qp.G[fin_h], -qp.G[fin_l]], format="csc")
+            g = qp.G.tocsr()  # row selection is fast on CSR
+            a = sp.vstack([qp.A_eq, g[fin_h], -g[fin_l]], format="csc")
             cones = [clarabel.ZeroConeT(qp.A_eq.shape[0])]
             n_in = int(fin_h.sum() + fin_l.sum())
             if n_in:

@@ -21,18 +21,13 @@ import numpy as np
 
 from ilc import _validate as v
 from ilc.clarabel_solver import ClarabelSolver
-from ilc.constrained_step import (
-    StepInfo,
-    limit_tolerance,
-    limits_arguments,
-    replace_vectors,
-    solve_step,
-)
+from ilc.constrained_step import StepInfo, limit_tolerance, limits_arguments, solve_step
 from ilc.law import LearningLaw, Trial
 from ilc.limits import input_limits
 from ilc.model import check_finite_model, lifted_norm, model_argument, quiet, resolve_model
 from ilc.norm_optimal import R_REL, NormOptimal
-from ilc.qp import SparseQP, build_matrices, limit_rows, qp_model
+from ilc.qp import qp_model
+from ilc.qp_problem import StepProblem
 from ilc.qp_solve import QPSolveError, QPSolver, WarmStart
 
 ON_FAILURE = ("raise", "diverge")
@@ -107,24 +102,13 @@ class ConstrainedNormOptimal(LearningLaw):
             self.R = v.weight("r", self._r_raw, m)
         self.limits = input_limits(*self._limits_raw, m)
         mdl = self.model
-        self._qp_model = qp_model(mdl.Ad, mdl.Bd, mdl.C, self.Q, self.R, self.n_samples, mdl.D)
-        p_mat, a_eq, g_mat = build_matrices(self._qp_model, self.limits)
-        rows = limit_rows(self.n_samples, self.limits)
-        zero_q = np.zeros(p_mat.shape[0])
-        zero_b = np.zeros(a_eq.shape[0])
-        empty = np.zeros(g_mat.shape[0])
-        self._qp = SparseQP(
-            p_mat, zero_q, a_eq, zero_b, g_mat, empty, empty, self._qp_model.shape, rows
+        self._problem = StepProblem(
+            qp_model(mdl.Ad, mdl.Bd, mdl.C, self.Q, self.R, self.n_samples, mdl.D), self.limits
         )
+        self._scale: np.ndarray | None = None  # fixed by the first solver run
         self._warm: WarmStart | None = None
         self.last_info = None
         self.failure = ""
-
-    @property
-    def qp(self) -> SparseQP:
-        """The QP of the last update (its matrices are built once, at setup)."""
-        self._require_setup()
-        return self._qp
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """The QP's next input, within the limits.
@@ -145,16 +129,10 @@ class ConstrainedNormOptimal(LearningLaw):
                     f"violating them by {worst:.3g}",
                     "u0",
                 )
-        self._qp = replace_vectors(self._qp, self._qp_model, self.limits, ee, uu)
         warm = self._warm if self.use_warm_start else None
         try:
             u_next, info = solve_step(
-                self._qp,
-                self.limits,
-                uu,
-                self.solver,
-                warm,
-                self.feasibility_tol,
+                self._problem, ee, uu, self.solver, warm, self.feasibility_tol, self._scale
             )
         except QPSolveError as exc:
             self.failure = f"after trial {trial.index + 1}: {exc}"
@@ -162,6 +140,8 @@ class ConstrainedNormOptimal(LearningLaw):
                 raise QPSolveError(f"ConstrainedNormOptimal: {self.failure}", exc.status) from exc
             return np.full((self.n_samples, self.n_inputs), np.nan)
         self._warm = info.warm_start
+        if self._scale is None and info.qp.stage == "solver":
+            self._scale = info.warm_start.du_scale  # keeps the QP's matrices from now on
         self.last_info = info
         return u_next
 

@@ -20,7 +20,7 @@ step's ``info.warm_start``. :class:`ilc.ConstrainedNormOptimal` is the law on a 
 
 from __future__ import annotations
 
-import dataclasses
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,7 +30,9 @@ from ilc import _validate as v
 from ilc.clarabel_solver import ClarabelSolver
 from ilc.exceptions import ShapeError
 from ilc.limits import InputLimits, input_limits
-from ilc.qp import QPModel, SparseQP, build_qp, build_vectors, qp_model
+from ilc.qp import qp_model
+from ilc.qp_polish import bound_scale, polish
+from ilc.qp_problem import StepProblem, step_scale
 from ilc.qp_solve import QPInfo, QPSolveError, QPSolver, WarmStart, solve
 
 
@@ -60,20 +62,57 @@ def limit_tolerance(limits: InputLimits, feasibility_tol: float) -> float:
 
 
 def solve_step(
-    qp: SparseQP,
-    limits: InputLimits,
+    problem: StepProblem,
+    e: np.ndarray,
     u: np.ndarray,
     solver: QPSolver,
     warm_start: WarmStart | None = None,
     feasibility_tol: float = 1e-6,
+    scale: np.ndarray | None = None,
 ) -> tuple[np.ndarray, StepInfo]:
-    """Solve a built QP and return the checked next input ``u + du`` (within the limits).
+    """One step: the cheap stages first, then the solver; checked, projected ``u + du``.
+
+    1. ``warm``: the KKT solve on ``warm_start``'s active set, taken when it is the optimum;
+    2. ``unconstrained``: the KKT solve with no limit active, taken when within the limits
+       (then it is the optimum: the unconstrained norm-optimal step); skipped when the warm
+       start had active limits (they most likely bind again);
+    3. ``solver``: :func:`ilc.qp_solve.solve` on the QP in units of ``scale``
+       (:mod:`ilc.qp_problem`; None: from the unconstrained step, or the warm start's when
+       that step was skipped).
 
     Raises:
         QPSolveError: the solver failed, or its result violates the limits by more than
-            ``feasibility_tol`` (relative to the largest finite limit).
+            ``feasibility_tol`` (relative to ``1 + max |finite limit|``).
     """
-    sol, info = solve(qp, solver, warm_start)
+    t0 = time.perf_counter()
+    limits, m = problem.limits, problem.model.shape[2]
+    warm = warm_start if warm_start is not None and warm_start.du_scale.shape == (m,) else None
+    qp = problem.qp(e, u, scale if scale is not None or warm is None else warm.du_scale)
+    if warm is not None and warm.lower.shape != (qp.G.shape[0],):
+        warm = None
+    found, stage, free = None, "", None
+    if warm is not None:
+        pol = polish(qp, warm.lower, warm.upper)
+        if pol is not None and pol.is_optimal(qp):
+            found, stage = pol, "warm"
+        if not (warm.lower | warm.upper).any():
+            free = pol  # the unconstrained solve, already done
+    if found is None and (free is not None or warm is None):  # limits bound last time: skip
+        if free is None:
+            none = np.zeros(qp.G.shape[0], dtype=bool)
+            free = polish(qp, none, none)
+        if free is not None and free.violation <= 1e-9 * bound_scale(qp):
+            found, stage = free, "unconstrained"
+    if found is not None:
+        sol = WarmStart(found.x, found.y_in, found.lower, found.upper, qp.du_scale)
+        n_act = int((found.lower | found.upper).sum())
+        info = QPInfo(solver.name, stage, "not run", 0, True, n_act, warm is not None, 0.0)
+    else:
+        if scale is None and free is not None:  # the scale of the unconstrained step
+            qp = problem.qp(e, u, step_scale(qp.du(free.x), u, limits))
+        sol, info = solve(qp, solver, warm)
+        info.warm_started = warm is not None
+    info.time = time.perf_counter() - t0
     u_next = u + qp.du(sol.x)
     worst = limits.violation(u_next)
     allowed = limit_tolerance(limits, feasibility_tol)
@@ -144,8 +183,8 @@ def constrained_norm_optimal_step(
     uu = v.trajectory("u", u, n_samples, m)
     limits = input_limits(u_min, u_max, du_max, m)
     return solve_step(
-        build_qp(model, limits, ee, uu),
-        limits,
+        StepProblem(model, limits),
+        ee,
         uu,
         ClarabelSolver() if solver is None else solver,
         warm_start,
@@ -165,9 +204,3 @@ def limits_arguments(u_min: Any, u_max: Any, du_max: Any) -> int:
         )
     input_limits(u_min, u_max, du_max, m)
     return m
-
-
-def replace_vectors(qp: SparseQP, model: QPModel, limits: InputLimits, e: Any, u: Any) -> SparseQP:
-    """``qp`` with the error and input of another trial (same matrices)."""
-    q, low, high = build_vectors(model, limits, e, u)
-    return dataclasses.replace(qp, q=q, low=low, high=high)

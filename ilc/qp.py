@@ -122,6 +122,8 @@ class SparseQP:
         shape: ``(N, n, m, p)``.
         rows: ``(n_in, 3)`` int, per limit row: sample j, input i, and 1 for a rate row (on
             ``du_{j+1} - du_j``) or 0 for an amplitude row (on ``du_j``).
+        du_scale: ``(m,)`` the variables' input unit: the QP's ``du_j`` variable is the input
+            change divided by it (:mod:`ilc.qp_problem`; ones when unscaled).
     """
 
     P: Any
@@ -133,6 +135,7 @@ class SparseQP:
     high: np.ndarray
     shape: tuple[int, int, int, int]
     rows: np.ndarray
+    du_scale: np.ndarray
 
     @property
     def n_variables(self) -> int:
@@ -141,9 +144,9 @@ class SparseQP:
         return n_samples * (nx + m)
 
     def du(self, w: np.ndarray) -> np.ndarray:
-        """The input change ``(N, m)`` held in a solution ``w``."""
+        """The input change ``(N, m)`` [input units] held in a solution ``w``."""
         n_samples, nx, m, _ = self.shape
-        return np.asarray(w).reshape(n_samples, nx + m)[:, nx:].copy()
+        return np.asarray(w).reshape(n_samples, nx + m)[:, nx:] * self.du_scale
 
     def states(self, w: np.ndarray) -> np.ndarray:
         """The state deviation ``z`` ``(N, n)`` held in a solution ``w``."""
@@ -264,4 +267,6 @@ def build_qp(model: QPModel, limits: InputLimits, e: np.ndarray, u: np.ndarray) 
     p_mat, a_eq, g_mat = build_matrices(model, limits)
     q, low, high = build_vectors(model, limits, e, u)
     rows = limit_rows(model.shape[0], limits)
-    return SparseQP(p_mat, q, a_eq, np.zeros(a_eq.shape[0]), g_mat, low, high, model.shape, rows)
+    zero = np.zeros(a_eq.shape[0])
+    ones = np.ones(model.shape[2])
+    return SparseQP(p_mat, q, a_eq, zero, g_mat, low, high, model.shape, rows, ones)

@@ -48,6 +48,11 @@ class Polished:
     violation: float
     wrong_sign: float
 
+    def wrong_signed(self, tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` bool: the active rows whose multiplier has the wrong sign."""
+        y_tol = tol * max(float(np.max(np.abs(self.y_in), initial=0.0)), np.finfo(float).tiny)
+        return self.lower & (self.y_in > y_tol), self.upper & (self.y_in < -y_tol)
+
     def is_optimal(self, qp: SparseQP, tol: float = 1e-9) -> bool:
         """Whether both checks hold to ``tol`` (relative to ``1 + max |finite bound|``)."""
         return self.violation <= tol * bound_scale(qp) and self.wrong_sign <= tol
@@ -108,11 +113,26 @@ def resolve_conflicts(qp: SparseQP, active: np.ndarray, priority: np.ndarray) ->
 
 
 def active_sets(qp: SparseQP, x: np.ndarray, y_in: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A solver's active sets by OSQP's rule: row i is at its lower bound if
-    ``G_i x - l_i < -y_i``, at its upper bound if ``h_i - G_i x < y_i``."""
+    """A solver's active sets, by a scale-free form of OSQP's rule.
+
+    Row i is taken as active at its lower bound when ``y_i < 0`` and
+    ``|y_i| / max|y| > s_i / max s`` (``s_i = G_i x - l_i`` its slack), likewise at its upper
+    bound: for an interior-point solution ``s_i y_i ~ mu``, so active rows have slacks of
+    order ``mu / |y_i|`` and inactive ones multipliers of order ``mu / s_i``; normalising both
+    by their scales separates them whatever the units of the cost and the limits.
+    """
     gx = qp.G @ x
-    lower = gx - qp.low < -y_in
-    return lower, (qp.high - gx < y_in) & ~lower
+    s_low, s_high = gx - qp.low, qp.high - gx
+    slacks = np.concatenate([s_low, s_high])
+    slacks = slacks[np.isfinite(slacks)]
+    s_scale = max(float(np.max(np.abs(slacks), initial=0.0)), np.finfo(float).tiny)
+    y_scale = float(np.max(np.abs(y_in), initial=0.0))
+    if y_scale == 0.0:
+        none = np.zeros(qp.G.shape[0], dtype=bool)
+        return none, none.copy()
+    y = y_in / y_scale
+    lower = -y > s_low / s_scale
+    return lower, (y > s_high / s_scale) & ~lower
 
 
 def polish(qp: SparseQP, lower: np.ndarray, upper: np.ndarray) -> Polished | None:

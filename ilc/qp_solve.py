@@ -1,22 +1,16 @@
-"""Solving the sparse QP of :mod:`ilc.qp`: a QP solver, then an exact polish: :func:`solve`.
+"""Solving the sparse QP of :mod:`ilc.qp` by a QP solver, then an exact polish: :func:`solve`.
 
-The QP ``min 1/2 w^T P w + q^T w`` s.t. ``A_eq w = b_eq``, ``low <= G w <= high`` is solved in
-up to three stages:
-
-1. **Warm start**: given the previous step's :class:`WarmStart`, the KKT system is solved on its
-   active set (:func:`ilc.qp_polish.polish`); when the result checks out as the optimum (all
-   rows within bounds, multipliers of the right sign) the solver is not called at all: the
-   usual case when no limit binds, or when the active set did not change since the last trial.
-2. **Solver**: a :class:`QPSolver` (:class:`ilc.ClarabelSolver` by default, an interior-point
-   method) solves the QP to its tolerance.
-3. **Polish**: the KKT system on the solver's active set. Its result is taken when it is within
-   the bounds and either passes the multiplier check or has an objective no worse than the
-   solver's (so it is at least as good; in the usual non-degenerate case it is exact to
-   rounding, e.g. equal to the unconstrained Riccati step when no limit binds, whatever the
-   solver's tolerance and regularisation). Otherwise the solver's own solution is returned.
+The QP ``min 1/2 w^T P w + q^T w`` s.t. ``A_eq w = b_eq``, ``low <= G w <= high`` is solved by
+a :class:`QPSolver` (:class:`ilc.ClarabelSolver` by default, an interior-point method) to its
+tolerance; then the KKT system on the solver's active set is solved exactly
+(:func:`ilc.qp_polish.polish`). The polished point is taken when it is within the bounds and
+either passes the multiplier check or has an objective no worse than the solver's (so it is at
+least as good; in the usual non-degenerate case it is the optimum to rounding, whatever the
+solver's tolerance and regularisation). Otherwise the solver's own solution is returned.
 
 A solver's own exception, a failure status without a usable polish, or a non-finite solution
-raise :class:`QPSolveError`, never a raw solver error.
+raise :class:`QPSolveError`, never a raw solver error. :mod:`ilc.constrained_step` runs the
+cheaper stages first (the warm-started polish and the unconstrained solution).
 """
 
 from __future__ import annotations
@@ -29,7 +23,7 @@ import numpy as np
 
 from ilc.exceptions import ILCError
 from ilc.qp import SparseQP
-from ilc.qp_polish import active_sets, bound_scale, objective, polish
+from ilc.qp_polish import Polished, active_sets, bound_scale, objective, polish
 
 
 class QPSolveError(ILCError, RuntimeError):
@@ -69,14 +63,16 @@ class WarmStart:
     """A solved step, to start the next one from (same horizon and limits).
 
     Attributes:
-        x: primal ``(V,)``; y_in: limit multipliers ``(n_in,)``; lower, upper: ``(n_in,)`` bool
-        active sets.
+        x: primal ``(V,)`` (input changes in units of ``du_scale``); y_in: limit multipliers
+        ``(n_in,)``; lower, upper: ``(n_in,)`` bool active sets; du_scale: ``(m,)`` the QP's
+        input scale (:mod:`ilc.qp_problem`).
     """
 
     x: np.ndarray
     y_in: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    du_scale: np.ndarray
 
 
 class QPSolver(Protocol):
@@ -95,15 +91,19 @@ class QPInfo:
 
     Attributes:
         solver: the solver's name.
-        status: its status, or ``"skipped"`` when the warm-started polish was the optimum.
-        solver_iterations: its iterations (0 when skipped).
-        polished: whether the returned solution is the polished one.
+        stage: what gave the solution: ``"warm"`` (the KKT solve on the warm start's active
+            set was the optimum), ``"unconstrained"`` (no limit binds: the unconstrained
+            optimum) or ``"solver"``.
+        status: the solver's status (``"not run"`` unless ``stage == "solver"``).
+        solver_iterations: its iterations (0 when not run).
+        polished: whether the returned solution is a KKT solve on its active set (exact).
         n_active: active limit rows of the returned solution.
         warm_started: whether a usable warm start was given.
         time: wall time [s].
     """
 
     solver: str
+    stage: str
     status: str
     solver_iterations: int
     polished: bool
@@ -112,15 +112,34 @@ class QPInfo:
     time: float
 
 
+def _refined(qp: SparseQP, pol: Polished | None, f_raw: float, refinements: int) -> Polished | None:
+    """The polished point if usable: within the bounds, and the optimum or no worse than the
+    solver's objective ``f_raw``; rows with wrong-signed multipliers are released (and the
+    KKT system solved again) up to ``refinements`` times while it is not the optimum."""
+    best = None
+    slack = 1e-12 * (1.0 + abs(f_raw))
+    for _ in range(refinements + 1):
+        if pol is None or pol.violation > 1e-9 * bound_scale(qp):
+            break
+        if pol.is_optimal(qp):
+            return pol
+        if objective(qp, pol.x) <= f_raw + slack:
+            best = pol
+        wrong_l, wrong_u = pol.wrong_signed()
+        pol = polish(qp, pol.lower & ~wrong_l, pol.upper & ~wrong_u)
+    return best
+
+
 def solve(
-    qp: SparseQP, solver: QPSolver, warm_start: WarmStart | None = None
+    qp: SparseQP, solver: QPSolver, warm_start: WarmStart | None = None, refinements: int = 2
 ) -> tuple[WarmStart, QPInfo]:
-    """Solve ``qp`` (see the module docstring).
+    """Solve ``qp`` by ``solver``, then polish (see the module docstring).
 
     Args:
         qp: the QP.
-        solver: the :class:`QPSolver` for stage 2.
-        warm_start: the previous solution, or None (ignored when its size differs).
+        solver: the :class:`QPSolver`.
+        warm_start: handed to the solver when it has ``qp``'s size and input scale.
+        refinements: times the polish may release rows whose multiplier has the wrong sign.
 
     Returns:
         The solution (a :class:`WarmStart` for the next step) and its :class:`QPInfo`.
@@ -130,16 +149,11 @@ def solve(
             polished result that checks out.
     """
     t0 = time.perf_counter()
-    n_in = qp.G.shape[0]
-    warm = warm_start if warm_start is not None and warm_start.lower.shape == (n_in,) else None
-    if warm is not None:
-        pol = polish(qp, warm.lower, warm.upper)
-        if pol is not None and pol.is_optimal(qp):
-            n_act = int((pol.lower | pol.upper).sum())
-            sol = WarmStart(pol.x, pol.y_in, pol.lower, pol.upper)
-            return sol, QPInfo(
-                solver.name, "skipped", 0, True, n_act, True, time.perf_counter() - t0
-            )
+    warm = warm_start
+    if warm is not None and (
+        warm.x.shape != (qp.n_variables,) or not np.array_equal(warm.du_scale, qp.du_scale)
+    ):
+        warm = None
     try:
         raw = solver.solve(qp, warm)
     except ILCError:
@@ -153,15 +167,12 @@ def solve(
             raw.status,
         )
     lower, upper = active_sets(qp, raw.x, raw.y_in)
-    pol = polish(qp, lower, upper)
-    usable = pol is not None and pol.violation <= 1e-9 * bound_scale(qp)
-    if pol is not None and usable and not pol.is_optimal(qp):
-        f_raw = objective(qp, raw.x)
-        usable = objective(qp, pol.x) <= f_raw + 1e-12 * (1.0 + abs(f_raw))
-    if pol is not None and usable:
-        sol = WarmStart(pol.x, pol.y_in, pol.lower, pol.upper)
+    pol = _refined(qp, polish(qp, lower, upper), objective(qp, raw.x), refinements)
+    usable = pol is not None
+    if pol is not None:
+        sol = WarmStart(pol.x, pol.y_in, pol.lower, pol.upper, qp.du_scale)
     elif raw.solved:
-        sol = WarmStart(raw.x, raw.y_in, lower, upper)
+        sol = WarmStart(raw.x, raw.y_in, lower, upper, qp.du_scale)
     else:
         raise QPSolveError(
             f"{solver.name}: the QP solver stopped with status {raw.status!r} after "
@@ -169,13 +180,7 @@ def solve(
             raw.status,
         )
     n_act = int((sol.lower | sol.upper).sum())
-    used = pol is not None and usable
-    return sol, QPInfo(
-        solver.name,
-        raw.status,
-        raw.iterations,
-        used,
-        n_act,
-        warm is not None,
-        time.perf_counter() - t0,
-    )
+    used = usable
+    elapsed = time.perf_counter() - t0
+    info = QPInfo(solver.name, "solver", raw.status, raw.iterations, used, n_act, False, elapsed)
+    return sol, info

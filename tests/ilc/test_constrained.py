@@ -155,7 +155,7 @@ def test_warm_start_skips_the_solver_on_the_same_problem() -> None:
     first, info = ilc.constrained_norm_optimal_step(*args)
     assert info.qp.polished and info.qp.n_active > 0
     again, info2 = ilc.constrained_norm_optimal_step(*args, warm_start=info.warm_start)
-    assert info2.qp.status == "skipped" and info2.qp.solver_iterations == 0
+    assert info2.qp.stage == "warm" and info2.qp.solver_iterations == 0
     assert np.abs(again - first).max() <= 1e-9
 
 
