@@ -272,3 +272,30 @@ def test_analyze_sees_the_unconstrained_map() -> None:
     a = ilc.analyze(plant, ilc.ConstrainedNormOptimal(1.0, 1e-2, -5.0, 5.0))
     b = ilc.analyze(plant, ilc.NormOptimal(1.0, 1e-2))
     assert np.abs(a.map - b.map).max() <= 1e-8
+
+
+def test_ltv_steps_with_warm_starts_stay_within_binding_limits() -> None:
+    """The robot-side use: a new per-sample model every trial, the last info's warm start."""
+    plant = _plant()
+    rng = np.random.default_rng(5)
+    r = _reference()
+    u, warm = np.zeros((N, 2)), None
+    for _ in range(4):
+        a = plant.Ad[None] * (1 + 0.01 * rng.standard_normal((N, 1, 1)))
+        b = plant.Bd[None] * (1 + 0.01 * rng.standard_normal((N, 1, 1)))
+        e = r - plant.simulate(u)
+        u, info = ilc.constrained_norm_optimal_step(
+            a, b, plant.C, e, u, 1.0, 1e-3, -2.0, 2.0, 0.3, warm_start=warm
+        )
+        warm = info.warm_start
+        assert ilc.input_limits(-2.0, 2.0, 0.3, 2).violation(u) <= 1e-9
+    assert info.qp.warm_started
+
+
+def test_projection_lands_within_the_limits_and_keeps_feasible_inputs() -> None:
+    limits = ilc.input_limits([-1.0, -0.5], [1.0, 0.5], [0.1, 0.05], 2)
+    rng = np.random.default_rng(2)
+    wild = 2.0 * rng.standard_normal((200, 2))
+    assert limits.violation(limits.project(wild)) <= 1e-12
+    tame = limits.project(wild)
+    assert np.array_equal(limits.project(tame), tame)
