@@ -197,7 +197,7 @@ def build_matrices(model: QPModel, limits: InputLimits) -> tuple[Any, Any, Any]:
     n_samples, nx, m, _ = model.shape
     k = nx + m
     cd = np.concatenate([model.C, model.D], axis=2)  # (N, p, n + m)
-    h = np.einsum("jpa,pq,jqb->jab", cd, model.Q, cd)
+    h = np.matmul(cd.transpose(0, 2, 1), np.matmul(model.Q, cd))  # (C D)^T Q (C D) per sample
     h[:, nx:, nx:] += model.R
     p_mat = _block_diag(h)
     # dynamics: row block j: z_j - A_{j-1} z_{j-1} - B_{j-1} du_{j-1} = 0 (j = 0: z_0 = 0)
@@ -238,7 +238,7 @@ def build_vectors(
     """``(q, low, high)``: the linear term from the error ``e`` and the limit bounds from ``u``."""
     n_samples = model.shape[0]
     cd = np.concatenate([model.C, model.D], axis=2)
-    q = -np.einsum("jpa,pq,jq->ja", cd, model.Q, e).reshape(-1)
+    q = -np.matmul(cd.transpose(0, 2, 1), (e @ model.Q)[:, :, None])[:, :, 0].reshape(-1)
     lows, highs = [], []
     box = limits.box_inputs
     if box.size:
