@@ -28,7 +28,7 @@ from ilc import _validate as v
 from ilc.exceptions import ILCValueError, ModelRequiredError, NonFiniteError
 from ilc.frequency import frequency_norm
 from ilc.law import LearningLaw
-from ilc.model import binary_scale, check_finite_model, quiet, sigma_max
+from ilc.model import check_finite_model, quiet, sigma_max, spectral_radius
 from ilc.plant import LiftedPlant, as_plant, influence_mask
 from ilc.runner import LAW_HINT, stop_mask
 
@@ -61,6 +61,9 @@ class Analysis:
             ``max_trials`` and ``divergence_factor`` (None without a reference).
         frequency_norm: ``sup_w sigma_max(Q (I - L P))`` for LTI plant and law, else None.
         mask: ``(N, p)`` analysed samples (the stop rule's).
+        noise: the stationary error covariance under output noise
+            (:class:`ilc.noise.NoiseCovariance`) when ``analyze`` was given ``noise_sigma``,
+            else None.
     """
 
     map: np.ndarray
@@ -75,6 +78,7 @@ class Analysis:
     predicted_status: str | None
     frequency_norm: float | None
     mask: np.ndarray
+    noise: Any = None
 
     def __repr__(self) -> str:
         freq = "None" if self.frequency_norm is None else f"{self.frequency_norm:.6g}"
@@ -104,6 +108,7 @@ def analyze(
     n_frequencies: int = 2048,
     divergence_factor: float = 1e6,
     max_bytes: float = MAX_BYTES,
+    noise_sigma: Any = None,
 ) -> Analysis:
     """Predict how ``law`` converges on a linear plant (or model) before running a trial.
 
@@ -125,6 +130,9 @@ def analyze(
         divergence_factor: as in :func:`ilc.run`: the predicted run stops as ``"diverged"``
             when ``max |e|`` exceeds this times the first trial's.
         max_bytes: largest memory estimate allowed [bytes] (default 2 GiB).
+        noise_sigma: white output-noise standard deviation, scalar or ``(p,)`` [output units]:
+            also predict the stationary error covariance (:func:`ilc.noise_covariance`, in
+            :attr:`Analysis.noise`); None (default) skips it.
 
     Returns:
         The :class:`Analysis`.
@@ -165,7 +173,7 @@ def analyze(
     u_0 = None if u0 is None else v.trajectory("u0", u0, n, m)
     try:
         with quiet():
-            return _analyze(
+            result = _analyze(
                 plant, law, r, u_0, tol, max_trials, samples, n_frequencies, divergence_factor
             )
     except np.linalg.LinAlgError as exc:  # a last resort: the checks above should prevent it
@@ -174,6 +182,11 @@ def analyze(
             f"failing with {exc} (entries too large or ill-conditioned); use a smaller gain",
             "law",
         ) from exc
+    if noise_sigma is not None:
+        from ilc.noise import noise_covariance  # lazy: ilc.noise imports this module
+
+        result.noise = noise_covariance(plant, law, noise_sigma, reference, samples, limit)
+    return result
 
 
 def _analyze(
@@ -258,36 +271,6 @@ def analysis_bytes(n: int, m: int, p: int, input_identity: bool = True) -> int:
     """
     d = n * (p if input_identity else m)
     return 8 * (4 * n * n * p * m + 4 * (n * m) ** 2 + 3 * d * d)
-
-
-def spectral_radius(t: np.ndarray, times: np.ndarray | None = None) -> float:
-    """Spectral radius of a trial-to-trial map; exact for block lower-triangular (causal) maps.
-
-    A causal map (no entry from a later sample to an earlier one) has the eigenvalues of its
-    diagonal (same-sample) blocks; computing them per block avoids the large errors that
-    ``eigvals`` makes on such strongly non-normal matrices (an N-fold near-Jordan structure).
-
-    Args:
-        t: square map.
-        times: sample index of every row/column (ascending); None for a general eigen-solve.
-
-    Returns:
-        ``max |eig(t)|``.
-    """
-    if t.size == 0:
-        return 0.0
-    unit = float(binary_scale(t))  # 1 unless the entries are extreme: no LAPACK overflow
-    if times is not None:
-        later = times[:, None] < times[None, :]
-        scale = max(1.0, float(np.abs(t).max()))
-        if not later.any() or float(np.abs(t[later]).max()) <= 1e-13 * scale:
-            rho = 0.0
-            for j in np.unique(times):
-                idx = np.flatnonzero(times == j)
-                block = t[np.ix_(idx, idx)] / unit
-                rho = max(rho, unit * float(np.abs(np.linalg.eigvals(block)).max()))
-            return rho
-    return unit * float(np.abs(np.linalg.eigvals(t / unit)).max())
 
 
 def _predict(

@@ -273,3 +273,33 @@ def lifted_norm(
             break
         est, x = ny, y / ny
     return float(np.sqrt(est))
+
+
+def spectral_radius(t: np.ndarray, times: np.ndarray | None = None) -> float:
+    """Spectral radius of a trial-to-trial map; exact for block lower-triangular (causal) maps.
+
+    A causal map (no entry from a later sample to an earlier one) has the eigenvalues of its
+    diagonal (same-sample) blocks; computing them per block avoids the large errors that
+    ``eigvals`` makes on such strongly non-normal matrices (an N-fold near-Jordan structure).
+
+    Args:
+        t: square map.
+        times: sample index of every row/column (ascending); None for a general eigen-solve.
+
+    Returns:
+        ``max |eig(t)|``.
+    """
+    if t.size == 0:
+        return 0.0
+    unit = float(binary_scale(t))  # 1 unless the entries are extreme: no LAPACK overflow
+    if times is not None:
+        later = times[:, None] < times[None, :]
+        scale = max(1.0, float(np.abs(t).max()))
+        if not later.any() or float(np.abs(t[later]).max()) <= 1e-13 * scale:
+            rho = 0.0
+            for j in np.unique(times):
+                idx = np.flatnonzero(times == j)
+                block = t[np.ix_(idx, idx)] / unit
+                rho = max(rho, unit * float(np.abs(np.linalg.eigvals(block)).max()))
+            return rho
+    return unit * float(np.abs(np.linalg.eigvals(t / unit)).max())
