@@ -43,7 +43,7 @@ class TrialAveraging(LearningLaw):
         if not isinstance(law, LearningLaw):
             raise ILCValueError(f"law: expected a LearningLaw, got {type(law).__name__}", "law")
         self.law = law
-        self.n = v.integer("n", n, 1)
+        self.n = v.as_int("n", n, minimum=1)
         self.input_identity = law.input_identity
         self._errors: list[np.ndarray] = []
         self._updates = 0

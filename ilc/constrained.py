@@ -70,14 +70,14 @@ class ConstrainedNormOptimal(LearningLaw):
         on_failure: str = "raise",
         feasibility_tol: float = 1e-6,
     ) -> None:
-        self._q_raw = v.weight_value("q", q)
-        self._r_raw = None if r is None else v.weight_value("r", r)
+        self._q_raw = v.as_weight("q", q)
+        self._r_raw = None if r is None else v.as_weight("r", r)
         limits_arguments(u_min, u_max, du_max)
         self._limits_raw = (u_min, u_max, du_max)
         self.model_arg = model_argument(model)
         self.solver: QPSolver = ClarabelSolver() if solver is None else solver
         self.use_warm_start = bool(warm_start)
-        self.on_failure = v.choice("on_failure", on_failure, ON_FAILURE)
+        self.on_failure = v.as_choice("on_failure", on_failure, ON_FAILURE)
         self.feasibility_tol = v.positive("feasibility_tol", feasibility_tol)
         self.last_info: StepInfo | None = None
         self.failure = ""
@@ -93,13 +93,13 @@ class ConstrainedNormOptimal(LearningLaw):
         super().setup(plant, reference, mask)
         self.model = resolve_model(self.model_arg, plant, "ConstrainedNormOptimal")
         m, p = self.n_inputs, self.n_outputs
-        self.Q = v.weight("q", self._q_raw, p)
+        self.Q = v.as_weight("q", self._q_raw, p)
         if self._r_raw is None:
             check_finite_model(self.model, self._model_argument, "the default r")
             scale = float(np.linalg.eigvalsh(self.Q).max()) * lifted_norm(self.model) ** 2
             self.R = max(R_REL * scale, np.finfo(float).tiny) * np.eye(m)
         else:
-            self.R = v.weight("r", self._r_raw, m)
+            self.R = v.as_weight("r", self._r_raw, m)
         self.limits = input_limits(*self._limits_raw, m)
         mdl = self.model
         self._problem = StepProblem(

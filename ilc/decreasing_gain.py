@@ -68,7 +68,7 @@ class DecreasingGain(LearningLaw):
             raise ILCValueError(
                 f"exponent: expected a finite number >= 0, got {exponent!r}", "exponent"
             )
-        self.delay = v.integer("delay", delay, 0)
+        self.delay = v.as_int("delay", delay, minimum=0)
         self.schedule = schedule
         self.input_identity = law.input_identity
 

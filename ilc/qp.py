@@ -95,7 +95,7 @@ def qp_model(A: Any, B: Any, C: Any, Q: Any, R: Any, n_samples: int, D: Any = No
         NonFiniteError: NaN/inf entries.
         ILCValueError: a weight that is not symmetric (semi-)definite.
     """
-    n = v.integer("n_samples", n_samples, 1)
+    n = v.as_int("n_samples", n_samples, minimum=1)
     a = v.finite_array("A", A)
     nx = a.shape[-1] if a.ndim in (2, 3) else 0
     a = _sequence("A", a, n, nx, nx)
