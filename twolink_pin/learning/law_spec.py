@@ -17,7 +17,7 @@ step invariant to a uniform scale of the arm's inertia, and keeps the tuned
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -31,7 +31,13 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.learning.setup import ILCSetup
     from twolink_pin.model.arm import Arm
 
-LAWS = ("p", "d", "pd", "norm-optimal", "model-based")
+LAWS = (
+    "p", "d", "pd", "norm-optimal", "model-based", "model-based-constrained",
+    "model-based-clipped", "model-based-decreasing", "model-based-averaging",
+    "norm-optimal-decreasing", "norm-optimal-averaging",
+)  # fmt: skip
+#: laws that relinearise the model arm along each trial (nonlinear plant only)
+MODEL_BASED = tuple(name for name in LAWS if name.startswith("model-based"))
 #: Default ``gain`` per model-free law (tuned on the default set-up, docs/nonlinear-ilc.md).
 DEFAULT_GAINS = {"p": 1.0, "d": 2.0, "pd": 1.0}
 #: Input-change weight of the model-based law on the paper's arm [1/(N m)^2] ...
@@ -72,6 +78,14 @@ class LawSpec:
         lead: samples the error leads the input (p/d/pd).
         r_weight: input-change weight of norm-optimal/model-based [1/(N m)^2]; ``None``: the
             law's default (model-based: :func:`default_r_weight`).
+        u_max: torque limit [N m] of ``model-based-constrained`` (the predicted applied torque,
+            :class:`~twolink_pin.learning.constrained.ConstrainedModelBasedILC`) and
+            ``model-based-clipped`` (its feedforward merely clipped), one or one per joint;
+            ``None``: none.
+        du_max: their torque-rate limit [N m per sample]; ``None``: none.
+        gamma_delay: ``*-decreasing``: trials at the full gain before it decreases as
+            :math:`1/(k - k_0 + 1)` (:class:`ilc.DecreasingGain`).
+        average: ``*-averaging``: trials averaged per update (:class:`ilc.TrialAveraging`).
     """
 
     name: str = "model-based"
@@ -82,6 +96,10 @@ class LawSpec:
     q_order: int = 2
     lead: int = 1
     r_weight: float | None = None
+    u_max: tuple[float, ...] | None = None
+    du_max: tuple[float, ...] | None = None
+    gamma_delay: int = 3
+    average: int = 3
 
     def __post_init__(self) -> None:
         as_choice("law", self.name, LAWS)
@@ -93,6 +111,18 @@ class LawSpec:
             if value is not None and not (math.isfinite(value) and low_ok):
                 bound = "> 0" if name == "r_weight" else ">= 0"
                 raise InputError(f"{name}: expected a finite number {bound}, got {value!r}", name)
+        for name in ("u_max", "du_max"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            values = (value,) if isinstance(value, (int, float)) else tuple(value)
+            if not values or not all(math.isfinite(x) and x > 0 for x in values):
+                raise InputError(f"{name}: expected finite numbers > 0 [N m], got {value!r}", name)
+            object.__setattr__(self, name, tuple(float(x) for x in values))
+        for name, low in (("gamma_delay", 0), ("average", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise InputError(f"{name}: expected an integer >= {low}, got {value!r}", name)
 
     def check_plant(self, plant: str) -> None:
         """Raise unless this law runs on ``plant`` (the model-based law needs ``"nonlinear"``).
@@ -101,9 +131,9 @@ class LawSpec:
             InputError: the model-based law on the linear plant, which has no trajectory to
                 relinearise along (the message names the law, the plant and what to use).
         """
-        if self.name == "model-based" and plant != "nonlinear":
+        if self.name in MODEL_BASED and plant != "nonlinear":
             raise InputError(
-                "law: 'model-based' needs plant 'nonlinear' (it relinearises the model arm "
+                f"law: {self.name!r} needs plant 'nonlinear' (it relinearises the model arm "
                 f"along each trial), got plant {plant!r}; on the linear plant use law "
                 "'norm-optimal', the LTI law on the model arm's linearisation",
                 "law",
@@ -118,6 +148,25 @@ class LawSpec:
         import ilc
 
         self.check_plant(setup.plant)
+        if self.name.endswith(("-decreasing", "-averaging")):
+            base = replace(self, name=self.name.rsplit("-", 1)[0]).build(setup, model_arm)
+            if self.name.endswith("-decreasing"):
+                return ilc.DecreasingGain(base, 1.0, 1.0, delay=self.gamma_delay)
+            return ilc.TrialAveraging(base, self.average)
+        if self.name in ("model-based-constrained", "model-based-clipped"):
+            from twolink_pin.learning.constrained import ClippedILC, ConstrainedModelBasedILC
+
+            r = self.r_weight
+            if r is None:
+                r = default_r_weight(model_arm, setup.make_reference(model_arm).q[0])
+            u_max = None if self.u_max is None else np.array(self.u_max)
+            du_max = None if self.du_max is None else np.array(self.du_max)
+            if self.name == "model-based-clipped":
+                from twolink_pin.learning.model_based import ModelBasedILC
+
+                inner = ModelBasedILC(model_arm, r_weight=r)
+                return ClippedILC(inner, u_max=u_max, du_max=du_max)
+            return ConstrainedModelBasedILC(model_arm, u_max=u_max, du_max=du_max, r_weight=r)
         if self.name == "model-based":
             from twolink_pin.learning.model_based import ModelBasedILC
 
