@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from twolink_pin.cli._common import report
 
 #: sub-command modules, in the order ``--help`` lists them
-_COMMANDS = ("paper", "run", "sweep", "session")
+_COMMANDS = ("paper", "run", "sweep", "session", "robustness")
 
 
 def build_parser() -> argparse.ArgumentParser:

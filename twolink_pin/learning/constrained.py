@@ -32,9 +32,17 @@ within the limits up to the model's prediction error of the feedback share. With
 closed-loop LTV model, as :class:`ModelBasedILC` steps): the feedback may add to it, and the
 actuator's limit clips the total. ``margin`` [N m] tightens the amplitude bounds either way.
 
-Without active limits the step equals the unconstrained ``ModelBasedILC`` step (to the QP's
-polish, ~1e-9 relative): the staged solve of :func:`ilc.constrained_norm_optimal_step` takes
-the unconstrained KKT solution when it is feasible.
+Measured limitation: ``"total"`` needs the true arm's actuator to clip at the limit too
+(``RolloutOptions(torque_limit=...)``). On an arm without that clip, the feedback share the
+open-loop prediction misses is applied unclipped and the error grew trial over trial
+(2 s quintic on the paper arm, 80 % limit: 5.6e-2 -> 2.4 rad in 10 trials); with the clip it
+fell 0.45 -> 0.13 rad while the clipped law stayed at 0.56 rad.
+
+With ``limit_on="feedforward"`` and no active limit the step equals the unconstrained
+``ModelBasedILC`` step (measured 2.5e-11 N m apart): the staged solve of
+:func:`ilc.constrained_norm_optimal_step` takes the unconstrained KKT solution when it is
+feasible. ``"total"`` weighs :math:`R` on :math:`\delta\tau` instead of :math:`\delta u`, a
+different regularisation of the same Gauss-Newton step.
 """
 
 from __future__ import annotations
@@ -62,7 +70,9 @@ def _limit(name: str, value: Any, *, nonnegative: bool = False) -> np.ndarray | 
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number or one per joint, got {value!r}", name) from None
+        raise InputError(
+            f"{name}: expected a number or one per joint, got {value!r}", name
+        ) from None
     if arr.ndim > 1 or np.any(np.isnan(arr)) or (nonnegative and np.any(arr < 0)):
         what = "numbers >= 0" if nonnegative else "numbers"
         raise InputError(f"{name}: expected {what}, a scalar or one per joint, got {value!r}", name)
@@ -119,7 +129,9 @@ class ConstrainedModelBasedILC(ModelBasedILC):
         if lo is None and hi is not None:
             lo = -hi
         if not (isinstance(margin, (int, float)) and np.isfinite(margin) and margin >= 0):
-            raise InputError(f"margin: expected a finite number >= 0 [N m], got {margin!r}", "margin")
+            raise InputError(
+                f"margin: expected a finite number >= 0 [N m], got {margin!r}", "margin"
+            )
         if hi is not None and lo is not None:
             try:
                 bad = bool(np.any(lo + margin > hi - margin))
@@ -146,7 +158,8 @@ class ConstrainedModelBasedILC(ModelBasedILC):
             value = getattr(self, name)
             if value is not None and value.ndim == 1 and value.shape != (nv,):
                 raise InputError(
-                    f"{name}: expected a scalar or ({nv},) (one per joint), got shape {value.shape}",
+                    f"{name}: expected a scalar or ({nv},) (one per joint), got shape "
+                    f"{value.shape}",
                     name,
                 )
         feedback = getattr(plant, "feedback", None)

@@ -9,7 +9,8 @@ the *true* RMS error (of the true joint angles, not the measured ones, on the sa
 can influence), the trials until it fell below the tolerance, and the largest demanded torque
 :math:`|u + K (x_{ref} - \tilde x)|` (before the actuator's clip) against the actuator limit
 (:data:`LIMIT_FRACTION` of the peak of the model arm's inverse dynamics along the reference;
-applied to the true arm only under ``"limits"``; the constrained laws know it always). Runs go
+applied to the true arm only under ``"limits"`` and ``"all"``, where the constrained and
+clipped laws are given it; elsewhere they run without limits, i.e. as ``model-based``). Runs go
 through any :class:`concurrent.futures.Executor`, as :func:`~twolink_pin.learning.sweeps.sweep`.
 """
 
@@ -24,9 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from twolink_pin._validation import as_int, as_seed
+from twolink_pin._validation import as_int
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.law_spec import LAWS, LawSpec
+from twolink_pin.learning.law_spec import LAWS
 from twolink_pin.learning.setup import ILCSetup
 
 #: the effects of the study, in table order
@@ -169,10 +170,12 @@ def run_case(setup: ILCSetup, case: str, effects: Sequence[str], levels: EffectL
 
     start = time.perf_counter()
     spec = setup.law
-    if spec.name in ("model-based-constrained", "model-based-clipped"):
-        spec = replace(spec, u_max=tuple(limit.tolist()))
-    base, ref, model = setup.build()
-    plant = ArmPlant(
+    limited = case == "limits" or (case == "all" and "limits" in effects)
+    if limited and spec.name in ("model-based-constrained", "model-based-clipped"):
+        spec = replace(spec, u_max=tuple(limit.tolist()))  # the actuator's limit, known
+    built, ref, model = setup.build()
+    base: Any = built  # an ArmPlant: the study runs the nonlinear plant
+    plant: Any = ArmPlant(
         base.arm, base.dt, base.n_samples, q0=base.q0, feedback=base.feedback,
         reference=base.reference, options=rollout_options(case, effects, levels, scale, limit),
         seed=seed,
@@ -248,7 +251,7 @@ def robustness(
     names = check_laws(laws)
     chosen = check_effects(effects)
     samples = as_int("samples", samples, minimum=1)
-    seed = as_seed("seed", seed)
+    seed = None if seed is None else int(as_int("seed", seed, minimum=0))
     levels = EffectLevels() if levels is None else levels
     specs = [replace(setup.law, name=name) for name in names]
     for spec in specs:

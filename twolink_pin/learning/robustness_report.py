@@ -109,7 +109,9 @@ class RobustnessResult:
         worst = self.worst_cases()
         lines.append("")
         for law, (case, ratio) in worst.items():
-            lines.append(f"- {law}: hurt most by {case} (final RMS x{_fmt(ratio, '.3g')} the rigid arm's)")
+            lines.append(
+                f"- {law}: hurt most by {case} (final RMS x{_fmt(ratio, '.3g')} the rigid arm's)"
+            )
         return "\n".join(lines)
 
     def to_dict(self) -> dict[str, Any]:
@@ -129,7 +131,8 @@ class RobustnessResult:
         return clean({
             "setup": base, "laws": self.laws, "cases": self.cases, "samples": self.samples,
             "seed": self.seed, "levels": self.levels, "limit": self.limit,
-            "summary": self.summary(), "worst_cases": {k: list(v) for k, v in self.worst_cases().items()},
+            "summary": self.summary(),
+            "worst_cases": {k: list(v) for k, v in self.worst_cases().items()},
             "outcomes": [asdict(o) for o in self.outcomes],
         })  # fmt: skip
 
