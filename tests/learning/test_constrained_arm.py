@@ -21,8 +21,10 @@ def _setup(horizon: float = 0.5):  # type: ignore[no-untyped-def]
 
 def _limited(plant, limit):  # type: ignore[no-untyped-def]
     options = tp.RolloutOptions(torque_limit=tp.TorqueLimit(limit))
-    return tp.ArmPlant(plant.arm, plant.dt, plant.n_samples, q0=plant.q0,
-                       feedback=plant.feedback, reference=plant.reference, options=options)  # fmt: skip
+    return tp.ArmPlant(
+        plant.arm, plant.dt, plant.n_samples, q0=plant.q0, feedback=plant.feedback,
+        reference=plant.reference, options=options,
+    )  # fmt: skip
 
 
 def test_inactive_limits_equal_the_unconstrained_step() -> None:
@@ -68,5 +70,5 @@ def test_bad_arguments() -> None:
         ConstrainedModelBasedILC(model, u_max=1.0, margin=-1.0)
     with pytest.raises(InputError, match="limit_on: 'total' takes no model lag"):
         ConstrainedModelBasedILC(model, u_max=1.0, delay=1)
-    with pytest.raises(InputError, match="law: expected an ilc.LearningLaw"):
+    with pytest.raises(InputError, match=r"law: expected an ilc\.LearningLaw"):
         ClippedILC("p", u_max=1.0)  # type: ignore[arg-type]

@@ -49,8 +49,10 @@ def test_done_when_friction_lag_delay_100x() -> None:
     options = tp.RolloutOptions(
         effects=Effects(friction=Friction(coulomb=0.5), lag=ActuatorLag(5e-3), delay=1)
     )
-    true = tp.ArmPlant(plant.arm, plant.dt, plant.n_samples, q0=plant.q0,
-                       feedback=plant.feedback, reference=plant.reference, options=options)  # fmt: skip
+    true = tp.ArmPlant(
+        plant.arm, plant.dt, plant.n_samples, q0=plant.q0, feedback=plant.feedback,
+        reference=plant.reference, options=options,
+    )  # fmt: skip
     law = ModelBasedILC(model, r_weight=default_r_weight(model, plant.q0))
     res = ilc.run(true, ref, law, max_trials=10, tol=1e-300)
     assert res.rms_error[0] / res.rms_error[-1] >= 100.0
