@@ -20,7 +20,7 @@ import math
 import time
 from collections.abc import Iterable, Sequence
 from concurrent.futures import Executor, Future
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -28,6 +28,7 @@ import numpy as np
 from twolink_pin._validation import as_int
 from twolink_pin.exceptions import InputError
 from twolink_pin.learning.law_spec import LAWS
+from twolink_pin.learning.robustness_report import CaseOutcome
 from twolink_pin.learning.setup import ILCSetup
 
 #: the effects of the study, in table order
@@ -121,38 +122,6 @@ def rollout_options(case: str, effects: Sequence[str], levels: EffectLevels, sca
         noise=Noise(position=levels.noise * scale) if "noise" in on else None,
         effects=Effects(**parts) if parts else None,
     )
-
-
-@dataclass
-class CaseOutcome:
-    """One run: a law under one case on one variation.
-
-    Attributes:
-        law, case, sample: what ran.
-        scale: the factor on the levels.
-        status: ``ilc.run``'s status, or ``"failed"`` (raised; ``error`` says why).
-        rms_true: true RMS error per trial [rad].
-        trials_to_tol: first trial with ``rms_true < tol``, or None.
-        peak_ratio: largest demanded torque over the limit, over joints and trials [-].
-        error: the exception of a failed run.
-        wall_time_s: the run's wall time [s].
-    """
-
-    law: str
-    case: str
-    sample: int
-    scale: float
-    status: str
-    rms_true: list[float] = field(default_factory=list)
-    trials_to_tol: int | None = None
-    peak_ratio: float = math.nan
-    error: str | None = None
-    wall_time_s: float = 0.0
-
-    @property
-    def final_rms(self) -> float:
-        """True RMS error of the last trial [rad] (NaN for a failed run)."""
-        return self.rms_true[-1] if self.rms_true else math.nan
 
 
 def torque_limit(setup: ILCSetup, fraction: float) -> np.ndarray:

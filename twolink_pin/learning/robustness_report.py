@@ -1,4 +1,5 @@
-"""The robustness study's result: :class:`RobustnessResult` (summary, markdown table, JSON, PNG).
+"""The robustness study's records: :class:`CaseOutcome` (one run), :class:`RobustnessResult`
+(the summary, markdown table, JSON and PNG).
 
 Per law and case the summary takes, over the variations, the worst (largest) final true RMS
 error, the median trials to tolerance (None when a variation never reached it), the fraction
@@ -12,19 +13,50 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from twolink_pin._io import atomic_write_text
-from twolink_pin.learning.robustness import CaseOutcome
 from twolink_pin.learning.setup import ILCSetup
 
 
 def _fmt(x: float | None, spec: str = ".2e") -> str:
     return "-" if x is None or not math.isfinite(x) else format(x, spec)
+
+
+@dataclass
+class CaseOutcome:
+    """One run: a law under one case on one variation.
+
+    Attributes:
+        law, case, sample: what ran.
+        scale: the factor on the levels.
+        status: ``ilc.run``'s status, or ``"failed"`` (raised; ``error`` says why).
+        rms_true: true RMS error per trial [rad].
+        trials_to_tol: first trial with ``rms_true < tol``, or None.
+        peak_ratio: largest demanded torque over the limit, over joints and trials [-].
+        error: the exception of a failed run.
+        wall_time_s: the run's wall time [s].
+    """
+
+    law: str
+    case: str
+    sample: int
+    scale: float
+    status: str
+    rms_true: list[float] = field(default_factory=list)
+    trials_to_tol: int | None = None
+    peak_ratio: float = math.nan
+    error: str | None = None
+    wall_time_s: float = 0.0
+
+    @property
+    def final_rms(self) -> float:
+        """True RMS error of the last trial [rad] (NaN for a failed run)."""
+        return self.rms_true[-1] if self.rms_true else math.nan
 
 
 @dataclass
