@@ -185,7 +185,7 @@ def analyze(
     if noise_sigma is not None:
         from ilc.noise import noise_covariance  # lazy: ilc.noise imports this module
 
-        result.noise = noise_covariance(plant, law, noise_sigma, reference, samples, limit)
+        result.noise = noise_covariance(plant, law, noise_sigma, r, samples, limit)
     return result
 
 
