@@ -215,7 +215,7 @@ def robustness(
             a law that cannot run on the plant.
     """
     from twolink_pin.learning.robustness_report import RobustnessResult
-    from twolink_pin.learning.sweeps import _default_executor
+    from twolink_pin.learning.sweep_pool import default_executor
 
     names = check_laws(laws)
     chosen = check_effects(effects)
@@ -234,7 +234,7 @@ def robustness(
         for i, (scale, rseed) in enumerate(variations(samples, seed))
     ]
     own = executor is None
-    pool = _default_executor() if executor is None else executor
+    pool = default_executor() if executor is None else executor
     futures: list[tuple[Future[CaseOutcome], tuple[Any, ...]]] = []
     outcomes: list[CaseOutcome] = []
     try:
