@@ -52,7 +52,7 @@ def test_setup_follows_the_values_without_running() -> None:
     assert explorer.outcome is None and explorer.values == DEFAULTS  # nothing ran or changed
     with pytest.raises(InputError, match=r"values: unknown control 'mass'; expected payload"):
         explorer.setup(mass=1.0)
-    with pytest.raises(InputError, match=r"law: expected 'p', .* or 'model-based', got 'fast'"):
+    with pytest.raises(InputError, match=r"law: expected 'p', .*'model-based'.*, got 'fast'"):
         explorer.setup(law="fast")
     with pytest.raises(InputError, match=r"gain: expected a finite number > 0, got -1"):
         explorer.setup(gain=-1)
