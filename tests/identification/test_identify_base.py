@@ -10,7 +10,6 @@ from ident_setups import exact_trial, link_phi, random_two_link, two_link_trial
 
 from twolink_pin import Arm, example_robot_urdf
 from twolink_pin.identification import TrialData, identify
-from twolink_pin.identification._arm_update import arm_with
 from twolink_pin.identification.base_parameters import base_parameters
 from twolink_pin.identification.regressor import random_columns
 from twolink_pin.identification.unknowns import parse
@@ -63,10 +62,12 @@ def test_arms_with_equal_base_parameters_have_equal_torques(seed: int) -> None:
     rng = np.random.default_rng(seed)
     null = np.linalg.svd(base.matrix)[2][base.n :]  # directions with B d = 0
     phi = link_phi(arm) + 0.01 * rng.standard_normal(null.shape[0]) @ null
-    other = arm_with(arm, phi.reshape(-1, 10))
+    other = pin.Model(arm.model)  # a move along B's null space need not stay physical
+    for j, row in enumerate(phi.reshape(-1, 10), start=1):
+        other.inertias[j] = pin.Inertia.FromDynamicParameters(row)
     q, v, a = pin.randomConfiguration(arm.model), rng.standard_normal(6), rng.standard_normal(6)
     tau = pin.rnea(arm.model, arm.data, q, v, a)
-    assert np.allclose(pin.rnea(other.model, other.data, q, v, a), tau, atol=1e-10)
+    assert np.allclose(pin.rnea(other, other.createData(), q, v, a), tau, atol=1e-10)
     assert base.n == 36  # the UR5's link base parameters (60 inertial unknowns)
 
 

@@ -144,8 +144,8 @@ def identify(
     rms = _rms(eq.b - eq.a @ cons.phi, nv)
     rms_prior = _rms(eq.b - eq.a @ layout.prior, nv)
     return Identification(
-        arm=_identified_arm(arm, layout, cons.phi), names=layout.names, estimates=cons.phi,
-        standard_errors=cons.standard_errors, prior=layout.prior.copy(),
+        arm=_arm_update.identified_arm(arm, layout, cons.phi), names=layout.names,
+        estimates=cons.phi, standard_errors=cons.standard_errors, prior=layout.prior.copy(),
         covariance=cons.covariance, base=base, base_estimates=fit.beta,
         base_standard_errors=fit.standard_errors, base_identified=fit.identified,
         excitation=fit.excitation, unidentifiable=base.unidentifiable + fit.excitation.unexcited,
@@ -211,23 +211,6 @@ def _length_scale(arm: Any) -> float:
     ]
     spacing = [x for x in spacing if x > 1e-6]
     return float(np.mean(spacing)) if spacing else 0.1
-
-
-def _identified_arm(arm: Any, layout: Layout, phi: FloatArray) -> Any:
-    pi = _arm_update.dynamic_parameters(arm)
-    blocks = list(enumerate(layout.inertial))
-    for i, block in blocks:
-        if not block.label.startswith("payload@"):
-            pi[block.joint - 1] = phi[10 * i : 10 * i + 10]
-    for i, block in blocks:
-        if block.label.startswith("payload@"):
-            pi[block.joint - 1] += block.transform @ phi[10 * i : 10 * i + 10]
-    values = {}
-    start = layout.n_inertial
-    for kind in layout.joint_kinds:
-        values[kind] = phi[start : start + arm.nv]
-        start += arm.nv
-    return _arm_update.arm_with(arm, pi, values.get("viscous"), values.get("armature"))
 
 
 def _rms(residual: FloatArray, nv: int) -> FloatArray:
