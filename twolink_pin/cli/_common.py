@@ -51,7 +51,7 @@ FLAGS = {
     "robot": "--robot", "locked_joints": "--lock", "true_params": "--true",
     "model_params": "--model", "kp": "--fb-kp", "kd": "--fb-kd", "wn": "--fb-wn",
     "zeta": "--fb-zeta", "q_start": "--q-start", "q_goal": "--q-goal",
-    "reference_file": "--reference-file",
+    "reference_file": "--reference-file", "adapt": "--adapt",
 }  # fmt: skip
 
 
@@ -187,6 +187,11 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
     law.add_argument("--lead", type=int, default=1, help="p/d/pd: error lead [samples]")
     law.add_argument("--r-weight", type=float, default=None,
                      help="norm-optimal/model-based: input-change weight [1/(N m)^2]")  # fmt: skip
+    law.add_argument("--adapt", action="append", default=None, metavar="PARAMS",
+                     help="model-based: re-identify these unknowns of the model arm after "
+                     "every trial and learn with the identified arm: payload@FRAME, links, "
+                     "links:LINK,..., friction, viscous, coulomb, armature or all; repeat the "
+                     "flag for several (default: a fixed model)")  # fmt: skip
 
 
 def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) -> Any:
@@ -204,11 +209,11 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
     locked = None
     if args.lock is not None:
         locked = () if args.lock.strip().lower() == "none" else tuple(parse_list(args.lock))
-    spec = LawSpec(
-        name=law, gain=args.gain, kp=args.kp, kd=args.kd, q_cutoff=args.q_cutoff,
-        q_order=args.q_order, lead=args.lead, r_weight=args.r_weight,
-    )  # fmt: skip
     with flag_errors():
+        spec = LawSpec(
+            name=law, gain=args.gain, kp=args.kp, kd=args.kd, q_cutoff=args.q_cutoff,
+            q_order=args.q_order, lead=args.lead, r_weight=args.r_weight, adapt=_adapt(args),
+        )  # fmt: skip
         return ILCSetup(
             law=spec, plant=args.plant, true_params=true,
             model_params=parse_edits(args.model, "--model"), reference=reference,
@@ -217,6 +222,12 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
             robot=args.robot, locked_joints=locked, q_start=args.q_start, q_goal=args.q_goal,
             reference_file=args.reference_file, wn=args.fb_wn, zeta=args.fb_zeta,
         )  # fmt: skip
+
+
+def _adapt(args: argparse.Namespace) -> tuple[str, ...] | None:
+    """The ``--adapt`` words (``None`` when not given)."""
+    words = getattr(args, "adapt", None)
+    return tuple(words) if words else None
 
 
 def check_experiment(setup: Any) -> tuple[Any, Any]:

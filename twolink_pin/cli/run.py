@@ -123,6 +123,15 @@ def summarize(rms: list[float], stamps: list[float], start: float, end: float) -
     }
 
 
+def adapt_line(estimate: dict[str, Any], shown: int = 4) -> str:
+    """``adapt after trial K: name = value +- se, ...`` (the first ``shown`` unknowns)."""
+    values, errors = estimate["values"], estimate["standard_errors"]
+    parts = [f"{n} = {values[n]:.6g} +- {errors[n]:.2g}" for n in list(values)[:shown]
+             if values[n] is not None and errors[n] is not None]  # fmt: skip
+    more = f", ... ({len(values)} unknowns)" if len(values) > shown else ""
+    return f"adapt after trial {estimate['trial']}: {', '.join(parts)}{more}"
+
+
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc run``."""
     from twolink_pin.learning.edit_spec import parse_edits
@@ -133,6 +142,7 @@ def run(args: argparse.Namespace) -> int:
     true, model = check_experiment(setup)
     with flag_errors():
         setup.check_feedback(true)  # an unstable sampled PD loop: fail before running
+        setup.law.check_adapt(setup, model)  # --adapt: unknowns of the model, long enough
     check_out_dir(args.out)
     if args.html is not None:
         check_out_file(args.html)
@@ -161,6 +171,9 @@ def run(args: argparse.Namespace) -> int:
         "joint_names": true.joint_names,
         "parameter_diff": [change.to_dict() for change in true.parameter_diff(model)],
     }
+    if setup.law.adapt is not None:
+        estimates = getattr(result.extra.get("law"), "estimates", [])
+        out["adapt"] = {"parameters": list(setup.law.adapt), "estimates": estimates}
     path = atomic_write_text(args.out / "results.json", json.dumps(out, indent=2) + "\n")
     name = setup.law.name
     if not rms:
@@ -171,6 +184,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"{name}: {result.status} after {len(rms)} trials; RMS error first -> last "
           f"{rms[0]:.3e} -> {rms[-1]:.3e} rad (first/last x{out['reduction'] or 0:.3g}; "
           f"{best}); {path}")  # fmt: skip
+    if out.get("adapt", {}).get("estimates"):
+        print(adapt_line(out["adapt"]["estimates"][-1]))
     if result.status == "diverged":
         report("run", f"diverged: {result.reason}")
     if args.html is not None:

@@ -72,6 +72,9 @@ class LawSpec:
         lead: samples the error leads the input (p/d/pd).
         r_weight: input-change weight of norm-optimal/model-based [1/(N m)^2]; ``None``: the
             law's default (model-based: :func:`default_r_weight`).
+        adapt: model-based only: the model arm's unknowns to re-identify after every trial
+            (:func:`twolink_pin.identify`'s words, e.g. ``("payload@tool0",)``); ``None``: a
+            fixed model (:class:`~twolink_pin.learning.adaptive.AdaptiveModel`).
     """
 
     name: str = "model-based"
@@ -82,9 +85,19 @@ class LawSpec:
     q_order: int = 2
     lead: int = 1
     r_weight: float | None = None
+    adapt: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         as_choice("law", self.name, LAWS)
+        if self.adapt is not None:
+            from twolink_pin.learning.adaptive import as_parameters
+
+            object.__setattr__(self, "adapt", as_parameters(self.adapt))
+            if self.name != "model-based":
+                raise InputError(
+                    f"adapt: only the model-based law adapts its model, got law {self.name!r}",
+                    "adapt",
+                )
         if not self.q_cutoff >= 0:
             raise InputError(f"q_cutoff: expected >= 0 [Hz], got {self.q_cutoff!r}", "q_cutoff")
         for name in ("gain", "kp", "kd", "r_weight"):
@@ -109,6 +122,28 @@ class LawSpec:
                 "law",
             )
 
+    def check_adapt(self, setup: ILCSetup, model_arm: Arm) -> None:
+        """Raise unless :attr:`adapt` names unknowns of ``model_arm`` that a trial of
+        ``setup`` is long enough to identify (nothing to check without ``adapt``).
+
+        Raises:
+            InputError: an unknown word, link or frame (the valid frames listed), or a
+                horizon too short for the identification (argument ``adapt``).
+        """
+        if self.adapt is None:
+            return
+        from twolink_pin.exceptions import FrameNotFound
+        from twolink_pin.learning.adaptive import AdaptiveModel
+
+        try:
+            AdaptiveModel(model_arm, self.adapt).setup(setup.n_samples, setup.dt)
+        except FrameNotFound as exc:
+            raise InputError(f"adapt: payload {exc}", "adapt") from None
+        except InputError as exc:
+            text = str(exc)
+            message = text if text.startswith("adapt") else f"adapt: {text}"
+            raise InputError(message, "adapt") from None
+
     def build(self, setup: ILCSetup, model_arm: Arm) -> ilc.LearningLaw:
         """The :class:`ilc.LearningLaw` for ``setup``, learning with ``model_arm``.
 
@@ -124,7 +159,7 @@ class LawSpec:
             r = self.r_weight
             if r is None:
                 r = default_r_weight(model_arm, setup.make_reference(model_arm).q[0])
-            return ModelBasedILC(model_arm, r_weight=r)
+            return ModelBasedILC(model_arm, r_weight=r, adapt=self.adapt)
         if self.name == "norm-optimal":
             # the model arm linearised at q0 with the PD loop: an LTI model (O(N) Riccati path)
             return ilc.NormOptimal(r=self.r_weight, model=setup.linear_model(model_arm))

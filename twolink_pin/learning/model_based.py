@@ -26,7 +26,8 @@ or per sample, and weights directly).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Literal, cast
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,6 +37,8 @@ from ilc.plant import Plant
 from ilc.riccati import norm_optimal_step as riccati_step
 from twolink_pin._validation import as_choice, as_weight
 from twolink_pin.exceptions import InputError
+from twolink_pin.learning.adaptive import AdaptiveModel
+from twolink_pin.learning.adaptive_step import predicted_update
 from twolink_pin.learning.ltv import LTVModel, feedback_matrix, linearize_trial
 from twolink_pin.model.arm_like import ArmLike
 from twolink_pin.sim.records import FeedbackMode
@@ -125,6 +128,16 @@ class ModelBasedILC(LearningLaw):
             smaller is faster and less robust to model error.
         method: ``"riccati"`` (O(N), default) or ``"lifted"`` (short horizons).
         step: factor on the norm-optimal step, in ``(0, 1]`` [-].
+        adapt: unknown parameters of the model arm to re-identify after every trial from the
+            trials so far (:func:`twolink_pin.identify`'s vocabulary: ``"payload@tool0"``,
+            ``"links"``, ``"friction"``, ...); the step then linearises the identified arm
+            (:class:`~twolink_pin.learning.adaptive.AdaptiveModel`, kept in :attr:`adaptive`;
+            its estimates per trial in :attr:`estimates`), on its predicted error by default
+            (:mod:`~twolink_pin.learning.adaptive_step`). ``None``: a fixed model.
+        adapt_options: options of the identification (``prior_weight``, ``cutoff``,
+            ``decimation``, ``threshold``, ``formulation``) and of the adaptive step
+            (``error``, ``iterations``, ``residual_cutoff``): see
+            :class:`~twolink_pin.learning.adaptive.AdaptiveModel`.
     """
 
     def __init__(
@@ -135,6 +148,8 @@ class ModelBasedILC(LearningLaw):
         r_weight: ArrayLike = 1e-8,
         method: StepMethod = "riccati",
         step: float = 1.0,
+        adapt: str | Sequence[str] | None = None,
+        adapt_options: Mapping[str, Any] | None = None,
     ) -> None:
         if not hasattr(model_arm, "model"):
             raise InputError(
@@ -152,6 +167,14 @@ class ModelBasedILC(LearningLaw):
         self.method: StepMethod = method
         self.step = float(step)
         self.last_model: LTVModel | None = None
+        self.adaptive: AdaptiveModel | None = None
+        if adapt is not None:
+            self.adaptive = AdaptiveModel(model_arm, adapt, adapt_options)
+
+    @property
+    def estimates(self) -> list[dict[str, Any]]:
+        """The adaptive law's estimates, one dict per trial learnt from (empty when fixed)."""
+        return [] if self.adaptive is None else self.adaptive.estimates
 
     def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to an arm plant; checks that it records its trajectories."""
@@ -175,14 +198,24 @@ class ModelBasedILC(LearningLaw):
                 f"{self.model_arm.model.nv}",
                 "model_arm",
             )
+        if self.adaptive is not None:
+            self.adaptive.setup(self.n_samples, self.dt)
 
     def linearize(self, u: np.ndarray, trial: Trial) -> LTVModel:
-        """The model arm's closed-loop LTV model along the trial just run."""
-        return trial_ltv(self.model_arm, cast("ArmPlant", trial.plant))  # checked in setup
+        """The model arm's (adaptive: the identified arm's) closed-loop LTV model along the
+        trial just run."""
+        arm = self.model_arm if self.adaptive is None else self.adaptive.arm
+        return trial_ltv(arm, cast("ArmPlant", trial.plant))  # checked in setup
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + step * du``, ``du`` the norm-optimal step on the model along ``trial``."""
         self._require_setup()
+        if self.adaptive is not None:
+            self.adaptive.observe(trial.plant, trial.index + 1, u)
+            if self.adaptive.predicts:
+                u_next = predicted_update(self, np.asarray(u, dtype=float), trial)
+                if u_next is not None:
+                    return u_next
         ltv = self.linearize(u, trial)
         self.last_model = ltv
         du = ltv_norm_optimal_step(

@@ -182,6 +182,8 @@ class ILCSetup:
         """Every parameter, JSON-ready; ``kp`` and ``kd`` as used (designed or default)."""
         out = asdict(self)
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
+        if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
+            out["law"].pop("adapt", None)
         out["n_samples"] = self.n_samples
         kp, kd = self.feedback_gains(self.model_arm())
         out["kp"], out["kd"] = kp.tolist(), kd.tolist()
@@ -354,7 +356,8 @@ class ILCSetup:
         return plant, plant.output_reference, model
 
     def run(self, callback: Callable[..., None] | None = None) -> ilc.ILCResult:
-        """Build and run: the :class:`ilc.ILCResult` (``extra["plant"]`` holds the plant)."""
+        """Build and run: the :class:`ilc.ILCResult` (``extra["plant"]`` holds the plant,
+        ``extra["law"]`` the law, e.g. an adaptive law's ``estimates``)."""
         import ilc
 
         plant, ref, model = self.build()
@@ -365,6 +368,7 @@ class ILCSetup:
             callback=callback,
         )  # fmt: skip
         result.extra["plant"] = plant
+        result.extra["law"] = law
         return result
 
 

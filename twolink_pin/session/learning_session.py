@@ -29,8 +29,13 @@ Each trial directory holds ``measured.<csv|npz>`` (the log as given; a bag or a
 :class:`~twolink_pin.session.feedforward_io.Feedforward` of the next trial); trial 0 holds the
 first ``next_input.csv``. The law keeps no state of its own between trials (see
 :mod:`twolink_pin.session.plan`), so :meth:`LearningSession.open` rebuilds it from the
-configuration. The store's guarantees (atomic commits, a killed process leaves the last
-complete trial, one writer at a time) are in :mod:`twolink_pin.session.store`.
+configuration. An adaptive model-based law (``LawSpec(adapt=...)``) identifies its model from
+the trials so far: its state is those trials, which :meth:`LearningSession.record` gives it from
+the store (``aligned.npz``) whenever the law has not seen them (after :meth:`open`, a
+:meth:`rollback` or a refused trial), so a session reopened after every trial gives the inputs
+of one kept open; each trial's estimate is kept in its meta (``adapt``,
+:attr:`LearningSession.estimates`). The store's guarantees (atomic commits, a killed process
+leaves the last complete trial, one writer at a time) are in :mod:`twolink_pin.session.store`.
 """
 
 from __future__ import annotations
@@ -86,6 +91,7 @@ class LearningSession:
     def __init__(self, store: SessionStore, plan: SessionPlan) -> None:
         self.store, self.plan = store, plan
         self._next: tuple[int, Feedforward] | None = None
+        self._law_synced: int | None = None  # the trial the adaptive law's state is at
 
     @classmethod
     def create(
@@ -225,6 +231,31 @@ class LearningSession:
             np.array(rms), np.array(mx), tuple(sources),
         )  # fmt: skip
 
+    @property
+    def estimates(self) -> list[dict[str, Any]]:
+        """An adaptive law's estimate after each recorded trial (each trial's meta ``adapt``:
+        ``values``, ``standard_errors``, ...; see :class:`~twolink_pin.learning.adaptive.
+        AdaptiveModel`); empty for a fixed-model law."""
+        return [dict(r.meta["adapt"]) for r in self.store.trials if "adapt" in r.meta]
+
+    def _sync_adaptive(self, law: Any) -> None:
+        """Give an adaptive law the stored trials 1..last as its state (see the module doc)."""
+        adaptive = getattr(law, "adaptive", None)
+        if adaptive is None or self._law_synced == self.store.last:
+            return
+        from twolink_pin.learning.adaptive import trial_from_arrays
+
+        plan, history = self.plan, self.history
+        trials, inputs = [], []
+        for i in range(history.outputs.shape[0]):
+            q, tau = history.outputs[i], history.torques[i]
+            data = trial_from_arrays(q, tau, plan.n_samples, plan.dt)
+            if data is not None:
+                trials.append(data)
+                inputs.append(history.inputs[i])
+        adaptive.restore(trials, inputs, self.estimates)
+        self._law_synced = self.store.last
+
     # -- learning --------------------------------------------------------------------------
 
     def record(
@@ -272,10 +303,12 @@ class LearningSession:
         mask = plan.mask
         max_error, rms_error = error_norms(e, mask)
         law = plan.law
+        self._sync_adaptive(law)
         plan.plant.load(aligned.q, aligned.v, tau)
         index = self.store.last + 1
         from ilc.law import Trial
 
+        self._law_synced = None  # until the trial is committed
         with np.errstate(all="ignore"):
             u_next = np.asarray(
                 law.update(u, e, Trial(index - 1, u, aligned.q, e, plan.target, plan.plant, mask)),
@@ -299,6 +332,9 @@ class LearningSession:
             "tau_from_log": aligned.tau is not None,
             "t0": aligned.t0,
         }
+        estimates = getattr(law, "estimates", None)
+        if estimates and estimates[-1].get("trial") == index:
+            meta["adapt"] = estimates[-1]
         with self.store.begin_trial(meta) as writer:
             if raw is not None:
                 writer.write_bytes(name, raw)
@@ -310,6 +346,7 @@ class LearningSession:
             )
             write_feedforward(writer.file(NEXT_INPUT), next_ff)
         self._next = (index, next_ff)
+        self._law_synced = index
         return TrialOutcome(
             index, rms_error, max_error, next_ff, aligned.resampled, aligned.v_from_log,
             aligned.tau is not None,
@@ -345,3 +382,4 @@ class LearningSession:
         """
         self.store.rollback(index)
         self._next = None
+        self._law_synced = None

@@ -18,7 +18,10 @@ the same way every time the session is opened:
 :math:`u_{k+1} = f(u_k, e_k, \text{trial}_k)`, with the model-based law's linearisation computed
 afresh from the trial. So the session persists no law state; the law is rebuilt from the
 configuration on open, and ``u_k`` and trial ``k`` are read from the store. A session reopened
-after every trial gives bit-for-bit the inputs of one kept open (tests/session).
+after every trial gives bit-for-bit the inputs of one kept open (tests/session). The one law
+with state, the adaptive model-based law (it identifies its model from the trials so far), gets
+that state from the store's trials (:class:`~twolink_pin.session.learning_session.
+LearningSession`).
 """
 
 from __future__ import annotations
@@ -134,6 +137,7 @@ class SessionPlan:
         self.n_samples, self.dt = int(setup.n_samples), float(setup.dt)
         self.t: FloatArray = np.arange(self.n_samples, dtype=np.float64) * self.dt
         ref = setup.make_reference()
+        self._reference = ref
         n = self.n_samples
         self.q_ref: FloatArray = np.array(ref.q[:n], dtype=np.float64)
         self.v_ref: FloatArray = np.array(ref.v[:n], dtype=np.float64)
@@ -244,7 +248,13 @@ class SessionPlan:
     def plant(self) -> RecordedPlant:
         """The plant the law is set up on and reads the last trial from."""
         return RecordedPlant(
-            self.n_samples, len(self.joint_names), self.dt, self.q0, self.feedback, self.options
+            self.n_samples,
+            len(self.joint_names),
+            self.dt,
+            self.q0,
+            self.feedback,
+            self.options,
+            reference=self._reference,
         )
 
     @functools.cached_property

@@ -93,6 +93,9 @@ class RecordedPlant:
         feedback: the robot's PD loop (a :class:`~twolink_pin.PDFeedback`), or ``None``.
         options: a :class:`~twolink_pin.sim.options.RolloutOptions`: its torque limit (clipped
             samples get no input effect in the model's linearisation) and RK4 sub-steps.
+        reference: the PD loop's :class:`~twolink_pin.sim.references.Reference` (``N + 1``
+            samples), for a law that simulates the loop on its model (the adaptive law's
+            twin, :mod:`twolink_pin.learning.adaptive_step`); ``None`` if not known.
 
     Attributes:
         last_result: the last recorded trial (a :class:`RecordedTrajectory`), ``None`` before.
@@ -110,12 +113,14 @@ class RecordedPlant:
         q0: FloatArray,
         feedback: Any = None,
         options: RolloutOptions | None = None,
+        reference: Any = None,
     ) -> None:
         self.n_samples, self.n_inputs, self.n_outputs = int(n_samples), int(n_joints), int(n_joints)
         self.dt = float(dt)
         self.q0 = np.array(q0, dtype=np.float64)
         self.feedback = feedback
         self.options = as_options(options)
+        self.reference = reference
         self.last_result: RecordedTrajectory | None = None
 
     @property
