@@ -24,6 +24,7 @@ EXPECTED = [
     "04_swap_urdf_parameters.ipynb",
     "05_your_robot.ipynb",
     "06_learning_session.ipynb",
+    "07_identify_and_adapt.ipynb",
 ]
 #: seconds per cell before the run fails
 CELL_TIMEOUT = 600
@@ -35,6 +36,7 @@ WRITES = {
     "04_swap_urdf_parameters.ipynb": ["swap_parameters.png"],
     "05_your_robot.ipynb": ["your_robot.png", "your_robot.html"],
     "06_learning_session.ipynb": ["learning_session.png", "learning_session.html"],
+    "07_identify_and_adapt.ipynb": ["identify_and_adapt.png"],
 }
 
 

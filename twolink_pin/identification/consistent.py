@@ -118,6 +118,9 @@ def fit_consistent(
     y0 = phi0 / scale
     hess = rbd.T @ rbd + weight * np.eye(n)
     chol_h = np.linalg.cholesky(hess)  # Newton steps are solved in z = L^T y: see _newton
+    # L^-1 once (L is triangular, its condition at most sqrt(MAX_CONTRAST)): every Newton step
+    # is then three small products, not three LAPACK calls (about 50 us each through SciPy)
+    l_inv = solve_triangular(chol_h, np.eye(n), lower=True)
     basis_y = _basis()[None] * scale[:n_inertial].reshape(n_blocks, 10, 1, 1)  # (b, 10, 4, 4)
     nu = 4 * n_blocks + (n - n_inertial)
 
@@ -177,7 +180,7 @@ def fit_consistent(
         for _ in range(_MAX_NEWTON):
             b_grad, b_hess = barrier_derivatives(y)
             grad = t * gradient(y) + b_grad
-            step = _newton(chol_h, t, b_hess, grad)
+            step = _newton(l_inv, t, b_hess, grad)
             decrement = float(-grad @ step)
             if decrement < _CENTRED:
                 break
@@ -204,18 +207,18 @@ def fit_consistent(
     return ConsistentFit(y * scale, se, cov, success, message, steps)
 
 
-def _newton(chol_h: FloatArray, t: float, b_hess: FloatArray, grad: FloatArray) -> FloatArray:
-    """The Newton step ``-(t H + H_b)^-1 g`` with ``H = L L^T``, solved in ``z = L^T y``,
-    where the quadratic part is ``t I``: the data make ``H`` itself too ill-conditioned to
-    factor ``t H + H_b`` directly."""
-    w_hess = solve_triangular(chol_h, solve_triangular(chol_h, b_hess, lower=True).T, lower=True)
-    w_grad = solve_triangular(chol_h, grad, lower=True)
+def _newton(l_inv: FloatArray, t: float, b_hess: FloatArray, grad: FloatArray) -> FloatArray:
+    """The Newton step ``-(t H + H_b)^-1 g`` with ``H = L L^T`` (``l_inv = L^-1``), solved in
+    ``z = L^T y``, where the quadratic part is ``t I``: the data make ``H`` itself too
+    ill-conditioned to factor ``t H + H_b`` directly."""
+    w_hess = l_inv @ b_hess @ l_inv.T
+    w_grad = l_inv @ grad
     system = t * np.eye(len(grad)) + 0.5 * (w_hess + w_hess.T)
     try:
         dz = -np.linalg.solve(system, w_grad)
     except np.linalg.LinAlgError:  # a body on the boundary: its barrier curvature is huge
         dz = -np.linalg.lstsq(system, w_grad, rcond=None)[0]
-    return np.asarray(solve_triangular(chol_h, dz, lower=True, trans="T"))
+    return np.asarray(l_inv.T @ dz)
 
 
 def _strictly_feasible(phi: FloatArray, n_inertial: int, scale: FloatArray) -> FloatArray:
