@@ -4,11 +4,14 @@ gives the inputs of one kept open."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from twolink_pin import ILCSetup, LawSpec, LearningSession, Noise
+from twolink_pin.exceptions import InputError
 from twolink_pin.session.stand_in import StandInRobot, simulate_next
 
 #: the paper arm with 0.5 kg at its tip that the model does not know; short trials
@@ -53,3 +56,10 @@ def test_after_a_rollback_the_law_forgets_the_dropped_trials(tmp_path: Path) -> 
     law = session.plan.law
     assert law.adaptive is not None and len(law.adaptive.trials) == 1  # type: ignore[attr-defined]
     session.close()
+
+
+def test_create_refuses_an_unknown_payload_frame_before_writing(tmp_path: Path) -> None:
+    bad = dataclasses.replace(SETUP, law=LawSpec(adapt=("payload@nowhere",)))
+    with pytest.raises(InputError, match=r"adapt: payload frame 'nowhere' not found; valid"):
+        LearningSession.create(tmp_path / "s", bad)
+    assert not (tmp_path / "s").exists()

@@ -118,7 +118,8 @@ class LearningSession:
             The session, open for writing, with no trial recorded.
 
         Raises:
-            InputError: a set-up a session cannot learn on, or a bad ``u0``.
+            InputError: a set-up a session cannot learn on (e.g. an adaptive law's unknown
+                payload frame), or a bad ``u0``.
             SessionStoreError: the directory holds a session or other files.
             SessionLockedError: another process holds the directory.
         """
@@ -126,6 +127,9 @@ class LearningSession:
         plan = SessionPlan(config)
         if plan.feedback is not None and plan.feedback_mode == "sampled":
             setup.check_feedback(plan.model_arm)  # an unstable sampled loop: refuse it now
+        check_adapt = getattr(setup.law, "check_adapt", None)
+        if callable(check_adapt):  # an adaptive law: unknowns of the model, trials long enough
+            check_adapt(setup, plan.model_arm)
         shape = (plan.n_samples, len(plan.joint_names))
         first = plan.first_input() if u0 is None else as_matrix("u0", u0, shape)
         files = {NEXT_INPUT: _feedforward_bytes(plan.feedforward(first))}
