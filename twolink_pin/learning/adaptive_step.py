@@ -35,6 +35,7 @@ ends the inner steps at the last good input.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -90,12 +91,23 @@ def mean_residual(
     return np.asarray(total / max(count, 1) * mask)
 
 
-def predicted_update(law: Any, u: FloatArray, trial: Any) -> FloatArray | None:
+def predicted_update(
+    law: Any, u: FloatArray, trial: Any, linearize: Callable[..., Any],
+    norm_optimal_step: Callable[..., FloatArray],
+) -> FloatArray | None:  # fmt: skip
     """The next input of an adaptive :class:`~twolink_pin.learning.model_based.ModelBasedILC`
     whose :attr:`adaptive` has observed ``trial`` (see the module docstring); ``None`` when
-    the twin diverges on ``u`` itself (then the law takes the measured error's step)."""
-    from twolink_pin.learning.model_based import ltv_norm_optimal_step, trial_ltv
+    the twin diverges on ``u`` itself (then the law takes the measured error's step).
 
+    Args:
+        law: the law (its weights, method, step factor, reference and mask).
+        u: the input of ``trial`` ``(N, nu)`` [N m].
+        trial: the :class:`ilc.Trial` just run.
+        linearize: ``linearize(arm, plant)``, the LTV model along the plant's last trial
+            (:func:`~twolink_pin.learning.model_based.trial_ltv`).
+        norm_optimal_step: ``(ltv, e, q_weight, r_weight, mask=, method=)`` -> the input change
+            (:func:`~twolink_pin.learning.model_based.ltv_norm_optimal_step`).
+    """
     adaptive = law.adaptive
     twin = twin_plant(adaptive.arm, trial.plant)
     n = int(law.n_samples)
@@ -107,9 +119,9 @@ def predicted_update(law: Any, u: FloatArray, trial: Any) -> FloatArray | None:
         return None
     adaptive.note_residual(residual)
     for j in range(adaptive.iterations):
-        ltv = trial_ltv(adaptive.arm, twin)  # along the twin's last rollout (u_next's)
+        ltv = linearize(adaptive.arm, twin)  # along the twin's last rollout (u_next's)
         law.last_model = ltv
-        du = ltv_norm_optimal_step(
+        du = norm_optimal_step(
             ltv, law.reference - y + residual, law.q_weight, law.r_weight, mask=law.mask,
             method=law.method,
         )  # fmt: skip

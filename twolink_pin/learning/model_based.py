@@ -213,7 +213,9 @@ class ModelBasedILC(LearningLaw):
         if self.adaptive is not None:
             self.adaptive.observe(trial.plant, trial.index + 1, u)
             if self.adaptive.predicts:
-                u_next = predicted_update(self, np.asarray(u, dtype=float), trial)
+                u_next = predicted_update(
+                    self, np.asarray(u, dtype=float), trial, trial_ltv, ltv_norm_optimal_step
+                )
                 if u_next is not None:
                     return u_next
         ltv = self.linearize(u, trial)
