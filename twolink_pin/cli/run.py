@@ -25,8 +25,13 @@ arm's). Wall times [s]:
   ``model-based``) shows in one interval only, so the median leaves it out.
 
 ``--html FILE`` also writes the Meshcat replay of the trials (a self-contained page, trials
-labelled from 1). Every option (the robot, the edits, the reference, the sampled PD loop) and
-output path is checked before any computation or output. Exit status
+labelled from 1). Every option (the robot, the edits, the memory the run needs, the reference,
+the law options, the sampled PD loop) and output path is checked before any computation or
+output: a run that cannot fit in memory (:mod:`~twolink_pin.learning.memory_budget`; the budget
+is half the machine's memory, or ``TWOLINK_ILC_MEMORY_BUDGET``, e.g. ``16G``) is refused with
+the estimate and the flag to change, a lead of ``N`` samples or more, a Q-filter order that
+cannot be built at ``--q-cutoff`` and ``--dt``, or a gain that overflows is refused naming
+its flag, and the directories of ``--out`` and ``--html`` must take a temporary file. Exit status
 0 unless the run diverged (2, with its reason on stderr) or an option was bad (1, with a
 one-line reason on stderr).
 
@@ -57,6 +62,7 @@ from twolink_pin.cli._common import (
     report,
     setup_from_args,
 )
+from twolink_pin.cli._law_options import check_law_options
 
 DEFAULT_OUT = Path("results") / "run"
 
@@ -140,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
     setup = setup_from_args(args, args.law, parse_edits(args.true, "--true"))
     setup.law.check_plant(setup.plant)
     true, model = check_experiment(setup)
+    check_law_options(setup, model, [setup.law.name])
     with flag_errors():
         setup.check_feedback(true)  # an unstable sampled PD loop: fail before running
         setup.law.check_adapt(setup, model)  # --adapt: unknowns of the model, long enough

@@ -36,7 +36,6 @@ ends the inner steps at the last good input.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -45,14 +44,19 @@ from twolink_pin._validation import FloatArray
 from twolink_pin.exceptions import InputError
 
 
-def twin_plant(arm: Any, plant: Any) -> Any:
+def twin_plant(arm: Any, plant: Any, lag: Any = None, delay: int = 0) -> Any:
     """A noise-free :class:`~twolink_pin.ArmPlant` of ``arm`` with ``plant``'s grid, start,
-    PD loop, reference and (noise aside) rollout options.
+    PD loop, reference, torque limit and RK4 sub-steps: what the law knows of the plant. The
+    true arm's effects (friction, lag, ...: ``plant.options.effects``) are the plant's, not
+    the model's; the twin has only the actuator ``lag`` [s] and ``delay`` [samples] the law
+    assumes.
 
     Raises:
         InputError: a plant with feedback but no reference to close it on.
     """
     from twolink_pin.learning.arm_plant import ArmPlant
+    from twolink_pin.sim.effects import ActuatorLag, Effects
+    from twolink_pin.sim.options import RolloutOptions
 
     feedback = getattr(plant, "feedback", None)
     reference = getattr(plant, "reference", None)
@@ -62,9 +66,15 @@ def twin_plant(arm: Any, plant: Any) -> Any:
             "(.reference); use adapt_options={'error': 'measured'}",
             "plant",
         )
-    options = getattr(plant, "options", None)
-    if options is not None and getattr(options, "noise", None) is not None:
-        options = replace(options, noise=None)
+    given = getattr(plant, "options", None)
+    effects = None
+    if lag is not None or delay:
+        effects = Effects(lag=None if lag is None else ActuatorLag(lag), delay=int(delay))
+    options = RolloutOptions(
+        torque_limit=getattr(given, "torque_limit", None),
+        substeps=int(getattr(given, "substeps", 1)),
+        effects=effects,
+    )
     return ArmPlant(
         arm, float(plant.dt), int(plant.n_samples), q0=plant.q0,
         v0=getattr(plant, "v0", None), feedback=feedback, reference=reference, options=options,
@@ -109,7 +119,7 @@ def predicted_update(
             (:func:`~twolink_pin.learning.model_based.ltv_norm_optimal_step`).
     """
     adaptive = law.adaptive
-    twin = twin_plant(adaptive.arm, trial.plant)
+    twin = twin_plant(adaptive.arm, trial.plant, law.lag, law.delay)
     n = int(law.n_samples)
     outputs = [t.q[:n] for t in adaptive.trials]
     residual = mean_residual(twin, adaptive.inputs, outputs, law.mask, adaptive.residual_cutoff)

@@ -26,6 +26,7 @@ or per sample, and weights directly).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Literal, cast
 
@@ -128,6 +129,10 @@ class ModelBasedILC(LearningLaw):
             smaller is faster and less robust to model error.
         method: ``"riccati"`` (O(N), default) or ``"lifted"`` (short horizons).
         step: factor on the norm-optimal step, in ``(0, 1]`` [-].
+        lag: an actuator lag the model assumes, time constants [s] (scalar or ``(nv,)``), or
+            ``None`` (the default: the rigid model arm alone); see
+            :mod:`~twolink_pin.learning.ltv_actuator`.
+        delay: a transport delay of the command the model assumes [samples], >= 0.
         adapt: unknown parameters of the model arm to re-identify after every trial from the
             trials so far (:func:`twolink_pin.identify`'s vocabulary: ``"payload@tool0"``,
             ``"links"``, ``"friction"``, ...); the step then linearises the identified arm
@@ -148,9 +153,13 @@ class ModelBasedILC(LearningLaw):
         r_weight: ArrayLike = 1e-8,
         method: StepMethod = "riccati",
         step: float = 1.0,
+        lag: ArrayLike | None = None,
+        delay: int = 0,
         adapt: str | Sequence[str] | None = None,
         adapt_options: Mapping[str, Any] | None = None,
     ) -> None:
+        from twolink_pin.learning.ltv_actuator import check_delay, lag_constants
+
         if not hasattr(model_arm, "model"):
             raise InputError(
                 f"model_arm: expected an Arm (with a .model), got {type(model_arm).__name__}",
@@ -166,6 +175,9 @@ class ModelBasedILC(LearningLaw):
         self.r_weight = r_weight
         self.method: StepMethod = method
         self.step = float(step)
+        lag_constants(lag, int(model_arm.model.nv))
+        self.lag = lag
+        self.delay = check_delay(delay)
         self.last_model: LTVModel | None = None
         self.adaptive: AdaptiveModel | None = None
         if adapt is not None:
@@ -205,7 +217,8 @@ class ModelBasedILC(LearningLaw):
         """The model arm's (adaptive: the identified arm's) closed-loop LTV model along the
         trial just run."""
         arm = self.model_arm if self.adaptive is None else self.adaptive.arm
-        return trial_ltv(arm, cast("ArmPlant", trial.plant))  # checked in setup
+        plant = cast("ArmPlant", trial.plant)  # checked in setup
+        return trial_ltv(arm, plant, lag=self.lag, delay=self.delay)
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + step * du``, ``du`` the norm-optimal step on the model along ``trial``."""
@@ -213,8 +226,9 @@ class ModelBasedILC(LearningLaw):
         if self.adaptive is not None:
             self.adaptive.observe(trial.plant, trial.index + 1, u)
             if self.adaptive.predicts:
+                linearize = functools.partial(trial_ltv, lag=self.lag, delay=self.delay)
                 u_next = predicted_update(
-                    self, np.asarray(u, dtype=float), trial, trial_ltv, ltv_norm_optimal_step
+                    self, np.asarray(u, dtype=float), trial, linearize, ltv_norm_optimal_step
                 )
                 if u_next is not None:
                     return u_next
@@ -226,7 +240,9 @@ class ModelBasedILC(LearningLaw):
         return np.asarray(u, dtype=float) + self.step * du
 
 
-def trial_ltv(model_arm: ArmLike, plant: ArmPlant) -> LTVModel:
+def trial_ltv(
+    model_arm: ArmLike, plant: ArmPlant, *, lag: ArrayLike | None = None, delay: int = 0
+) -> LTVModel:
     r"""The model arm's closed-loop LTV model along the last trial the arm plant ran.
 
     The linearisation point of sample :math:`t` is the *measured* state of the true arm and the
@@ -237,6 +253,9 @@ def trial_ltv(model_arm: ArmLike, plant: ArmPlant) -> LTVModel:
     Args:
         model_arm: the arm used for learning.
         plant: an :class:`~twolink_pin.ArmPlant` that has run at least one trial.
+        lag: an actuator lag the model assumes [s] (:func:`~twolink_pin.learning.ltv.
+            linearize_trial`); the plant's own effects are the true arm's and not read.
+        delay: a command delay the model assumes [samples].
 
     Returns:
         The :class:`~twolink_pin.learning.ltv.LTVModel` over the plant's horizon.
@@ -266,8 +285,9 @@ def trial_ltv(model_arm: ArmLike, plant: ArmPlant) -> LTVModel:
     limit = getattr(options, "torque_limit", None)
     if limit is not None:
         lim = np.broadcast_to(np.asarray(limit.peak, dtype=float), (nv,))
-        saturated = np.abs(tau) >= lim * (1.0 - 1e-12)
+        command = tau if result.tau_cmd is None else result.tau_cmd[:n]  # before delay / lag
+        saturated = np.abs(command) >= lim * (1.0 - 1e-12)
     return linearize_trial(
         model_arm, q, v, tau, float(plant.dt), feedback=k_fb, feedback_mode=mode,
-        saturated=saturated, substeps=int(getattr(options, "substeps", 1)),
+        saturated=saturated, substeps=int(getattr(options, "substeps", 1)), lag=lag, delay=delay,
     )  # fmt: skip

@@ -97,6 +97,11 @@ class PDFeedback:
         return _gain("feedback.kp", self.kp, nv), _gain("feedback.kd", self.kd, nv)
 
 
+#: largest noise deviation accepted [N m], [rad] or [rad/s]: standard normals times more
+#: than this can overflow a float
+NOISE_MAX = 1e100
+
+
 @dataclass(frozen=True)
 class Noise:
     """Gaussian noise standard deviations; a scalar or one per joint each.
@@ -116,9 +121,13 @@ class Noise:
     velocity: ArrayLike = 0.0
 
     def __post_init__(self) -> None:
-        _check_gain_values("process", self.process)
-        _check_gain_values("position", self.position)
-        _check_gain_values("velocity", self.velocity)
+        for name in ("process", "position", "velocity"):
+            value = getattr(self, name)
+            _check_gain_values(name, value)
+            if np.any(np.asarray(value, dtype=float) > NOISE_MAX):  # draws would overflow
+                raise InputError(
+                    f"{name}: expected deviations <= {NOISE_MAX:g}, got {value!r}", name
+                )
 
     def draw(
         self, rng: np.random.Generator, n_samples: int, nv: int
@@ -142,7 +151,9 @@ class SimResult:
         q: joint positions ``(N+1, nq)`` [rad], or ``(B, N+1, nq)``.
         v: joint velocities ``(N+1, nv)`` [rad/s], or ``(B, N+1, nv)``.
         tau: applied torque of each sample ``(N, nv)`` [N m] (feedforward + feedback after the
-            limits, without process noise; in continuous feedback mode, at the sample's start).
+            limits, without process noise; in continuous feedback mode, at the sample's start;
+            with an actuator delay or lag the torque the actuator gives at the sample's start,
+            without load or friction).
         q_meas: measured positions ``q + n_q`` (equal to ``q`` without noise) [rad].
         v_meas: measured velocities ``v + n_v`` [rad/s].
         status: ``"ok"`` or ``"diverged"``; for a batch, a tuple of one per trial.
@@ -150,6 +161,9 @@ class SimResult:
             From it on, ``q`` and ``v`` hold the last valid sample and ``tau`` is zero.
         method: ``"numba"`` or ``"pinocchio"``, the path that computed it.
         dt: sample time [s].
+        tau_cmd: commanded torque of each sample ``(N, nv)`` [N m], after the amplitude and
+            rate limits and before the delay and the lag (equal to ``tau`` without them), or
+            ``None`` (a result made by hand).
     """
 
     t: FloatArray
@@ -162,6 +176,7 @@ class SimResult:
     diverged_at: int | tuple[int | None, ...] | None
     method: str
     dt: float
+    tau_cmd: FloatArray | None = None
 
     @property
     def n_samples(self) -> int:
@@ -196,4 +211,5 @@ class SimResult:
             t=self.t, q=self.q[b], v=self.v[b], tau=self.tau[b], q_meas=self.q_meas[b],
             v_meas=self.v_meas[b], status=self.status[b], diverged_at=self.diverged_at[b],
             method=self.method, dt=self.dt,
+            tau_cmd=None if self.tau_cmd is None else self.tau_cmd[b],
         )  # fmt: skip
