@@ -26,7 +26,9 @@ or per sample, and weights directly).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Literal, cast
+import functools
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,6 +38,8 @@ from ilc.plant import Plant
 from ilc.riccati import norm_optimal_step as riccati_step
 from twolink_pin._validation import as_choice, as_weight
 from twolink_pin.exceptions import InputError
+from twolink_pin.learning.adaptive import AdaptiveModel
+from twolink_pin.learning.adaptive_step import predicted_update
 from twolink_pin.learning.ltv import LTVModel, feedback_matrix, linearize_trial
 from twolink_pin.model.arm_like import ArmLike
 from twolink_pin.sim.records import FeedbackMode
@@ -129,6 +133,16 @@ class ModelBasedILC(LearningLaw):
             ``None`` (the default: the rigid model arm alone); see
             :mod:`~twolink_pin.learning.ltv_actuator`.
         delay: a transport delay of the command the model assumes [samples], >= 0.
+        adapt: unknown parameters of the model arm to re-identify after every trial from the
+            trials so far (:func:`twolink_pin.identify`'s vocabulary: ``"payload@tool0"``,
+            ``"links"``, ``"friction"``, ...); the step then linearises the identified arm
+            (:class:`~twolink_pin.learning.adaptive.AdaptiveModel`, kept in :attr:`adaptive`;
+            its estimates per trial in :attr:`estimates`), on its predicted error by default
+            (:mod:`~twolink_pin.learning.adaptive_step`). ``None``: a fixed model.
+        adapt_options: options of the identification (``prior_weight``, ``cutoff``,
+            ``decimation``, ``threshold``, ``formulation``) and of the adaptive step
+            (``error``, ``iterations``, ``residual_cutoff``): see
+            :class:`~twolink_pin.learning.adaptive.AdaptiveModel`.
     """
 
     def __init__(
@@ -141,6 +155,8 @@ class ModelBasedILC(LearningLaw):
         step: float = 1.0,
         lag: ArrayLike | None = None,
         delay: int = 0,
+        adapt: str | Sequence[str] | None = None,
+        adapt_options: Mapping[str, Any] | None = None,
     ) -> None:
         from twolink_pin.learning.ltv_actuator import check_delay, lag_constants
 
@@ -163,6 +179,14 @@ class ModelBasedILC(LearningLaw):
         self.lag = lag
         self.delay = check_delay(delay)
         self.last_model: LTVModel | None = None
+        self.adaptive: AdaptiveModel | None = None
+        if adapt is not None:
+            self.adaptive = AdaptiveModel(model_arm, adapt, adapt_options)
+
+    @property
+    def estimates(self) -> list[dict[str, Any]]:
+        """The adaptive law's estimates, one dict per trial learnt from (empty when fixed)."""
+        return [] if self.adaptive is None else self.adaptive.estimates
 
     def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to an arm plant; checks that it records its trajectories."""
@@ -186,15 +210,28 @@ class ModelBasedILC(LearningLaw):
                 f"{self.model_arm.model.nv}",
                 "model_arm",
             )
+        if self.adaptive is not None:
+            self.adaptive.setup(self.n_samples, self.dt)
 
     def linearize(self, u: np.ndarray, trial: Trial) -> LTVModel:
-        """The model arm's closed-loop LTV model along the trial just run."""
+        """The model arm's (adaptive: the identified arm's) closed-loop LTV model along the
+        trial just run."""
+        arm = self.model_arm if self.adaptive is None else self.adaptive.arm
         plant = cast("ArmPlant", trial.plant)  # checked in setup
-        return trial_ltv(self.model_arm, plant, lag=self.lag, delay=self.delay)
+        return trial_ltv(arm, plant, lag=self.lag, delay=self.delay)
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u + step * du``, ``du`` the norm-optimal step on the model along ``trial``."""
         self._require_setup()
+        if self.adaptive is not None:
+            self.adaptive.observe(trial.plant, trial.index + 1, u)
+            if self.adaptive.predicts:
+                linearize = functools.partial(trial_ltv, lag=self.lag, delay=self.delay)
+                u_next = predicted_update(
+                    self, np.asarray(u, dtype=float), trial, linearize, ltv_norm_optimal_step
+                )
+                if u_next is not None:
+                    return u_next
         ltv = self.linearize(u, trial)
         self.last_model = ltv
         du = ltv_norm_optimal_step(
