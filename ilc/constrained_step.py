@@ -33,6 +33,7 @@ from ilc.limits import InputLimits, input_limits
 from ilc.qp import qp_model
 from ilc.qp_polish import bound_scale, polish
 from ilc.qp_problem import StepProblem, step_scale
+from ilc.qp_screen import violated
 from ilc.qp_solve import QPInfo, QPSolveError, QPSolver, WarmStart, solve
 
 
@@ -78,7 +79,8 @@ def solve_step(
        start had active limits (they most likely bind again);
     3. ``solver``: :func:`ilc.qp_solve.solve` on the QP in units of ``scale``
        (:mod:`ilc.qp_problem`; None: from the unconstrained step, or the warm start's when
-       that step was skipped).
+       that step was skipped), screened around the rows the unconstrained step violates and
+       the warm start's active rows (:mod:`ilc.qp_screen`).
 
     Raises:
         QPSolveError: the solver failed, or its result violates the limits by more than
@@ -108,9 +110,14 @@ def solve_step(
         n_act = int((found.lower | found.upper).sum())
         info = QPInfo(solver.name, stage, "not run", 0, True, n_act, warm is not None, 0.0)
     else:
-        if scale is None and free is not None:  # the scale of the unconstrained step
-            qp = problem.qp(e, u, step_scale(qp.du(free.x), u, limits))
-        sol, info = solve(qp, solver, warm)
+        seeds = np.zeros(qp.G.shape[0], dtype=bool)
+        if free is not None:  # the rows the unconstrained step violates
+            seeds |= violated(qp, free.x, 1e-9 * bound_scale(qp))
+            if scale is None:  # and its scale
+                qp = problem.qp(e, u, step_scale(qp.du(free.x), u, limits))
+        if warm is not None:
+            seeds |= warm.lower | warm.upper
+        sol, info = solve(qp, solver, warm, seeds=seeds)
         info.warm_started = warm is not None
     info.time = time.perf_counter() - t0
     u_next = u + qp.du(sol.x)

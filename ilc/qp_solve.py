@@ -3,10 +3,12 @@
 The QP ``min 1/2 w^T P w + q^T w`` s.t. ``A_eq w = b_eq``, ``low <= G w <= high`` is solved by
 a :class:`QPSolver` (:class:`ilc.ClarabelSolver` by default, an interior-point method) to its
 tolerance; then the KKT system on the solver's active set is solved exactly
-(:func:`ilc.qp_polish.polish`). The polished point is taken when it is within the bounds and
-either passes the multiplier check or has an objective no worse than the solver's (so it is at
-least as good; in the usual non-degenerate case it is the optimum to rounding, whatever the
-solver's tolerance and regularisation). Otherwise the solver's own solution is returned.
+(:func:`ilc.qp_polish.polish`), with up to two primal-dual active-set corrections (rows with
+wrong-signed multipliers released, violated rows added). The polished point is taken when it is
+within the bounds and either passes the multiplier check or has an objective no worse than the
+solver's (so it is at least as good; in the usual non-degenerate case it is the optimum to
+rounding, whatever the solver's tolerance and regularisation). Otherwise the solver's own
+solution is returned.
 
 A solver's own exception, a failure status without a usable polish, or a non-finite solution
 raise :class:`QPSolveError`, never a raw solver error. :mod:`ilc.constrained_step` runs the
@@ -15,6 +17,7 @@ cheaper stages first (the warm-started polish and the unconstrained solution).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Protocol
@@ -24,6 +27,7 @@ import numpy as np
 from ilc.exceptions import ILCError
 from ilc.qp import SparseQP
 from ilc.qp_polish import Polished, active_sets, bound_scale, objective, polish
+from ilc.qp_screen import dilate, neighbourhood, restrict, violated
 
 
 class QPSolveError(ILCError, RuntimeError):
@@ -114,32 +118,87 @@ class QPInfo:
 
 def _refined(qp: SparseQP, pol: Polished | None, f_raw: float, refinements: int) -> Polished | None:
     """The polished point if usable: within the bounds, and the optimum or no worse than the
-    solver's objective ``f_raw``; rows with wrong-signed multipliers are released (and the
-    KKT system solved again) up to ``refinements`` times while it is not the optimum."""
+    solver's objective ``f_raw``; while it is not the optimum, rows with wrong-signed
+    multipliers are released and violated rows added (one primal-dual active-set step; the
+    KKT system solved again) up to ``refinements`` times."""
     best = None
     slack = 1e-12 * (1.0 + abs(f_raw))
     for _ in range(refinements + 1):
-        if pol is None or pol.violation > 1e-9 * bound_scale(qp):
+        if pol is None:
             break
-        if pol.is_optimal(qp):
+        feasible = pol.violation <= 1e-9 * bound_scale(qp)
+        if feasible and pol.is_optimal(qp):
             return pol
-        if objective(qp, pol.x) <= f_raw + slack:
+        if feasible and objective(qp, pol.x) <= f_raw + slack:
             best = pol
         wrong_l, wrong_u = pol.wrong_signed()
-        pol = polish(qp, pol.lower & ~wrong_l, pol.upper & ~wrong_u)
+        gx = qp.G @ pol.x
+        free = ~(pol.lower | pol.upper)
+        tol = 1e-9 * bound_scale(qp)
+        below, above = free & (gx < qp.low - tol), free & (gx > qp.high + tol)
+        if not (wrong_l.any() or wrong_u.any() or below.any() or above.any()):
+            break
+        pol = polish(qp, (pol.lower & ~wrong_l) | below, (pol.upper & ~wrong_u) | above)
     return best
 
 
+def _raw(qp: SparseQP, solver: QPSolver, warm: WarmStart | None) -> RawSolution:
+    """``solver.solve`` with its errors and non-finite results reported as ours."""
+    try:
+        raw = solver.solve(qp, warm)
+    except ILCError:
+        raise
+    except Exception as exc:  # a solver's own error type: reported as ours
+        raise QPSolveError(f"{solver.name}: the QP solver raised {exc!r}", "exception") from exc
+    if raw.x.shape != (qp.n_variables,) or not np.all(np.isfinite(raw.x)):
+        raise QPSolveError(
+            f"{solver.name}: the QP solver returned a non-finite or misshapen solution "
+            f"(status {raw.status!r} after {raw.iterations} iterations)",
+            raw.status,
+        )
+    return raw
+
+
+def _screened(
+    qp: SparseQP, solver: QPSolver, keep: np.ndarray, rounds: int
+) -> tuple[RawSolution, int] | None:
+    """The solver's solution on the rows ``keep`` and those it violates (:mod:`ilc.qp_screen`),
+    its multipliers mapped to all rows, and the iterations of all rounds; None when rows kept
+    being violated."""
+    d = neighbourhood(qp.shape[0])
+    keep = keep.copy()
+    iterations = 0
+    tol = 1e-6 * bound_scale(qp)
+    for _ in range(rounds):
+        raw = _raw(restrict(qp, keep), solver, None)
+        iterations += raw.iterations
+        missed = violated(qp, raw.x, tol) & ~keep
+        if not missed.any():
+            y = np.zeros(qp.G.shape[0])
+            y[keep] = raw.y_in
+            return dataclasses.replace(raw, y_in=y), iterations
+        keep |= dilate(qp, missed, d)
+    return None
+
+
 def solve(
-    qp: SparseQP, solver: QPSolver, warm_start: WarmStart | None = None, refinements: int = 2
+    qp: SparseQP,
+    solver: QPSolver,
+    warm_start: WarmStart | None = None,
+    refinements: int = 2,
+    seeds: np.ndarray | None = None,
+    rounds: int = 3,
 ) -> tuple[WarmStart, QPInfo]:
     """Solve ``qp`` by ``solver``, then polish (see the module docstring).
 
     Args:
         qp: the QP.
         solver: the :class:`QPSolver`.
-        warm_start: handed to the solver when it has ``qp``'s size and input scale.
+        warm_start: handed to the solver when it has ``qp``'s size and input scale (and no
+            screening is done).
         refinements: times the polish may release rows whose multiplier has the wrong sign.
+        seeds: ``(n_in,)`` bool rows to screen around (:mod:`ilc.qp_screen`); None: all rows.
+        rounds: screened solves at most before one on all rows.
 
     Returns:
         The solution (a :class:`WarmStart` for the next step) and its :class:`QPInfo`.
@@ -154,21 +213,18 @@ def solve(
         warm.x.shape != (qp.n_variables,) or not np.array_equal(warm.du_scale, qp.du_scale)
     ):
         warm = None
-    try:
-        raw = solver.solve(qp, warm)
-    except ILCError:
-        raise
-    except Exception as exc:  # a solver's own error type: reported as ours
-        raise QPSolveError(f"{solver.name}: the QP solver raised {exc!r}", "exception") from exc
-    if raw.x.shape != (qp.n_variables,) or not np.all(np.isfinite(raw.x)):
-        raise QPSolveError(
-            f"{solver.name}: the QP solver returned a non-finite or misshapen solution "
-            f"(status {raw.status!r} after {raw.iterations} iterations)",
-            raw.status,
-        )
+    screened = None
+    if seeds is not None and seeds.any():
+        keep = dilate(qp, seeds, neighbourhood(qp.shape[0]))
+        if int(keep.sum()) < qp.G.shape[0] // 2:  # else screening saves little
+            screened = _screened(qp, solver, keep, rounds)
+    if screened is not None:
+        raw, iterations = screened
+    else:
+        raw = _raw(qp, solver, warm)
+        iterations = raw.iterations
     lower, upper = active_sets(qp, raw.x, raw.y_in)
     pol = _refined(qp, polish(qp, lower, upper), objective(qp, raw.x), refinements)
-    usable = pol is not None
     if pol is not None:
         sol = WarmStart(pol.x, pol.y_in, pol.lower, pol.upper, qp.du_scale)
     elif raw.solved:
@@ -180,7 +236,8 @@ def solve(
             raw.status,
         )
     n_act = int((sol.lower | sol.upper).sum())
-    used = usable
     elapsed = time.perf_counter() - t0
-    info = QPInfo(solver.name, "solver", raw.status, raw.iterations, used, n_act, False, elapsed)
+    info = QPInfo(
+        solver.name, "solver", raw.status, iterations, pol is not None, n_act, False, elapsed
+    )
     return sol, info

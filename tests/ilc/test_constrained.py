@@ -299,3 +299,22 @@ def test_projection_lands_within_the_limits_and_keeps_feasible_inputs() -> None:
     assert limits.violation(limits.project(wild)) <= 1e-12
     tame = limits.project(wild)
     assert np.array_equal(limits.project(tame), tame)
+
+
+def test_screening_changes_the_cost_not_the_answer() -> None:
+    """Seeds far from where the limits bind: constraint generation adds the rows the reduced
+    solution violates, and the result is the full QP's."""
+    from ilc.qp_problem import StepProblem
+    from ilc.qp_solve import solve
+
+    plant = _plant(400)
+    e, u, du = _step_data(plant)
+    hi = 0.7 * np.abs(du).max(axis=0)
+    limits = ilc.input_limits(-hi, hi, None, 2)
+    qp = StepProblem(qp_model(plant.Ad, plant.Bd, plant.C, 1.0, 1e-3, 400), limits).qp(e, u)
+    full, info = solve(qp, ilc.ClarabelSolver())
+    seeds = np.zeros(qp.G.shape[0], dtype=bool)
+    seeds[-1] = True  # the last sample: nowhere near the peaks
+    screened, info_s = solve(qp, ilc.ClarabelSolver(), seeds=seeds)
+    assert info.polished and info_s.polished and info_s.n_active > 0
+    assert np.abs(qp.du(screened.x) - qp.du(full.x)).max() <= 1e-9 * np.abs(hi).max()
