@@ -89,7 +89,13 @@ def solve_step(
     t0 = time.perf_counter()
     limits, m = problem.limits, problem.model.shape[2]
     warm = warm_start if warm_start is not None and warm_start.du_scale.shape == (m,) else None
-    qp = problem.qp(e, u, scale if scale is not None or warm is None else warm.du_scale)
+    if scale is not None:
+        first = scale
+    elif warm is not None:
+        first = warm.du_scale
+    else:  # a guess: the room the amplitude limits leave (the step's own peaks come next)
+        first = step_scale(np.full_like(u, np.inf), u, limits)
+    qp = problem.qp(e, u, first)
     if warm is not None and warm.lower.shape != (qp.G.shape[0],):
         warm = None
     found, stage, free = None, "", None
@@ -113,8 +119,9 @@ def solve_step(
         seeds = np.zeros(qp.G.shape[0], dtype=bool)
         if free is not None:  # the rows the unconstrained step violates
             seeds |= violated(qp, free.x, 1e-9 * bound_scale(qp))
-            if scale is None:  # and its scale
-                qp = problem.qp(e, u, step_scale(qp.du(free.x), u, limits))
+            better = step_scale(qp.du(free.x), u, limits)
+            if scale is None and not np.all(np.abs(np.log10(better / qp.du_scale)) <= 1.0):
+                qp = problem.qp(e, u, better)  # rebuilt only when a scale is off by 10x
         if warm is not None:
             seeds |= warm.lower | warm.upper
         sol, info = solve(qp, solver, warm, seeds=seeds)
