@@ -19,138 +19,149 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+_FM = {"contract", "arcp", "nsz", "reassoc"}
 
-@njit(cache=True)
-def _cholesky_solve(s: Any, rhs: Any, out: Any, work: Any) -> None:  # pragma: no cover
-    """``out = s^-1 rhs`` for a small SPD ``s`` (Cholesky factor in ``work``)."""
-    m = s.shape[0]
+
+@njit(cache=True, fastmath=_FM)
+def _cholesky_solve(s: Any, x: Any, factor: Any) -> None:  # pragma: no cover - compiled
+    """``x`` overwritten by ``s^-1 x`` for a small SPD ``s`` (its Cholesky factor in ``factor``);
+    row-oriented, so the inner loops run along the rows of ``x``."""
+    m, cols = s.shape[0], x.shape[1]
     for i in range(m):
         for k in range(i + 1):
             acc = s[i, k]
             for p in range(k):
-                acc -= work[i, p] * work[k, p]
-            work[i, k] = math.sqrt(acc) if i == k else acc / work[k, k]
-    for c in range(rhs.shape[1]):
-        for i in range(m):  # forward: L y = rhs
-            acc = rhs[i, c]
-            for p in range(i):
-                acc -= work[i, p] * out[p, c]
-            out[i, c] = acc / work[i, i]
-        for i in range(m - 1, -1, -1):  # backward: L^T x = y
-            acc = out[i, c]
-            for p in range(i + 1, m):
-                acc -= work[p, i] * out[p, c]
-            out[i, c] = acc / work[i, i]
+                acc -= factor[i, p] * factor[k, p]
+            factor[i, k] = math.sqrt(acc) if i == k else acc / factor[k, k]
+    for i in range(m):  # forward: L y = x
+        for p in range(i):
+            f = factor[i, p]
+            for c in range(cols):
+                x[i, c] -= f * x[p, c]
+        d = 1.0 / factor[i, i]
+        for c in range(cols):
+            x[i, c] *= d
+    for i in range(m - 1, -1, -1):  # backward: L^T z = y
+        for p in range(i + 1, m):
+            f = factor[p, i]
+            for c in range(cols):
+                x[i, c] -= f * x[p, c]
+        d = 1.0 / factor[i, i]
+        for c in range(cols):
+            x[i, c] *= d
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FM)
+def _output_weight(c: Any, mask_j: Any, q: Any, cq: Any, cqc: Any) -> None:  # pragma: no cover
+    """``cq = C_j^T Q`` and ``cqc = C_j^T Q C_j`` for ``C_j = D_j C``, ``D_j = diag(mask_j)``."""
+    ny, nx = c.shape
+    for i in range(nx):
+        for k in range(ny):
+            acc = 0.0
+            for m in range(ny):
+                if mask_j[m]:
+                    acc += c[m, i] * q[m, k]
+            cq[i, k] = acc if mask_j[k] else 0.0
+    for i in range(nx):
+        for k in range(nx):
+            acc = 0.0
+            for m in range(ny):
+                acc += cq[i, m] * c[m, k]
+            cqc[i, k] = acc
+
+
+@njit(cache=True, fastmath=_FM)
 def _step(
     a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any
 ) -> Any:  # pragma: no cover - compiled
     n, nx = a.shape[0], a.shape[1]
     nu, ny = b.shape[2], c.shape[0]
-    gains = np.empty((n, nu, nx))
+    gains = np.empty((n, nu, nx))  # L_j = S^-1 (P B)^T: the gain on A z (K_j = L_j A_j)
     ff = np.empty((n, nu))
     p = np.zeros((nx, nx))
     s = np.zeros(nx)
-    pb = np.empty((nx, nu))
+    sol = np.empty((nu, nx + 1))  # [(P B)^T | B^T s], then S^-1 of it: [L | ff]
+    pbt = np.empty((nu, nx))  # (P B)^T = B^T P
     sm = np.empty((nu, nu))
-    rhs = np.empty((nu, nx + 1))
-    sol = np.empty((nu, nx + 1))
     chol = np.zeros((nu, nu))
-    acl = np.empty((nx, nx))
     t = np.empty((nx, nx))
-    s_new = np.empty(nx)
-    cj = np.empty((ny, nx))
+    corr = np.empty((nx, nx))
+    s_t = np.empty(nx)
+    cq_all = np.empty((nx, ny))
+    cqc_all = np.empty((nx, nx))
     cq = np.empty((nx, ny))
-    for j in range(n - 1, -1, -1):
+    cqc = np.empty((nx, nx))
+    _output_weight(c, np.ones(ny, dtype=np.bool_), q, cq_all, cqc_all)
+    for j in range(n - 1, -1, -1):  # the matrix products by BLAS (np.dot)
         aj, bj = a[j], b[j]
-        for i in range(nx):  # pb = P B
-            for k in range(nu):
-                acc = 0.0
-                for m in range(nx):
-                    acc += p[i, m] * bj[m, k]
-                pb[i, k] = acc
-        for i in range(nu):  # S = R + B^T P B; rhs = [B^T P A | B^T s]
-            for k in range(nu):
-                acc = r[i, k]
-                for m in range(nx):
-                    acc += bj[m, i] * pb[m, k]
-                sm[i, k] = acc
-            for k in range(nx):
-                acc = 0.0
-                for m in range(nx):
-                    acc += pb[m, i] * aj[m, k]
-                rhs[i, k] = acc
+        np.dot(bj.T, p, pbt)  # (P B)^T = B^T P, P symmetric
+        np.dot(pbt, bj, sm)  # S = R + B^T P B
+        for i in range(nu):
             acc = 0.0
             for m in range(nx):
                 acc += bj[m, i] * s[m]
-            rhs[i, nx] = acc
-        _cholesky_solve(sm, rhs, sol, chol)
+            sol[i, nx] = acc
+            for k in range(nu):
+                sm[i, k] += r[i, k]
+            for k in range(nx):
+                sol[i, k] = pbt[i, k]
+        _cholesky_solve(sm, sol, chol)
         for i in range(nu):
             for k in range(nx):
                 gains[j, i, k] = sol[i, k]
             ff[j, i] = sol[i, nx]
-        for i in range(nx):  # A_cl = A - B K
-            for k in range(nx):
-                acc = aj[i, k]
-                for m in range(nu):
-                    acc -= bj[i, m] * sol[m, k]
-                acl[i, k] = acc
-        for i in range(ny):  # C_j = D_j C; cq = C_j^T Q
-            for k in range(nx):
-                cj[i, k] = c[i, k] if mask[j, i] else 0.0
+        np.dot(pbt.T, gains[j], corr)  # P~ = P - P B L; s~ = s - P B ff
         for i in range(nx):
-            for k in range(ny):
-                acc = 0.0
-                for m in range(ny):
-                    acc += cj[m, i] * q[m, k]
-                cq[i, k] = acc
-        for i in range(nx):  # T = P A_cl
+            acc = s[i]
+            for m in range(nu):
+                acc -= pbt[m, i] * sol[m, nx]
+            s_t[i] = acc
             for k in range(nx):
-                acc = 0.0
-                for m in range(nx):
-                    acc += p[i, m] * acl[m, k]
-                t[i, k] = acc
-        for i in range(nx):  # P = C_j^T Q C_j + A^T T; s = C_j^T Q e_j + A_cl^T s
-            for k in range(nx):
-                acc = 0.0
-                for m in range(nx):
-                    acc += aj[m, i] * t[m, k]
-                for m in range(ny):
-                    acc += cq[i, m] * cj[m, k]
-                p[i, k] = acc
-            acc = 0.0
-            for m in range(ny):
-                if mask[j, m]:
-                    acc += cq[i, m] * e[j, m]
-            for m in range(nx):
-                acc += acl[m, i] * s[m]
-            s_new[i] = acc
+                p[i, k] -= corr[i, k]
+        np.dot(p, aj, t)  # T = P~ A
+        np.dot(aj.T, t, p)  # P = A^T T + C_j^T Q C_j (symmetrised)
+        full = True
+        for i in range(ny):
+            full = full and mask[j, i]
+        if full:
+            cq_j, cqc_j = cq_all, cqc_all
+        else:
+            _output_weight(c, mask[j], q, cq, cqc)
+            cq_j, cqc_j = cq, cqc
         for i in range(nx):
-            s[i] = s_new[i]
-            for k in range(i):
-                sym = 0.5 * (p[i, k] + p[k, i])
+            for k in range(i + 1):
+                sym = 0.5 * (p[i, k] + p[k, i]) + cqc_j[i, k]
                 p[i, k] = sym
                 p[k, i] = sym
+        for i in range(nx):  # s = C_j^T Q e_j + A^T s~
+            acc = 0.0
+            for m in range(ny):
+                acc += cq_j[i, m] * e[j, m]
+            s[i] = acc
+        for m in range(nx):
+            f = s_t[m]
+            for i in range(nx):
+                s[i] += aj[m, i] * f
     du = np.empty((n, nu))
     z = np.zeros(nx)
-    z_new = np.empty(nx)
-    for j in range(n):
+    az = np.empty(nx)
+    for j in range(n):  # du_j = ff_j - L_j A_j z_j, z_{j+1} = A_j z_j + B_j du_j
+        aj, bj = a[j], b[j]
+        for i in range(nx):
+            acc = 0.0
+            for k in range(nx):
+                acc += aj[i, k] * z[k]
+            az[i] = acc
         for i in range(nu):
             acc = ff[j, i]
             for k in range(nx):
-                acc -= gains[j, i, k] * z[k]
+                acc -= gains[j, i, k] * az[k]
             du[j, i] = acc
         for i in range(nx):
-            acc = 0.0
-            for k in range(nx):
-                acc += a[j, i, k] * z[k]
+            acc = az[i]
             for k in range(nu):
-                acc += b[j, i, k] * du[j, k]
-            z_new[i] = acc
-        for i in range(nx):
-            z[i] = z_new[i]
+                acc += bj[i, k] * du[j, k]
+            z[i] = acc
     return du
 
 

@@ -26,6 +26,12 @@ sample (input held: ZOH), :math:`h = \Delta t / s` with ``s`` sub-steps:
     \Gamma_h = h \sum_{i=0}^{3} \frac{(h A)^i}{(i+1)!} B, \qquad
     A_t = \Phi_h^s, \quad B_t = \sum_{j<s} \Phi_h^j \Gamma_h.
 
+Both steps run compiled (numba, :mod:`twolink_pin.learning._ltv_numba`) for the models the
+compiled rollout takes (trees of revolute and prismatic joints), in one pass over the trial with
+no Python per sample; other models, or ``method="pinocchio"``, take one
+``pin.computeABADerivatives`` per sample and the NumPy discretisation. The two agree to
+rounding (the tests hold them to 1e-12 of the largest entry).
+
 The trial's outputs are the joint angles at the sample times, as :class:`ilc.Plant` and
 :class:`~twolink_pin.ArmPlant` define them: :math:`y_t = C x_t`, :math:`C = [I\; 0]`, so input
 :math:`t` first shows in :math:`y_{t+1}` and :math:`y_0` is fixed by the initial state.
@@ -34,6 +40,7 @@ The trial's outputs are the joint angles at the sample times, as :class:`ilc.Pla
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,9 +48,23 @@ from numpy.typing import ArrayLike, NDArray
 from twolink_pin._validation import as_choice, as_int, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError
 from twolink_pin.model.arm_like import ArmOrModel, arm_parts
-from twolink_pin.sim.records import FeedbackMode
+from twolink_pin.sim.records import FeedbackMode, Method
 
 FloatArray = NDArray[np.float64]
+
+
+def _packed(model: Any, damping: FloatArray, method: Method) -> Any:
+    """The packed model for the compiled path, or ``None`` for the Pinocchio one."""
+    as_choice("method", method, ("auto", "numba", "pinocchio"))
+    if method == "pinocchio":
+        return None
+    from twolink_pin.sim._kernels.packed_model import pack_model, unsupported_reason
+
+    packed = pack_model(model, damping)
+    if packed is None and method == "numba":
+        reason = unsupported_reason(model)
+        raise InputError(f"method: 'numba' cannot take this model ({reason})", "method")
+    return packed
 
 
 @dataclass(frozen=True)
@@ -155,12 +176,44 @@ def feedback_matrix(kp: ArrayLike, kd: ArrayLike, nv: int) -> FloatArray:
     return np.hstack([np.diag(kp_v), np.diag(kd_v)])
 
 
+def _nonzero_columns(k: FloatArray) -> NDArray[np.int64]:
+    """Per row of ``k``, its nonzero columns, padded with -1 (``(rows, max count)``)."""
+    nonzero = k != 0.0
+    width = max(int(nonzero.sum(axis=1).max(initial=0)), 1)
+    cols = np.full((k.shape[0], width), -1, dtype=np.int64)
+    for r in range(k.shape[0]):
+        idx = np.flatnonzero(nonzero[r])
+        cols[r, : idx.size] = idx
+    return cols
+
+
+def _trajectory(
+    arm: ArmOrModel, q: ArrayLike, v: ArrayLike, tau: ArrayLike, damping: ArrayLike | None
+) -> tuple[FloatArray, FloatArray, FloatArray, Any, FloatArray]:
+    """``(q, v, tau)`` checked and C-contiguous, the model and the damping."""
+    model, arm_damping = arm_parts(arm)
+    nv = int(model.nv)
+    q = np.ascontiguousarray(as_matrix("q", q, (None, nv)))
+    n = q.shape[0]
+    v = np.ascontiguousarray(as_matrix("v", v, (n, nv)))
+    tau = np.ascontiguousarray(as_matrix("tau", tau, (n, nv)))
+    d = arm_damping if damping is None else np.asarray(damping, dtype=float).reshape(nv)
+    return q, v, tau, model, np.ascontiguousarray(d, dtype=float)
+
+
 def linearize_along(
-    arm: ArmOrModel, q: ArrayLike, v: ArrayLike, tau: ArrayLike, damping: ArrayLike | None = None
+    arm: ArmOrModel,
+    q: ArrayLike,
+    v: ArrayLike,
+    tau: ArrayLike,
+    damping: ArrayLike | None = None,
+    *,
+    method: Method = "auto",
 ) -> tuple[FloatArray, FloatArray]:
     r"""Continuous-time Jacobians :math:`(A^c_t, B^c_t)` of a Pinocchio model at each sample.
 
-    One ``computeABADerivatives`` per sample, writing straight into preallocated stacks.
+    Compiled (one pass, :mod:`twolink_pin.learning._aba_derivatives_numba`) when the model
+    allows, else one ``computeABADerivatives`` per sample writing into preallocated stacks.
 
     Args:
         arm: an :class:`~twolink_pin.Arm` or a ``pinocchio.Model`` (nq == nv).
@@ -168,19 +221,23 @@ def linearize_along(
         v: joint speeds, shape ``(N, nv)`` [rad/s].
         tau: applied joint torques, shape ``(N, nv)`` [N m] (before damping).
         damping: viscous joint damping [N m s/rad], shape ``(nv,)``; default the arm's.
+        method: ``"auto"`` (compiled when the model allows), ``"numba"`` (compiled, or an
+            error) or ``"pinocchio"`` (``computeABADerivatives`` per sample).
 
     Returns:
         ``A`` of shape ``(N, 2 nv, 2 nv)`` and ``B`` of shape ``(N, 2 nv, nv)``.
     """
     import pinocchio as pin
 
-    model, arm_damping = arm_parts(arm)
-    nv = int(model.nv)
-    q = as_matrix("q", q, (None, nv))
-    n = q.shape[0]
-    v = as_matrix("v", v, (n, nv))
-    tau = as_matrix("tau", tau, (n, nv))
-    d = arm_damping if damping is None else np.asarray(damping, dtype=float).reshape(nv)
+    q, v, tau, model, d = _trajectory(arm, q, v, tau, damping)
+    n, nv = q.shape
+    packed = _packed(model, d, method)
+    if packed is not None:
+        from twolink_pin.learning._aba_derivatives_numba import continuous_along
+
+        a_c, b_c = np.zeros((n, 2 * nv, 2 * nv)), np.zeros((n, 2 * nv, nv))
+        continuous_along(packed.ints, packed.params, q, v, tau, d, a_c, b_c)
+        return a_c, b_c
     data = model.createData()
     tau_eff = tau - v * d
     a = np.zeros((n, 2 * nv, 2 * nv))
@@ -246,6 +303,7 @@ def linearize_trial(
     saturated: NDArray[np.bool_] | None = None,
     damping: ArrayLike | None = None,
     substeps: int = 1,
+    method: Method = "auto",
 ) -> LTVModel:
     r"""The closed-loop LTV model of a trial, from feedforward input to joint angles.
 
@@ -264,22 +322,42 @@ def linearize_trial(
         saturated: ``(N, nv)`` mask of torques clipped at a limit (their derivative is zero).
         damping: joint damping [N m s/rad], default the arm's.
         substeps: RK4 steps per sample in the simulation.
+        method: ``"auto"`` (compiled when the model allows: one pass of
+            :mod:`twolink_pin.learning._ltv_numba`), ``"numba"`` (compiled, or an error) or
+            ``"pinocchio"`` (``computeABADerivatives`` per sample and NumPy).
 
     Returns:
         The :class:`LTVModel` with ``C = [I 0]``.
     """
     as_choice("feedback_mode", feedback_mode, ("continuous", "sampled"))
-    a, b = linearize_along(arm, q, v, tau, damping)
-    nv = b.shape[2]
-    if saturated is not None:
-        mask = np.asarray(saturated, dtype=bool)
-        b = b * (~mask)[:, None, :]
+    q, v, tau, model, d = _trajectory(arm, q, v, tau, damping)
+    n, nv = q.shape
     if feedback is not None:
         feedback = as_matrix("feedback", feedback, (nv, 2 * nv))
+    mask = None if saturated is None else np.asarray(saturated, dtype=bool)
+    if mask is not None and mask.shape != (n, nv):
+        raise InputError(f"saturated: expected shape ({n}, {nv}), got {mask.shape}", "saturated")
+    c = np.hstack([np.eye(nv), np.zeros((nv, nv))])
+    packed = _packed(model, d, method)
+    if packed is not None:
+        from twolink_pin.learning._ltv_numba import discrete_along
+
+        dt = as_scalar("dt", dt, low=0.0, strict=True)
+        substeps = as_int("substeps", substeps, minimum=1)
+        keep = np.ones((n, nv)) if mask is None else (~mask).astype(float)
+        fb = np.zeros((nv, 2 * nv)) if feedback is None else np.ascontiguousarray(feedback)
+        ad, bd = np.empty((n, 2 * nv, 2 * nv)), np.empty((n, 2 * nv, nv))
+        discrete_along(
+            packed.ints, packed.params, q, v, tau, d, keep, fb, _nonzero_columns(fb),
+            feedback_mode == "continuous", dt, substeps, ad, bd,
+        )  # fmt: skip
+        return LTVModel(A=ad, B=bd, C=c, dt=float(dt))
+    a, b = linearize_along(model, q, v, tau, d, method="pinocchio")
+    if mask is not None:
+        b = b * (~mask)[:, None, :]
     if feedback is not None and feedback_mode == "continuous":
         a = a - b @ feedback
     ad, bd = discretize_rk4(a, b, dt, substeps)
     if feedback is not None and feedback_mode == "sampled":
         ad = ad - bd @ feedback
-    c = np.hstack([np.eye(nv), np.zeros((nv, nv))])
     return LTVModel(A=ad, B=bd, C=c, dt=float(dt))

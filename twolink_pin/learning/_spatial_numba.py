@@ -1,0 +1,139 @@
+r"""Spatial algebra for the compiled dynamics derivatives (numba), on 6-tuples in Pinocchio's
+order (linear part first): an inertia or an inertia rate times a motion, the motion and force
+cross products, dot products, subtree sums, and the small Cholesky factor and solve.
+
+An inertia about the world origin is 10 numbers ``(m, h, I_o)`` (mass, first moment
+:math:`h = m c`, rotational inertia :math:`I_o` as ``xx yy zz xy xz yz``):
+:math:`I (v, \omega) = (m v - h \times \omega,\; h \times v + I_o \omega)`. Its rate along the
+body's motion :math:`(v, \omega)` is again of that form with zero mass, 9 numbers
+``(hdot, Idot)``: :math:`\dot h = m v + \omega \times h`, :math:`\dot I_o = [\omega] I_o -
+I_o [\omega] - (v h^T + h v^T) + 2 (v \cdot h) 1`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from numba import njit
+
+_FM = {"contract", "arcp", "nsz", "reassoc"}
+
+
+@njit(cache=True, fastmath=_FM)
+def inertia_times(p: Any, x0: Any, x1: Any, x2: Any, x3: Any, x4: Any, x5: Any) -> Any:
+    """``I x`` for the inertia ``p`` (m, h, I_o): ``(m xl - h x xw, h x xl + I_o xw)``."""
+    m, h0, h1, h2 = p[0], p[1], p[2], p[3]
+    ixx, iyy, izz, ixy, ixz, iyz = p[4], p[5], p[6], p[7], p[8], p[9]
+    return (
+        m * x0 - (h1 * x5 - h2 * x4),
+        m * x1 - (h2 * x3 - h0 * x5),
+        m * x2 - (h0 * x4 - h1 * x3),
+        h1 * x2 - h2 * x1 + ixx * x3 + ixy * x4 + ixz * x5,
+        h2 * x0 - h0 * x2 + ixy * x3 + iyy * x4 + iyz * x5,
+        h0 * x1 - h1 * x0 + ixz * x3 + iyz * x4 + izz * x5,
+    )
+
+
+@njit(cache=True, fastmath=_FM)
+def rate_times(p: Any, x0: Any, x1: Any, x2: Any, x3: Any, x4: Any, x5: Any) -> Any:
+    """``Idot x`` for an inertia rate ``p`` (hdot, Idot): an inertia with zero mass."""
+    h0, h1, h2 = p[0], p[1], p[2]
+    ixx, iyy, izz, ixy, ixz, iyz = p[3], p[4], p[5], p[6], p[7], p[8]
+    return (
+        -(h1 * x5 - h2 * x4),
+        -(h2 * x3 - h0 * x5),
+        -(h0 * x4 - h1 * x3),
+        h1 * x2 - h2 * x1 + ixx * x3 + ixy * x4 + ixz * x5,
+        h2 * x0 - h0 * x2 + ixy * x3 + iyy * x4 + iyz * x5,
+        h0 * x1 - h1 * x0 + ixz * x3 + iyz * x4 + izz * x5,
+    )
+
+
+@njit(cache=True, fastmath=_FM)
+def cross_force(m: Any, f: Any) -> Any:
+    """``m x* f`` for a motion ``m`` and a force ``f`` (6-tuples): ``(w x fl, w x fa + v x fl)``."""
+    v0, v1, v2, w0, w1, w2 = m
+    f0, f1, f2, t0, t1, t2 = f
+    return (
+        w1 * f2 - w2 * f1,
+        w2 * f0 - w0 * f2,
+        w0 * f1 - w1 * f0,
+        w1 * t2 - w2 * t1 + v1 * f2 - v2 * f1,
+        w2 * t0 - w0 * t2 + v2 * f0 - v0 * f2,
+        w0 * t1 - w1 * t0 + v0 * f1 - v1 * f0,
+    )
+
+
+@njit(cache=True, fastmath=_FM)
+def cross_motion(m: Any, n: Any) -> Any:
+    """``m x n`` for motions (6-tuples): ``(w x nv + v x nw, w x nw)``."""
+    v0, v1, v2, w0, w1, w2 = m
+    a0, a1, a2, b0, b1, b2 = n
+    return (
+        w1 * a2 - w2 * a1 + v1 * b2 - v2 * b1,
+        w2 * a0 - w0 * a2 + v2 * b0 - v0 * b2,
+        w0 * a1 - w1 * a0 + v0 * b1 - v1 * b0,
+        w1 * b2 - w2 * b1,
+        w2 * b0 - w0 * b2,
+        w0 * b1 - w1 * b0,
+    )
+
+
+@njit(cache=True, fastmath=_FM)
+def dot(a: Any, b: Any) -> Any:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5]
+
+
+@njit(cache=True, fastmath=_FM)
+def row6(x: Any, k: int, off: int = 0) -> Any:
+    return (x[k, off], x[k, off + 1], x[k, off + 2], x[k, off + 3], x[k, off + 4], x[k, off + 5])
+
+
+@njit(cache=True, fastmath=_FM)
+def sum_up(ints: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cover - compiled
+    """Columns ``start:stop`` of ``x`` summed over each subtree (children come after parents)."""
+    for k in range(ints.shape[0] - 1, -1, -1):
+        par = ints[k, 0]
+        if par >= 0:
+            for r in range(start, stop):
+                x[par, r] += x[k, r]
+
+
+@njit(cache=True, fastmath=_FM)
+def cholesky(a: Any) -> None:  # pragma: no cover - compiled
+    """The lower Cholesky factor of the SPD ``a``, in place (its upper part is left as is)."""
+    n = a.shape[0]
+    for j in range(n):
+        d = a[j, j]
+        for k in range(j):
+            d -= a[j, k] * a[j, k]
+        d = math.sqrt(d) if d > 0.0 else math.nan
+        a[j, j] = d
+        for i in range(j + 1, n):
+            s = a[i, j]
+            for k in range(j):
+                s -= a[i, k] * a[j, k]
+            a[i, j] = s / d
+
+
+@njit(cache=True, fastmath=_FM)
+def solve(factor: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cover - compiled
+    """Columns ``start:stop`` of ``x`` overwritten by ``M^-1 x``, ``factor`` M's Cholesky factor."""
+    n = factor.shape[0]
+    for i in range(n):
+        for p in range(i):
+            f = factor[i, p]
+            for c in range(start, stop):
+                x[i, c] -= f * x[p, c]
+        d = 1.0 / factor[i, i]
+        for c in range(start, stop):
+            x[i, c] *= d
+    for i in range(n - 1, -1, -1):
+        for p in range(i + 1, n):
+            f = factor[p, i]
+            for c in range(start, stop):
+                x[i, c] -= f * x[p, c]
+        d = 1.0 / factor[i, i]
+        for c in range(start, stop):
+            x[i, c] *= d
