@@ -1,6 +1,7 @@
 """The compiled LTV linearisation held to Pinocchio: the derivatives of the forward dynamics
 against ``pin.computeABADerivatives`` (chains, a tree with prismatic joints, damping and
-armature), the closed-loop discrete model against the NumPy path, the BLAS Riccati step against
+armature), the closed-loop discrete model against the NumPy path, the Riccati step (loops and
+BLAS) against
 :func:`ilc.riccati.norm_optimal_step`."""
 
 from __future__ import annotations
@@ -81,7 +82,8 @@ def test_compiled_closed_loop_model_equals_the_numpy_path() -> None:
 
 
 @pytest.mark.parametrize("name", ["paper", "ur5"] if "ur5" in MODELS else ["paper"])
-def test_blas_riccati_step_equals_ilc_riccati(name: str) -> None:
+def test_riccati_step_equals_ilc_riccati_in_loops_and_by_blas(name: str) -> None:
+    # the paper arm (nx = 4) takes the loops, the UR5 (nx = 12) the BLAS products
     arm = MODELS[name]
     nv = arm.model.nv  # type: ignore[attr-defined]
     q, v, tau = _states(nv, 50, seed=5)

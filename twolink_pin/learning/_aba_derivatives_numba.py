@@ -43,6 +43,7 @@ import numpy as np
 from numba import njit
 
 from twolink_pin.learning._spatial_numba import (
+    KERNEL,
     cholesky,
     cross_force,
     cross_motion,
@@ -79,7 +80,7 @@ def make_work(nj: int, nv: int) -> Any:  # pragma: no cover - compiled
     )
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(**KERNEL)
 def _kinematics(ints: Any, params: Any, q: Any, v: Any, work: Any) -> None:  # pragma: no cover
     """World placements, axes, velocities, the velocity part of the accelerations, the body
     inertias, and the composites' starting values (each body's own)."""
@@ -207,7 +208,7 @@ def _kinematics(ints: Any, params: Any, q: Any, v: Any, work: Any) -> None:  # p
             hf[k, 6 + r] = fa[r] + fx[r]
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(**KERNEL)
 def derivatives(
     ints: Any, params: Any, q: Any, v: Any, tau: Any, damping: Any, keep: Any, kq: Any,
     kv: Any, work: Any,

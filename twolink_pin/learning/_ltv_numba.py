@@ -13,8 +13,8 @@ the sample, and a sampled feedback closed after it:
 
 the series of :func:`~twolink_pin.learning.ltv.discretize_rk4` in Horner form, each product
 with :math:`A = [0\; I;\; X\; Y]` costing half a dense one (its top block row is a copy) and
-made by BLAS (``np.dot``). No Python runs per sample and no ``(N, nx, nx)`` temporaries are made
-besides the result.
+made by :func:`~twolink_pin.learning._spatial_numba.matmul` (BLAS, loops for the smallest). No
+Python runs per sample and no ``(N, nx, nx)`` temporaries are made besides the result.
 """
 
 from __future__ import annotations
@@ -25,16 +25,17 @@ import numpy as np
 from numba import njit
 
 from twolink_pin.learning._aba_derivatives_numba import derivatives, make_work
+from twolink_pin.learning._spatial_numba import matmul
 
 _FM = {"contract", "arcp", "nsz", "reassoc"}
 
 
 @njit(cache=True, fastmath=_FM)
 def _a_times(xy: Any, z: Any, c: float, out: Any) -> None:  # pragma: no cover - compiled
-    """``out = I + c A z`` for ``A = [0 I; X Y]``, ``xy = [X | Y]`` (the product by BLAS)."""
+    """``out = I + c A z`` for ``A = [0 I; X Y]``, ``xy = [X | Y]``."""
     nv = xy.shape[0]
     nx = 2 * nv
-    np.dot(xy, z, out[nv:])
+    matmul(xy, z, out[nv:])
     for r in range(nv):
         for col in range(nx):
             out[r, col] = c * z[nv + r, col]
@@ -59,7 +60,7 @@ def rk4_map(sol: Any, h: float, z: Any, phi: Any, gamma: Any) -> None:  # pragma
     # Z2 = I + hA/3 Z3, Z3 = I + hA/4 = [I, h/4 I; h/4 X, I + h/4 Y], so that
     # A Z3 = [h/4 X, I + h/4 Y; X + h/4 Y X, h/4 X + Y + h/4 Y Y]: only Y [X Y] to multiply
     c3, c4 = h / 3.0, 0.25 * h
-    np.dot(yy, xy, z2[nv:])
+    matmul(yy, xy, z2[nv:])
     for r in range(nv):
         for col in range(nv):
             x, y = xy[r, col], xy[r, nv + col]
@@ -75,7 +76,7 @@ def rk4_map(sol: Any, h: float, z: Any, phi: Any, gamma: Any) -> None:  # pragma
     for r in range(nx):  # Gamma = h Z1 [0; Bv]
         for col in range(nv):
             right[r, col] = h * z1[r, nv + col]
-    np.dot(right, bv, gamma)
+    matmul(right, bv, gamma)
 
 
 @njit(cache=True)
@@ -139,8 +140,8 @@ def discrete_along(
         a_t[:, :] = phi
         b_t[:, :] = gamma
         for _ in range(substeps - 1):  # A = Phi^s, B = sum_j Phi^j Gamma
-            np.dot(phi, b_t, acc_b)
-            np.dot(phi, a_t, acc_a)
+            matmul(phi, b_t, acc_b)
+            matmul(phi, a_t, acc_a)
             for r in range(nx):
                 for col in range(nv):
                     b_t[r, col] = acc_b[r, col] + gamma[r, col]

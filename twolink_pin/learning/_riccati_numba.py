@@ -70,14 +70,111 @@ def _output_weight(c: Any, mask_j: Any, q: Any, cq: Any, cqc: Any) -> None:  # p
             cqc[i, k] = acc
 
 
+#: up to this state dimension the backward pass runs in loops (the two-link arm: nx = 4), above it
+#: its matrix products go to BLAS, whose call costs more than such small products
+LOOPS_UP_TO = 4
+
+
 @njit(cache=True, fastmath=_FM)
-def _step(
-    a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any
-) -> Any:  # pragma: no cover - compiled
+def _backward_loops(
+    a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any, gains: Any, ff: Any
+) -> None:  # pragma: no cover - compiled
+    """The backward pass in loops: ``gains[j] = K_j = S^-1 B^T P A`` (the gain on ``z_j``)."""
     n, nx = a.shape[0], a.shape[1]
     nu, ny = b.shape[2], c.shape[0]
-    gains = np.empty((n, nu, nx))  # L_j = S^-1 (P B)^T: the gain on A z (K_j = L_j A_j)
-    ff = np.empty((n, nu))
+    p = np.zeros((nx, nx))
+    s = np.zeros(nx)
+    pb = np.empty((nx, nu))
+    sm = np.empty((nu, nu))
+    rhs = np.empty((nu, nx + 1))
+    sol = np.empty((nu, nx + 1))
+    chol = np.zeros((nu, nu))
+    acl = np.empty((nx, nx))
+    t = np.empty((nx, nx))
+    s_new = np.empty(nx)
+    cj = np.empty((ny, nx))
+    cq = np.empty((nx, ny))
+    for j in range(n - 1, -1, -1):
+        aj, bj = a[j], b[j]
+        for i in range(nx):  # pb = P B
+            for k in range(nu):
+                acc = 0.0
+                for m in range(nx):
+                    acc += p[i, m] * bj[m, k]
+                pb[i, k] = acc
+        for i in range(nu):  # S = R + B^T P B; rhs = [B^T P A | B^T s]
+            for k in range(nu):
+                acc = r[i, k]
+                for m in range(nx):
+                    acc += bj[m, i] * pb[m, k]
+                sm[i, k] = acc
+            for k in range(nx):
+                acc = 0.0
+                for m in range(nx):
+                    acc += pb[m, i] * aj[m, k]
+                rhs[i, k] = acc
+            acc = 0.0
+            for m in range(nx):
+                acc += bj[m, i] * s[m]
+            rhs[i, nx] = acc
+        sol[:, :] = rhs
+        _cholesky_solve(sm, sol, chol)
+        for i in range(nu):
+            for k in range(nx):
+                gains[j, i, k] = sol[i, k]
+            ff[j, i] = sol[i, nx]
+        for i in range(nx):  # A_cl = A - B K
+            for k in range(nx):
+                acc = aj[i, k]
+                for m in range(nu):
+                    acc -= bj[i, m] * sol[m, k]
+                acl[i, k] = acc
+        for i in range(ny):  # C_j = D_j C; cq = C_j^T Q
+            for k in range(nx):
+                cj[i, k] = c[i, k] if mask[j, i] else 0.0
+        for i in range(nx):
+            for k in range(ny):
+                acc = 0.0
+                for m in range(ny):
+                    acc += cj[m, i] * q[m, k]
+                cq[i, k] = acc
+        for i in range(nx):  # T = P A_cl
+            for k in range(nx):
+                acc = 0.0
+                for m in range(nx):
+                    acc += p[i, m] * acl[m, k]
+                t[i, k] = acc
+        for i in range(nx):  # P = C_j^T Q C_j + A^T T; s = C_j^T Q e_j + A_cl^T s
+            for k in range(nx):
+                acc = 0.0
+                for m in range(nx):
+                    acc += aj[m, i] * t[m, k]
+                for m in range(ny):
+                    acc += cq[i, m] * cj[m, k]
+                p[i, k] = acc
+            acc = 0.0
+            for m in range(ny):
+                if mask[j, m]:
+                    acc += cq[i, m] * e[j, m]
+            for m in range(nx):
+                acc += acl[m, i] * s[m]
+            s_new[i] = acc
+        for i in range(nx):
+            s[i] = s_new[i]
+            for k in range(i):
+                sym = 0.5 * (p[i, k] + p[k, i])
+                p[i, k] = sym
+                p[k, i] = sym
+
+
+@njit(cache=True, fastmath=_FM)
+def _backward_blas(
+    a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any, gains: Any, ff: Any
+) -> None:  # pragma: no cover - compiled
+    """The backward pass with BLAS products: ``gains[j] = L_j = S^-1 (P B)^T`` (the gain on
+    ``A_j z_j``: ``K_j = L_j A_j``), ``P~ = P - P B L``, ``P = C_j^T Q C_j + A^T P~ A``."""
+    n, nx = a.shape[0], a.shape[1]
+    nu, ny = b.shape[2], c.shape[0]
     p = np.zeros((nx, nx))
     s = np.zeros(nx)
     sol = np.empty((nu, nx + 1))  # [(P B)^T | B^T s], then S^-1 of it: [L | ff]
@@ -92,7 +189,7 @@ def _step(
     cq = np.empty((nx, ny))
     cqc = np.empty((nx, nx))
     _output_weight(c, np.ones(ny, dtype=np.bool_), q, cq_all, cqc_all)
-    for j in range(n - 1, -1, -1):  # the matrix products by BLAS (np.dot)
+    for j in range(n - 1, -1, -1):
         aj, bj = a[j], b[j]
         np.dot(bj.T, p, pbt)  # (P B)^T = B^T P, P symmetric
         np.dot(pbt, bj, sm)  # S = R + B^T P B
@@ -142,10 +239,25 @@ def _step(
             f = s_t[m]
             for i in range(nx):
                 s[i] += aj[m, i] * f
+
+
+@njit(cache=True, fastmath=_FM)
+def _step(
+    a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any
+) -> Any:  # pragma: no cover - compiled
+    n, nx = a.shape[0], a.shape[1]
+    nu = b.shape[2]
+    gains = np.empty((n, nu, nx))
+    ff = np.empty((n, nu))
+    on_az = nx > LOOPS_UP_TO
+    if on_az:
+        _backward_blas(a, b, c, mask, q, r, e, gains, ff)
+    else:
+        _backward_loops(a, b, c, mask, q, r, e, gains, ff)
     du = np.empty((n, nu))
     z = np.zeros(nx)
     az = np.empty(nx)
-    for j in range(n):  # du_j = ff_j - L_j A_j z_j, z_{j+1} = A_j z_j + B_j du_j
+    for j in range(n):  # du_j = ff_j - K_j z_j, z_{j+1} = A_j z_j + B_j du_j
         aj, bj = a[j], b[j]
         for i in range(nx):
             acc = 0.0
@@ -155,7 +267,7 @@ def _step(
         for i in range(nu):
             acc = ff[j, i]
             for k in range(nx):
-                acc -= gains[j, i, k] * az[k]
+                acc -= gains[j, i, k] * (az[k] if on_az else z[k])
             du[j, i] = acc
         for i in range(nx):
             acc = az[i]

@@ -1,6 +1,7 @@
 r"""Spatial algebra for the compiled dynamics derivatives (numba), on 6-tuples in Pinocchio's
 order (linear part first): an inertia or an inertia rate times a motion, the motion and force
-cross products, dot products, subtree sums, and the small Cholesky factor and solve.
+cross products, dot products, subtree sums, the small Cholesky factor and solve, and the small
+matrix product :func:`matmul` (BLAS from 4 x 4 up, loops below, where BLAS's call costs more).
 
 An inertia about the world origin is 10 numbers ``(m, h, I_o)`` (mass, first moment
 :math:`h = m c`, rotational inertia :math:`I_o` as ``xx yy zz xy xz yz``):
@@ -15,12 +16,31 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 from numba import njit
 
 _FM = {"contract", "arcp", "nsz", "reassoc"}
 
 
-@njit(cache=True, fastmath=_FM)
+def _kernel_options() -> dict[str, Any]:
+    """numba options of the per-sample functions: cached, the rollout kernel's fast-math flags,
+    and, where this numba has the switch, no reference counting (they allocate nothing, and
+    the counting of every array they touch cost about a sixth of the derivatives' time)."""
+    options: dict[str, Any] = {"cache": True, "fastmath": _FM}
+    try:
+        from numba.core.cpu import CPUTargetOptions
+    except ImportError:  # pragma: no cover - another numba layout
+        return options
+    if hasattr(CPUTargetOptions, "_nrt"):
+        options["_nrt"] = False
+    return options
+
+
+#: the options of :func:`njit` for functions that allocate nothing (see :func:`_kernel_options`)
+KERNEL = _kernel_options()
+
+
+@njit(**KERNEL)
 def inertia_times(p: Any, x0: Any, x1: Any, x2: Any, x3: Any, x4: Any, x5: Any) -> Any:
     """``I x`` for the inertia ``p`` (m, h, I_o): ``(m xl - h x xw, h x xl + I_o xw)``."""
     m, h0, h1, h2 = p[0], p[1], p[2], p[3]
@@ -35,7 +55,7 @@ def inertia_times(p: Any, x0: Any, x1: Any, x2: Any, x3: Any, x4: Any, x5: Any) 
     )
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(**KERNEL)
 def rate_times(p: Any, x0: Any, x1: Any, x2: Any, x3: Any, x4: Any, x5: Any) -> Any:
     """``Idot x`` for an inertia rate ``p`` (hdot, Idot): an inertia with zero mass."""
     h0, h1, h2 = p[0], p[1], p[2]
@@ -50,7 +70,7 @@ def rate_times(p: Any, x0: Any, x1: Any, x2: Any, x3: Any, x4: Any, x5: Any) -> 
     )
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(**KERNEL)
 def cross_force(m: Any, f: Any) -> Any:
     """``m x* f`` for a motion ``m`` and a force ``f`` (6-tuples): ``(w x fl, w x fa + v x fl)``."""
     v0, v1, v2, w0, w1, w2 = m
@@ -65,7 +85,7 @@ def cross_force(m: Any, f: Any) -> Any:
     )
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(**KERNEL)
 def cross_motion(m: Any, n: Any) -> Any:
     """``m x n`` for motions (6-tuples): ``(w x nv + v x nw, w x nw)``."""
     v0, v1, v2, w0, w1, w2 = m
@@ -80,17 +100,17 @@ def cross_motion(m: Any, n: Any) -> Any:
     )
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(**KERNEL)
 def dot(a: Any, b: Any) -> Any:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5]
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(**KERNEL)
 def row6(x: Any, k: int, off: int = 0) -> Any:
     return (x[k, off], x[k, off + 1], x[k, off + 2], x[k, off + 3], x[k, off + 4], x[k, off + 5])
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(**KERNEL)
 def sum_up(ints: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cover - compiled
     """Columns ``start:stop`` of ``x`` summed over each subtree (children come after parents)."""
     for k in range(ints.shape[0] - 1, -1, -1):
@@ -100,7 +120,7 @@ def sum_up(ints: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cove
                 x[par, r] += x[k, r]
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(**KERNEL)
 def cholesky(a: Any) -> None:  # pragma: no cover - compiled
     """The lower Cholesky factor of the SPD ``a``, in place (its upper part is left as is)."""
     n = a.shape[0]
@@ -117,7 +137,7 @@ def cholesky(a: Any) -> None:  # pragma: no cover - compiled
             a[i, j] = s / d
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(**KERNEL)
 def solve(factor: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cover - compiled
     """Columns ``start:stop`` of ``x`` overwritten by ``M^-1 x``, ``factor`` M's Cholesky factor."""
     n = factor.shape[0]
@@ -137,3 +157,23 @@ def solve(factor: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cov
         d = 1.0 / factor[i, i]
         for c in range(start, stop):
             x[i, c] *= d
+
+
+#: below this many multiply-adds a matrix product runs in loops, above it by BLAS (``np.dot``)
+BLAS_FROM = 64
+
+
+@njit(cache=True, fastmath=_FM)
+def matmul(a: Any, b: Any, out: Any) -> None:  # pragma: no cover - compiled
+    """``out = a @ b`` for small matrices of any layout (``out`` C-contiguous, distinct)."""
+    rows, inner, cols = a.shape[0], a.shape[1], b.shape[1]
+    if rows * inner * cols > BLAS_FROM:
+        np.dot(a, b, out)
+        return
+    for r in range(rows):
+        for c in range(cols):
+            out[r, c] = 0.0
+        for k in range(inner):
+            f = a[r, k]
+            for c in range(cols):
+                out[r, c] += f * b[k, c]
