@@ -1,8 +1,7 @@
 """The compiled LTV linearisation held to Pinocchio: the derivatives of the forward dynamics
 against ``pin.computeABADerivatives`` (chains, a tree with prismatic joints, damping and
 armature), the closed-loop discrete model against the NumPy path, the Riccati step (loops and
-BLAS) against
-:func:`ilc.riccati.norm_optimal_step`."""
+BLAS) against :func:`ilc.riccati.norm_optimal_step`."""
 
 from __future__ import annotations
 
