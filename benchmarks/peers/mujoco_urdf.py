@@ -62,9 +62,6 @@ def compile_model(arm: Any, dt: float, kp: np.ndarray, kd: np.ndarray) -> Any:
         mujoco.mjtDisableBit.mjDSBL_CONTACT
     )
     for i, name in enumerate(arm.joint_names):
-        joint = spec.joint(name)
-        joint.damping[0] = float(arm.damping[i])
-        joint.armature = float(arm.model.armature[i])
         act = spec.add_actuator()
         act.name = f"pd_{name}"
         act.target = name
@@ -75,6 +72,10 @@ def compile_model(arm: Any, dt: float, kp: np.ndarray, kd: np.ndarray) -> Any:
         act.biasprm[:3] = [0.0, -float(kp[i]), -float(kd[i])]
     model = spec.compile()
     assert model.nu == arm.nv and model.nv == arm.nv, (model.nu, model.nv, arm.nv)
+    for i, name in enumerate(arm.joint_names):  # MuJoCo's own joint damping and armature
+        dof = model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]
+        model.dof_damping[dof] = float(arm.damping[i])
+        model.dof_armature[dof] = float(arm.model.armature[i])
     return model
 
 
