@@ -1,4 +1,4 @@
-"""A compiled (numba) twin of :func:`ilc.riccati.norm_optimal_step` for LTV models.
+r"""A compiled (numba) twin of :func:`ilc.riccati.norm_optimal_step` for LTV models.
 
 The same backward Riccati recursion and forward pass (see :mod:`ilc.riccati` for the
 equations), with the masked output weight of
@@ -7,8 +7,12 @@ output sample ``t`` enters the cost through ``C_t = D_t C``, ``D_t = diag(mask_t
 loop costs tens of microseconds per sample in NumPy call overhead; compiled with explicit loops
 and a small Cholesky solve (``S_t`` is symmetric positive definite), a sample of the two-link
 arm costs well under a microsecond, so the step no longer dominates a model-based update.
-Imported lazily (numba is loaded on the first call; the kernel is cached on disk). Tests hold
-it equal to :func:`ilc.riccati.norm_optimal_step` and to the lifted solution.
+Beyond the two-link arm's state (``nx > 4``) the backward pass's matrix products go to BLAS
+(``np.dot`` inside numba: 3-4x faster than loops at 6-7 joints) in an equivalent form with fewer
+products, :math:`\tilde P = P - P B L`, :math:`P \leftarrow C_t^T Q C_t + A^T \tilde P A`, with
+:math:`L = S^{-1} (P B)^T` applied to :math:`A z` (:math:`K = L A`). Imported lazily (numba is
+loaded on the first call; the kernel is cached on disk). Tests hold it equal to
+:func:`ilc.riccati.norm_optimal_step` and to the lifted solution.
 """
 
 from __future__ import annotations
