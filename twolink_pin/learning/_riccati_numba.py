@@ -23,10 +23,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-_FM = {"contract", "arcp", "nsz", "reassoc"}
 
-
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True)
 def _cholesky_solve(s: Any, x: Any, factor: Any) -> None:  # pragma: no cover - compiled
     """``x`` overwritten by ``s^-1 x`` for a small SPD ``s`` (its Cholesky factor in ``factor``);
     row-oriented, so the inner loops run along the rows of ``x``."""
@@ -55,7 +53,7 @@ def _cholesky_solve(s: Any, x: Any, factor: Any) -> None:  # pragma: no cover - 
             x[i, c] *= d
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True)
 def _output_weight(c: Any, mask_j: Any, q: Any, cq: Any, cqc: Any) -> None:  # pragma: no cover
     """``cq = C_j^T Q`` and ``cqc = C_j^T Q C_j`` for ``C_j = D_j C``, ``D_j = diag(mask_j)``."""
     ny, nx = c.shape
@@ -79,7 +77,7 @@ def _output_weight(c: Any, mask_j: Any, q: Any, cq: Any, cqc: Any) -> None:  # p
 LOOPS_UP_TO = 4
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True)
 def _backward_loops(
     a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any, gains: Any, ff: Any
 ) -> None:  # pragma: no cover - compiled
@@ -171,7 +169,7 @@ def _backward_loops(
                 p[k, i] = sym
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True)
 def _backward_blas(
     a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any, gains: Any, ff: Any
 ) -> None:  # pragma: no cover - compiled
@@ -245,7 +243,7 @@ def _backward_blas(
                 s[i] += aj[m, i] * f
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True)
 def _step(
     a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any
 ) -> Any:  # pragma: no cover - compiled

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from twolink_pin.sim._kernels.numba_flags import NO_ALLOC
+from twolink_pin.sim._kernels.numba_flags import FAST_NO_ALLOC
 from twolink_pin.sim._kernels.packed_model import JOINT_RECORD as _JR
 
 
@@ -51,7 +51,7 @@ def make_work(nj: int, nv: int) -> Any:
     )
 
 
-@njit(**NO_ALLOC)
+@njit(**FAST_NO_ALLOC)
 def forward_dynamics(ints: Any, params: Any, q: Any, v: Any, tau: Any, work: Any, qdd: Any) -> None:
     """Joint accelerations ``qdd`` (written in place) at state ``(q, v)`` under torques ``tau``."""
     rot, trans, vel, acc, frc, mc, hc, ic, mass_matrix, rhs = work
@@ -169,7 +169,7 @@ def forward_dynamics(ints: Any, params: Any, q: Any, v: Any, tau: Any, work: Any
     _cholesky_solve(mass_matrix, rhs, qdd)
 
 
-@njit(**NO_ALLOC)
+@njit(**FAST_NO_ALLOC)
 def _backward_pass(ints: Any, params: Any, tau: Any, v: Any, work: Any) -> None:
     """Bias torques into ``rhs`` and the composite-rigid-body inertia into the mass matrix."""
     rot, trans, _vel, _acc, frc, mc, hc, ic, mass_matrix, rhs = work
@@ -261,7 +261,7 @@ def _backward_pass(ints: Any, params: Any, tau: Any, v: Any, work: Any) -> None:
                 ic[par, cc, r] += val
 
 
-@njit(**NO_ALLOC)
+@njit(**FAST_NO_ALLOC)
 def _cholesky_solve(a: Any, b: Any, x: Any) -> None:
     """Solve ``a x = b`` for symmetric positive definite ``a`` (overwritten by its factor)."""
     n = b.shape[0]

@@ -1,14 +1,20 @@
 """numba options shared by the compiled kernels (the rollout's and the linearisation's).
 
-:data:`FASTMATH` is the kernels' fast-math set: contraction into FMA, reciprocal and
-reassociation, signed zeros ignored; never ``nnan``/``ninf`` (divergence is detected by
-non-finite values). :data:`ALLOC` (caching, the NumPy error model: a division by zero gives
-inf or NaN, no exception branch, and that set) is for kernels that allocate; :data:`NO_ALLOC`
-for functions that allocate nothing and only read and
-write arrays they are given: the same, and it switches off numba's reference
-counting of the arrays they touch where this numba has the switch (``_nrt``); the counting is
+:func:`kernel_options` makes them: cached, the NumPy error model (a division by zero gives inf or
+NaN, no exception branch), and either the rollout's fast-math set :data:`FASTMATH` (contraction
+into FMA, reciprocals, reassociation, signed zeros ignored; never ``nnan``/``ninf``: divergence
+is detected by non-finite values) or exact IEEE arithmetic. With fast math the rounding depends
+on how LLVM compiled a function (what it inlined and contracted), and a fresh compile and
+numba's on-disk cache do not always agree: a UR5 rollout differs in the last bits between the
+first process on a machine and the later ones. The linearisation and the Riccati step are
+compiled exact (:data:`EXACT`, :data:`EXACT_NO_ALLOC`), so that a model-based run gives the same
+bits in every process (a sweep on a process pool equals the same sweep on threads).
+
+A function that allocates nothing and only reads and writes arrays it is given is compiled
+without numba's reference counting where this numba has the switch (``_nrt``): the counting is
 an atomic operation per array view and cost about a sixth of the time of the forward dynamics
-of a 6-7 joint arm. Imported by the kernels only (it imports numba's target options).
+of a 6-7 joint arm (:data:`FAST_NO_ALLOC`, :data:`EXACT_NO_ALLOC`). Imported by the kernels only
+(it imports numba's target options).
 """
 
 from __future__ import annotations
@@ -27,10 +33,17 @@ def _no_refcount() -> dict[str, Any]:
     return {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
 
 
-#: options of :func:`numba.njit` for kernels that allocate: cached, NumPy error model, fast math
-ALLOC: dict[str, Any] = {"cache": True, "error_model": "numpy", "fastmath": FASTMATH}
+def kernel_options(*, allocates: bool, fast_math: bool) -> dict[str, Any]:
+    """Options of :func:`numba.njit`: cached, the NumPy error model, :data:`FASTMATH` or exact
+    IEEE arithmetic, and no reference counting for a function that allocates nothing."""
+    options: dict[str, Any] = {"cache": True, "error_model": "numpy"}
+    options["fastmath"] = FASTMATH if fast_math else False
+    return options if allocates else {**options, **_no_refcount()}
 
-#: options of :func:`numba.njit` for functions that allocate nothing
-NO_ALLOC: dict[str, Any] = {
-    "cache": True, "error_model": "numpy", "fastmath": FASTMATH, **_no_refcount(),
-}  # fmt: skip
+
+#: the rollout's forward dynamics: fast math, no allocation
+FAST_NO_ALLOC = kernel_options(allocates=False, fast_math=True)
+#: kernels whose results must not depend on how numba compiled them (cold or from its cache):
+#: exact arithmetic; ``EXACT_NO_ALLOC`` for those that allocate nothing
+EXACT = kernel_options(allocates=True, fast_math=False)
+EXACT_NO_ALLOC = kernel_options(allocates=False, fast_math=False)
