@@ -53,11 +53,11 @@ from twolink_pin.learning._spatial_numba import (
     solve,
     sum_up,
 )
-from twolink_pin.sim._kernels.numba_flags import EXACT, EXACT_NO_ALLOC
+from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE, REPRODUCIBLE_NO_ALLOC
 from twolink_pin.sim._kernels.packed_model import JOINT_RECORD as _JR
 
 
-@njit(**EXACT)
+@njit(**REPRODUCIBLE)
 def make_work(nj: int, nv: int) -> Any:  # pragma: no cover - compiled
     """Scratch arrays of :func:`derivatives` (allocated once per trial)."""
     return (
@@ -78,7 +78,7 @@ def make_work(nj: int, nv: int) -> Any:  # pragma: no cover - compiled
     )
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def _kinematics(ints: Any, params: Any, q: Any, v: Any, work: Any) -> None:  # pragma: no cover
     """World placements, axes, velocities, the velocity part of the accelerations, the body
     inertias, and the composites' starting values (each body's own)."""
@@ -206,7 +206,7 @@ def _kinematics(ints: Any, params: Any, q: Any, v: Any, work: Any) -> None:  # p
             hf[k, 6 + r] = fa[r] + fx[r]
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def derivatives(
     ints: Any, params: Any, q: Any, v: Any, tau: Any, damping: Any, keep: Any, kq: Any,
     kv: Any, work: Any,
@@ -314,7 +314,7 @@ def derivatives(
             rhs[r, col] = -rhs[r, col]
 
 
-@njit(**EXACT, nogil=True)
+@njit(**REPRODUCIBLE, nogil=True)
 def continuous_along(
     ints: Any, params: Any, q: Any, v: Any, tau: Any, damping: Any, a: Any, b: Any
 ) -> None:  # pragma: no cover - compiled

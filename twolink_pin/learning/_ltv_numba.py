@@ -26,10 +26,10 @@ from numba import njit
 
 from twolink_pin.learning._aba_derivatives_numba import derivatives, make_work
 from twolink_pin.learning._spatial_numba import matmul
-from twolink_pin.sim._kernels.numba_flags import EXACT
+from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE
 
 
-@njit(**EXACT)
+@njit(**REPRODUCIBLE)
 def _a_times(xy: Any, z: Any, c: float, out: Any) -> None:  # pragma: no cover - compiled
     """``out = I + c A z`` for ``A = [0 I; X Y]``, ``xy = [X | Y]``."""
     nv = xy.shape[0]
@@ -43,7 +43,7 @@ def _a_times(xy: Any, z: Any, c: float, out: Any) -> None:  # pragma: no cover -
         out[r, r] += 1.0
 
 
-@njit(**EXACT)
+@njit(**REPRODUCIBLE)
 def rk4_map(sol: Any, h: float, z: Any, phi: Any, gamma: Any) -> None:  # pragma: no cover
     """RK4's one-step map ``(phi, gamma)`` of ``x' = A x + B u`` with ``A = [0 I; X Y]``,
     ``B = [0; Bv]`` (``sol = [X | Y | Bv]``); ``z`` is scratch (:func:`rk4_scratch`)."""
@@ -78,7 +78,7 @@ def rk4_map(sol: Any, h: float, z: Any, phi: Any, gamma: Any) -> None:  # pragma
     matmul(right, bv, gamma)
 
 
-@njit(**EXACT)
+@njit(**REPRODUCIBLE)
 def rk4_scratch(nv: int) -> Any:  # pragma: no cover - compiled
     """Scratch arrays of :func:`rk4_map`."""
     nx = 2 * nv
@@ -92,7 +92,7 @@ def rk4_scratch(nv: int) -> Any:  # pragma: no cover - compiled
     )
 
 
-@njit(**EXACT, nogil=True)
+@njit(**REPRODUCIBLE, nogil=True)
 def discrete_along(
     ints: Any, params: Any, q: Any, v: Any, tau: Any, damping: Any, keep: Any, fb: Any,
     fb_cols: Any, continuous: bool, dt: float, substeps: int, ad: Any, bd: Any,

@@ -19,10 +19,10 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from twolink_pin.sim._kernels.numba_flags import EXACT, EXACT_NO_ALLOC
+from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE, REPRODUCIBLE_NO_ALLOC
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def inertia_times(p: Any, x0: Any, x1: Any, x2: Any, x3: Any, x4: Any, x5: Any) -> Any:
     """``I x`` for the inertia ``p`` (m, h, I_o): ``(m xl - h x xw, h x xl + I_o xw)``."""
     m, h0, h1, h2 = p[0], p[1], p[2], p[3]
@@ -37,7 +37,7 @@ def inertia_times(p: Any, x0: Any, x1: Any, x2: Any, x3: Any, x4: Any, x5: Any) 
     )
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def rate_times(p: Any, x0: Any, x1: Any, x2: Any, x3: Any, x4: Any, x5: Any) -> Any:
     """``Idot x`` for an inertia rate ``p`` (hdot, Idot): an inertia with zero mass."""
     h0, h1, h2 = p[0], p[1], p[2]
@@ -52,7 +52,7 @@ def rate_times(p: Any, x0: Any, x1: Any, x2: Any, x3: Any, x4: Any, x5: Any) -> 
     )
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def cross_force(m: Any, f: Any) -> Any:
     """``m x* f`` for a motion ``m`` and a force ``f`` (6-tuples): ``(w x fl, w x fa + v x fl)``."""
     v0, v1, v2, w0, w1, w2 = m
@@ -67,7 +67,7 @@ def cross_force(m: Any, f: Any) -> Any:
     )
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def cross_motion(m: Any, n: Any) -> Any:
     """``m x n`` for motions (6-tuples): ``(w x nv + v x nw, w x nw)``."""
     v0, v1, v2, w0, w1, w2 = m
@@ -82,17 +82,17 @@ def cross_motion(m: Any, n: Any) -> Any:
     )
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def dot(a: Any, b: Any) -> Any:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5]
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def row6(x: Any, k: int, off: int = 0) -> Any:
     return (x[k, off], x[k, off + 1], x[k, off + 2], x[k, off + 3], x[k, off + 4], x[k, off + 5])
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def sum_up(ints: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cover - compiled
     """Columns ``start:stop`` of ``x`` summed over each subtree (children come after parents)."""
     for k in range(ints.shape[0] - 1, -1, -1):
@@ -102,7 +102,7 @@ def sum_up(ints: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cove
                 x[par, r] += x[k, r]
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def cholesky(a: Any) -> None:  # pragma: no cover - compiled
     """The lower Cholesky factor of the SPD ``a``, in place (its upper part is left as is)."""
     n = a.shape[0]
@@ -119,7 +119,7 @@ def cholesky(a: Any) -> None:  # pragma: no cover - compiled
             a[i, j] = s / d
 
 
-@njit(**EXACT_NO_ALLOC)
+@njit(**REPRODUCIBLE_NO_ALLOC)
 def solve(factor: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cover - compiled
     """Columns ``start:stop`` of ``x`` overwritten by ``M^-1 x``, ``factor`` M's Cholesky factor."""
     n = factor.shape[0]
@@ -145,7 +145,7 @@ def solve(factor: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cov
 BLAS_FROM = 64
 
 
-@njit(**EXACT)
+@njit(**REPRODUCIBLE)
 def matmul(a: Any, b: Any, out: Any) -> None:  # pragma: no cover - compiled
     """``out = a @ b`` for small matrices of any layout (``out`` C-contiguous, distinct)."""
     rows, inner, cols = a.shape[0], a.shape[1], b.shape[1]
