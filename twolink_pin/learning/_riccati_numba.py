@@ -1,4 +1,4 @@
-"""A compiled (numba) twin of :func:`ilc.riccati.norm_optimal_step` for LTV models.
+r"""A compiled (numba) twin of :func:`ilc.riccati.norm_optimal_step` for LTV models.
 
 The same backward Riccati recursion and forward pass (see :mod:`ilc.riccati` for the
 equations), with the masked output weight of
@@ -7,8 +7,12 @@ output sample ``t`` enters the cost through ``C_t = D_t C``, ``D_t = diag(mask_t
 loop costs tens of microseconds per sample in NumPy call overhead; compiled with explicit loops
 and a small Cholesky solve (``S_t`` is symmetric positive definite), a sample of the two-link
 arm costs well under a microsecond, so the step no longer dominates a model-based update.
-Imported lazily (numba is loaded on the first call; the kernel is cached on disk). Tests hold
-it equal to :func:`ilc.riccati.norm_optimal_step` and to the lifted solution.
+Beyond the two-link arm's state (``nx > 4``) the backward pass's matrix products go to BLAS
+(``np.dot`` inside numba: 3-4x faster than loops at 6-7 joints) in an equivalent form with fewer
+products, :math:`\tilde P = P - P B L`, :math:`P \leftarrow C_t^T Q C_t + A^T \tilde P A`, with
+:math:`L = S^{-1} (P B)^T` applied to :math:`A z` (:math:`K = L A`). Imported lazily (numba is
+loaded on the first call; the kernel is cached on disk). Tests hold it equal to
+:func:`ilc.riccati.norm_optimal_step` and to the lifted solution.
 """
 
 from __future__ import annotations
@@ -21,36 +25,65 @@ from numba import njit
 
 
 @njit(cache=True)
-def _cholesky_solve(s: Any, rhs: Any, out: Any, work: Any) -> None:  # pragma: no cover
-    """``out = s^-1 rhs`` for a small SPD ``s`` (Cholesky factor in ``work``)."""
-    m = s.shape[0]
+def _cholesky_solve(s: Any, x: Any, factor: Any) -> None:  # pragma: no cover - compiled
+    """``x`` overwritten by ``s^-1 x`` for a small SPD ``s`` (its Cholesky factor in ``factor``);
+    row-oriented, so the inner loops run along the rows of ``x``."""
+    m, cols = s.shape[0], x.shape[1]
     for i in range(m):
         for k in range(i + 1):
             acc = s[i, k]
             for p in range(k):
-                acc -= work[i, p] * work[k, p]
-            work[i, k] = math.sqrt(acc) if i == k else acc / work[k, k]
-    for c in range(rhs.shape[1]):
-        for i in range(m):  # forward: L y = rhs
-            acc = rhs[i, c]
-            for p in range(i):
-                acc -= work[i, p] * out[p, c]
-            out[i, c] = acc / work[i, i]
-        for i in range(m - 1, -1, -1):  # backward: L^T x = y
-            acc = out[i, c]
-            for p in range(i + 1, m):
-                acc -= work[p, i] * out[p, c]
-            out[i, c] = acc / work[i, i]
+                acc -= factor[i, p] * factor[k, p]
+            factor[i, k] = math.sqrt(acc) if i == k else acc / factor[k, k]
+    for i in range(m):  # forward: L y = x
+        for p in range(i):
+            f = factor[i, p]
+            for c in range(cols):
+                x[i, c] -= f * x[p, c]
+        d = 1.0 / factor[i, i]
+        for c in range(cols):
+            x[i, c] *= d
+    for i in range(m - 1, -1, -1):  # backward: L^T z = y
+        for p in range(i + 1, m):
+            f = factor[p, i]
+            for c in range(cols):
+                x[i, c] -= f * x[p, c]
+        d = 1.0 / factor[i, i]
+        for c in range(cols):
+            x[i, c] *= d
 
 
 @njit(cache=True)
-def _step(
-    a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any
-) -> Any:  # pragma: no cover - compiled
+def _output_weight(c: Any, mask_j: Any, q: Any, cq: Any, cqc: Any) -> None:  # pragma: no cover
+    """``cq = C_j^T Q`` and ``cqc = C_j^T Q C_j`` for ``C_j = D_j C``, ``D_j = diag(mask_j)``."""
+    ny, nx = c.shape
+    for i in range(nx):
+        for k in range(ny):
+            acc = 0.0
+            for m in range(ny):
+                if mask_j[m]:
+                    acc += c[m, i] * q[m, k]
+            cq[i, k] = acc if mask_j[k] else 0.0
+    for i in range(nx):
+        for k in range(nx):
+            acc = 0.0
+            for m in range(ny):
+                acc += cq[i, m] * c[m, k]
+            cqc[i, k] = acc
+
+
+#: up to this state dimension the backward pass runs in loops (the two-link arm: nx = 4), above it
+#: its matrix products go to BLAS, whose call costs more than such small products
+LOOPS_UP_TO = 4
+
+
+@njit(cache=True)
+def _backward_loops(
+    a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any, gains: Any, ff: Any
+) -> None:  # pragma: no cover - compiled
+    """The backward pass in loops: ``gains[j] = K_j = S^-1 B^T P A`` (the gain on ``z_j``)."""
     n, nx = a.shape[0], a.shape[1]
     nu, ny = b.shape[2], c.shape[0]
-    gains = np.empty((n, nu, nx))
-    ff = np.empty((n, nu))
     p = np.zeros((nx, nx))
     s = np.zeros(nx)
     pb = np.empty((nx, nu))
@@ -86,7 +119,8 @@ def _step(
             for m in range(nx):
                 acc += bj[m, i] * s[m]
             rhs[i, nx] = acc
-        _cholesky_solve(sm, rhs, sol, chol)
+        sol[:, :] = rhs
+        _cholesky_solve(sm, sol, chol)
         for i in range(nu):
             for k in range(nx):
                 gains[j, i, k] = sol[i, k]
@@ -133,24 +167,115 @@ def _step(
                 sym = 0.5 * (p[i, k] + p[k, i])
                 p[i, k] = sym
                 p[k, i] = sym
+
+
+@njit(cache=True)
+def _backward_blas(
+    a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any, gains: Any, ff: Any
+) -> None:  # pragma: no cover - compiled
+    """The backward pass with BLAS products: ``gains[j] = L_j = S^-1 (P B)^T`` (the gain on
+    ``A_j z_j``: ``K_j = L_j A_j``), ``P~ = P - P B L``, ``P = C_j^T Q C_j + A^T P~ A``."""
+    n, nx = a.shape[0], a.shape[1]
+    nu, ny = b.shape[2], c.shape[0]
+    p = np.zeros((nx, nx))
+    s = np.zeros(nx)
+    sol = np.empty((nu, nx + 1))  # [(P B)^T | B^T s], then S^-1 of it: [L | ff]
+    pbt = np.empty((nu, nx))  # (P B)^T = B^T P
+    sm = np.empty((nu, nu))
+    chol = np.zeros((nu, nu))
+    t = np.empty((nx, nx))
+    corr = np.empty((nx, nx))
+    s_t = np.empty(nx)
+    cq_all = np.empty((nx, ny))
+    cqc_all = np.empty((nx, nx))
+    cq = np.empty((nx, ny))
+    cqc = np.empty((nx, nx))
+    _output_weight(c, np.ones(ny, dtype=np.bool_), q, cq_all, cqc_all)
+    for j in range(n - 1, -1, -1):
+        aj, bj = a[j], b[j]
+        np.dot(bj.T, p, pbt)  # (P B)^T = B^T P, P symmetric
+        np.dot(pbt, bj, sm)  # S = R + B^T P B
+        for i in range(nu):
+            acc = 0.0
+            for m in range(nx):
+                acc += bj[m, i] * s[m]
+            sol[i, nx] = acc
+            for k in range(nu):
+                sm[i, k] += r[i, k]
+            for k in range(nx):
+                sol[i, k] = pbt[i, k]
+        _cholesky_solve(sm, sol, chol)
+        for i in range(nu):
+            for k in range(nx):
+                gains[j, i, k] = sol[i, k]
+            ff[j, i] = sol[i, nx]
+        np.dot(pbt.T, gains[j], corr)  # P~ = P - P B L; s~ = s - P B ff
+        for i in range(nx):
+            acc = s[i]
+            for m in range(nu):
+                acc -= pbt[m, i] * sol[m, nx]
+            s_t[i] = acc
+            for k in range(nx):
+                p[i, k] -= corr[i, k]
+        np.dot(p, aj, t)  # T = P~ A
+        np.dot(aj.T, t, p)  # P = A^T T + C_j^T Q C_j (symmetrised)
+        full = True
+        for i in range(ny):
+            full = full and mask[j, i]
+        if full:
+            cq_j, cqc_j = cq_all, cqc_all
+        else:
+            _output_weight(c, mask[j], q, cq, cqc)
+            cq_j, cqc_j = cq, cqc
+        for i in range(nx):
+            for k in range(i + 1):
+                sym = 0.5 * (p[i, k] + p[k, i]) + cqc_j[i, k]
+                p[i, k] = sym
+                p[k, i] = sym
+        for i in range(nx):  # s = C_j^T Q e_j + A^T s~
+            acc = 0.0
+            for m in range(ny):
+                acc += cq_j[i, m] * e[j, m]
+            s[i] = acc
+        for m in range(nx):
+            f = s_t[m]
+            for i in range(nx):
+                s[i] += aj[m, i] * f
+
+
+@njit(cache=True)
+def _step(
+    a: Any, b: Any, c: Any, mask: Any, q: Any, r: Any, e: Any
+) -> Any:  # pragma: no cover - compiled
+    n, nx = a.shape[0], a.shape[1]
+    nu = b.shape[2]
+    gains = np.empty((n, nu, nx))
+    ff = np.empty((n, nu))
+    on_az = nx > LOOPS_UP_TO
+    if on_az:
+        _backward_blas(a, b, c, mask, q, r, e, gains, ff)
+    else:
+        _backward_loops(a, b, c, mask, q, r, e, gains, ff)
     du = np.empty((n, nu))
     z = np.zeros(nx)
-    z_new = np.empty(nx)
-    for j in range(n):
-        for i in range(nu):
-            acc = ff[j, i]
-            for k in range(nx):
-                acc -= gains[j, i, k] * z[k]
-            du[j, i] = acc
+    az = np.empty(nx)
+    for j in range(n):  # du_j = ff_j - K_j z_j, z_{j+1} = A_j z_j + B_j du_j
+        aj, bj = a[j], b[j]
         for i in range(nx):
             acc = 0.0
             for k in range(nx):
-                acc += a[j, i, k] * z[k]
-            for k in range(nu):
-                acc += b[j, i, k] * du[j, k]
-            z_new[i] = acc
+                acc += aj[i, k] * z[k]
+            az[i] = acc
+        for i in range(nu):
+            acc = ff[j, i]
+            for k in range(nx):
+                acc -= gains[j, i, k] * (az[k] if on_az else z[k])
+            du[j, i] = acc
         for i in range(nx):
-            z[i] = z_new[i]
+            acc = az[i]
+            for k in range(nu):
+                acc += bj[i, k] * du[j, k]
+            z[i] = acc
     return du
 
 
