@@ -56,6 +56,12 @@ def test_sigkill_at_random_instants_resumes_at_the_last_complete_trial(
     tmp_path: Path, reference: tuple[list[Path], dict]
 ) -> None:
     logs, expected = reference
+    # a throwaway record first: on a new machine it compiles and caches the kernels (tens of
+    # seconds), which would make the timed record below far longer than the ones it kills
+    warm = tmp_path / "warm"
+    LearningSession.create(warm, SETUP).close()
+    subprocess.run([*CLI, "record", str(warm), str(logs[0])], env=ENV, capture_output=True,
+                   timeout=300, check=True)  # fmt: skip
     directory = tmp_path / "s"
     LearningSession.create(directory, SETUP).close()
     start = time.monotonic()
