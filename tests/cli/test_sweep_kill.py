@@ -176,7 +176,7 @@ def _check_complete(out: Path, reference: Path) -> None:
         assert _comparable(out / "sweep.json") == _comparable(reference / "sweep.json")
 
 
-def _kill_and_resume(tmp_path: Path, dirs: dict[str, Path], mode: str, point: int) -> None:
+def _check_kill_and_resume(tmp_path: Path, dirs: dict[str, Path], mode: str, point: int) -> None:
     out = tmp_path / "out"
     shutil.copytree(dirs["older"], out)
     wrapper, pids = tmp_path / "wrapper.py", tmp_path / "pids.json"
@@ -210,7 +210,7 @@ def _kill_and_resume(tmp_path: Path, dirs: dict[str, Path], mode: str, point: in
 def test_a_kill_during_the_runs_loses_only_runs_in_flight(
     tmp_path: Path, dirs: dict[str, Path]
 ) -> None:
-    _kill_and_resume(tmp_path, dirs, *POINTS[0])
+    _check_kill_and_resume(tmp_path, dirs, *POINTS[0])
 
 
 @pytest.mark.slow
@@ -218,7 +218,7 @@ def test_a_kill_during_the_runs_loses_only_runs_in_flight(
 def test_a_kill_at_a_seeded_point_leaves_a_consistent_resumable_directory(
     tmp_path: Path, dirs: dict[str, Path], mode: str, point: int
 ) -> None:
-    _kill_and_resume(tmp_path, dirs, mode, point)
+    _check_kill_and_resume(tmp_path, dirs, mode, point)
 
 
 def test_workers_exit_when_the_sweep_is_killed_from_outside(tmp_path: Path) -> None:

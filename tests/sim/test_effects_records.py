@@ -96,7 +96,8 @@ def test_per_joint_values_are_checked_against_the_arm(
 
 
 def test_a_lag_is_allowed_down_to_the_rk4_step_with_substeps() -> None:
-    _run(Effects(lag=ActuatorLag([5e-4, 0.0])), substeps=2)  # h = 0.5 ms; 0: no lag there
+    result = _run(Effects(lag=ActuatorLag([5e-4, 0.0])), substeps=2)  # h = 0.5 ms; 0: no lag there
+    assert result.status == "ok" and np.isfinite(result.q).all()
 
 
 @pytest.mark.parametrize(
