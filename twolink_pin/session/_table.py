@@ -179,6 +179,34 @@ def write_npz(path: str | os.PathLike[str], arrays: Mapping[str, NDArray[Any]]) 
     return atomic_write_bytes(path, buffer.getvalue())
 
 
+def write_signals(
+    path: Path,
+    format: str | None,
+    t: NDArray[Any],
+    signals: Sequence[tuple[str, NDArray[Any]]],
+    joint_names: Sequence[str],
+) -> Path:
+    """Write per-joint signals on a time base as CSV (columns ``t``, ``<kind>:<joint>``) or as
+    ``.npz`` (arrays ``t``, one per kind, ``joint_names``), atomically.
+
+    Args:
+        path: destination file; its directory must exist.
+        format: ``"csv"`` or ``"npz"``; ``None`` takes it from the suffix of ``path``.
+        t: times ``(K,)`` [s].
+        signals: ``(kind, array (K, n))`` pairs, in column order.
+        joint_names: the ``n`` joints, in the arrays' column order.
+
+    Returns:
+        The destination as a :class:`~pathlib.Path`.
+    """
+    if file_format(path, format) == "npz":
+        arrays: dict[str, NDArray[Any]] = {"t": t, **dict(signals)}
+        arrays["joint_names"] = np.array(joint_names, dtype=np.str_)
+        return write_npz(path, arrays)
+    header = ["t"] + [f"{kind}:{j}" for kind, _ in signals for j in joint_names]
+    return write_csv_table(path, header, np.column_stack([t, *[arr for _, arr in signals]]))
+
+
 def joint_columns(
     path: Path, header: Sequence[str], kinds: Sequence[str], joint_names: Sequence[str] | None
 ) -> tuple[tuple[str, ...], dict[str, list[int] | None]]:

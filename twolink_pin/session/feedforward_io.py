@@ -19,7 +19,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,8 +33,7 @@ from twolink_pin.session._table import (
     joint_columns,
     read_csv_table,
     read_npz,
-    write_csv_table,
-    write_npz,
+    write_signals,
 )
 
 FloatArray = NDArray[np.float64]
@@ -124,14 +123,8 @@ def write_feedforward(
         InputError: no format given and the suffix is neither ``.csv`` nor ``.npz``.
         OSError: the directory is missing or not writable (nothing is left behind).
     """
-    p = as_path(path)
-    if file_format(p, format) == "npz":
-        arrays: dict[str, NDArray[Any]] = {name: getattr(ff, name) for name in ("t", *_KINDS)}
-        arrays["joint_names"] = np.array(ff.joint_names, dtype=np.str_)
-        return write_npz(p, arrays)
-    header = ["t"] + [f"{kind}:{j}" for kind in _KINDS for j in ff.joint_names]
-    data = np.column_stack([ff.t, ff.tau_ff, ff.q_ref, ff.v_ref])
-    return write_csv_table(p, header, data)
+    signals = [(kind, getattr(ff, kind)) for kind in _KINDS]
+    return write_signals(as_path(path), format, ff.t, signals, ff.joint_names)
 
 
 def read_feedforward(

@@ -24,18 +24,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
 
-import numpy as np
-from numpy.typing import NDArray
-
 from twolink_pin.exceptions import InputError, TrialLogError
 from twolink_pin.session._table import (
     as_path,
-    file_format,
     joint_columns,
     read_csv_table,
     read_npz,
-    write_csv_table,
-    write_npz,
+    write_signals,
 )
 from twolink_pin.session.measured import MeasuredTrial
 from twolink_pin.session.rosbag_io import BAG_SUFFIXES, read_trial_bag
@@ -181,14 +176,6 @@ def write_trial(
         InputError: no format given and the suffix is neither ``.csv`` nor ``.npz``.
         OSError: the directory is missing or not writable (nothing is left behind).
     """
-    p = as_path(path)
-    fmt = file_format(p, format)
     signals = [("q", trial.q), ("v", trial.v), ("tau", trial.tau)]
     present = [(kind, arr) for kind, arr in signals if arr is not None]
-    if fmt == "npz":
-        arrays: dict[str, NDArray[Any]] = {"t": trial.t, **dict(present)}
-        arrays["joint_names"] = np.array(trial.joint_names, dtype=np.str_)
-        return write_npz(p, arrays)
-    header = ["t"] + [f"{kind}:{j}" for kind, _ in present for j in trial.joint_names]
-    data = np.column_stack([trial.t, *[arr for _, arr in present]])
-    return write_csv_table(p, header, data)
+    return write_signals(as_path(path), format, trial.t, present, trial.joint_names)
