@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -28,8 +28,30 @@ from twolink_pin.exceptions import InputError
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin._validation import FloatArray
     from twolink_pin.model.arm import Arm
+    from twolink_pin.sim.references import Reference
+
+
+class Experiment(Protocol):
+    """What a law needs of its experiment (:class:`~twolink_pin.ILCSetup` is one): the grid,
+    the plant kind, the reference, the PD gains and the LTI model of the loop."""
+
+    @property
+    def plant(self) -> str: ...
+
+    @property
+    def dt(self) -> float: ...
+
+    @property
+    def n_samples(self) -> int: ...
+
+    def make_reference(self, model: Arm | None = None) -> Reference: ...
+
+    def feedback_gains(self, model: Arm) -> tuple[FloatArray, FloatArray]: ...
+
+    def linear_model(self, arm: Arm, model: Arm | None = None) -> ilc.LinearPlant: ...
+
 
 LAWS = (
     "p", "d", "pd", "norm-optimal", "model-based", "model-based-constrained",
@@ -152,7 +174,7 @@ class LawSpec:
                 "law",
             )
 
-    def check_adapt(self, setup: ILCSetup, model_arm: Arm) -> None:
+    def check_adapt(self, setup: Experiment, model_arm: Arm) -> None:
         """Raise unless :attr:`adapt` names unknowns of ``model_arm`` that a trial of
         ``setup`` is long enough to identify (nothing to check without ``adapt``).
 
@@ -174,7 +196,7 @@ class LawSpec:
             message = text if text.startswith("adapt") else f"adapt: {text}"
             raise InputError(message, "adapt") from None
 
-    def build(self, setup: ILCSetup, model_arm: Arm) -> ilc.LearningLaw:
+    def build(self, setup: Experiment, model_arm: Arm) -> ilc.LearningLaw:
         """The :class:`ilc.LearningLaw` for ``setup``, learning with ``model_arm``.
 
         Raises:
