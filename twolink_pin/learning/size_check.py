@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 from twolink_pin.exceptions import InputError
 from twolink_pin.learning.memory_budget import (
@@ -24,7 +24,24 @@ from twolink_pin.learning.memory_budget import (
 )
 
 if TYPE_CHECKING:  # pragma: no cover
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.learning.law_spec import LawSpec
+
+
+class SizedExperiment(Protocol):
+    """What a size check reads of an experiment (:class:`~twolink_pin.ILCSetup` is one)."""
+
+    @property
+    def horizon(self) -> float: ...
+
+    @property
+    def dt(self) -> float: ...
+
+    @property
+    def trials(self) -> int: ...
+
+    @property
+    def law(self) -> LawSpec: ...
+
 
 __all__ = ["check_grid", "check_run_size", "check_sweep_size"]
 
@@ -61,7 +78,9 @@ def _over(need: float, budget: int, source: str) -> str:
     )
 
 
-def check_run_size(setup: ILCSetup, nv: int, names: Mapping[str, str] | None = None) -> float:
+def check_run_size(
+    setup: SizedExperiment, nv: int, names: Mapping[str, str] | None = None
+) -> float:
     """Raise if one run of ``setup`` on an arm of ``nv`` joints exceeds the memory budget.
 
     Args:
@@ -110,7 +129,7 @@ def check_run_size(setup: ILCSetup, nv: int, names: Mapping[str, str] | None = N
 
 
 def check_sweep_size(
-    setup: ILCSetup,
+    setup: SizedExperiment,
     nv: int,
     *,
     runs: int,
