@@ -76,8 +76,15 @@ def _wait_for(condition: object, proc: subprocess.Popen[bytes], timeout: float =
 
 
 def _staged(out: Path) -> list[str]:
-    """Entries in the running job's staging directory (figures, their temporaries)."""
-    return [e.name for d in out.glob(".paper-staging-*") if d.is_dir() for e in d.iterdir()]
+    """Entries in the running job's staging directory (figures, their temporaries); the job may
+    move it in while this looks, which reads as empty."""
+    names: list[str] = []
+    for d in out.glob(".paper-staging-*"):
+        try:
+            names += [e.name for e in d.iterdir()]
+        except (FileNotFoundError, NotADirectoryError):
+            continue
+    return names
 
 
 #: runs the command in-process and dies (as abruptly as SIGKILL) after moving `after` files in

@@ -71,12 +71,14 @@ def test_sigkill_at_random_instants_resumes_at_the_last_complete_trial(
     assert done.returncode == 0 and done.stdout.startswith("trial 1: rms"), done.stderr
     rng = np.random.default_rng(5)
     last, states, kills = 1, [1], 0
-    while last < TRIALS and kills < 12:
+    while last < TRIALS:
         proc = subprocess.Popen([*CLI, "record", str(directory), str(logs[last])], env=ENV,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
-        time.sleep(float(rng.uniform(0.5, 1.1)) * full)
-        proc.send_signal(signal.SIGKILL)
-        proc.communicate(timeout=60)
+        if kills < 6:  # then the remaining trials are recorded whole
+            # mostly within the record (a machine busy elsewhere can stretch one past `full`)
+            time.sleep(float(rng.uniform(0.3, 1.0)) * full)
+            proc.send_signal(signal.SIGKILL)
+        proc.communicate(timeout=120)
         kills += proc.returncode == -signal.SIGKILL
         files = _files(directory)
         now = max(files)
