@@ -158,6 +158,35 @@ class SessionLockedError(SessionStoreError):
         self.pid = pid
 
 
+class RobotError(TwoLinkError, RuntimeError):
+    """A robot that cannot be reached, configured or driven as asked (its client library
+    missing, a connection refused, homing that does not settle).
+
+    Attributes:
+        argument: the offending argument (e.g. ``"host"``), when there is one.
+    """
+
+    def __init__(self, message: str, argument: str | None = None) -> None:
+        super().__init__(message)
+        self.argument = argument
+
+
+class TrialAborted(RobotError):
+    """A trial stopped on the robot before its end; nothing is learned from it.
+
+    Attributes:
+        cause: why: ``"tracking"`` (the tracking error passed its bound), ``"reflex"`` (the
+            robot's own safety reflex), ``"network"`` (the connection broke), ``"interrupted"``
+            (Ctrl-C or SIGTERM), ``"control"`` (another error the robot reported).
+        sample: the 0-based control cycle (or ILC sample) at which it stopped, when known.
+    """
+
+    def __init__(self, message: str, cause: str, sample: int | None = None) -> None:
+        super().__init__(message)
+        self.cause = cause
+        self.sample = sample
+
+
 class VisualGeometryWarning(TwoLinkWarning):
     """An arm's visual geometry (meshes, shapes) could not be loaded; its dynamics are fine.
 

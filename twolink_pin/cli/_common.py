@@ -224,6 +224,9 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--u0", choices=("zero", "model"), default="zero",
                    help="first feedforward: zero (default) or the model arm's inverse dynamics "
                    "along the reference")  # fmt: skip
+    g.add_argument("--gravity-compensated", action="store_true",
+                   help="the robot compensates gravity itself (a Franka): learn, simulate and "
+                   "feed forward with the arm without gravity")  # fmt: skip
     law = p.add_argument_group("law options")
     law.add_argument("--gain", type=float, default=None,
                      help="p/d/pd: learning gain as a multiple of the feedback gains "
@@ -270,6 +273,7 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
             feedback=not args.no_feedback, trials=args.trials, tol=args.tol, u0=args.u0,
             robot=args.robot, locked_joints=locked, q_start=args.q_start, q_goal=args.q_goal,
             reference_file=args.reference_file, wn=args.fb_wn, zeta=args.fb_zeta,
+            gravity_compensated=bool(getattr(args, "gravity_compensated", False)),
         )  # fmt: skip
 
 

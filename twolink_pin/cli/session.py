@@ -10,6 +10,7 @@
     twolink-ilc session status DIR [--json] [--plot FILE]
     twolink-ilc session replay DIR --html FILE               # the measured trials in Meshcat
     twolink-ilc session simulate DIR [--true EDITS] [--noise K=V,...] [--seed S]
+    twolink-ilc session run DIR --franka HOST [--trials K] [--realtime enforce|ignore]
 
 ``new`` takes the experiment options of ``twolink-ilc run`` (robot, model edits, reference,
 horizon, dt, PD gains, law options); options left out take the robot's defaults. ``simulate``
@@ -104,6 +105,10 @@ def add_parser(subparsers: Any) -> None:
     sim.add_argument("--no-velocity", action="store_true", help="log no v:<joint> columns")
     sim.add_argument("--no-torque", action="store_true", help="log no tau:<joint> columns")
     sim.set_defaults(func=run_simulate)
+
+    from twolink_pin.cli.session_run import add_run_parser
+
+    add_run_parser(sub)
 
 
 def _open(args: argparse.Namespace, writable: bool) -> Any:

@@ -94,6 +94,10 @@ class ILCSetup:
         reference_file: a waypoint/trajectory CSV or ``.npz`` file for the reference.
         wn: natural frequency of the designed PD loop [rad/s]; ``None``: 10.
         zeta: damping ratio of the designed PD loop [-]; ``None``: 1.
+        gravity_compensated: the robot's controller adds the gravity torque to every command
+            itself (a Franka): the true and the model arm are then the robot without gravity
+            (edit ``g=0``), as the robot sees the command; the law, the stand-in and a
+            model feedforward (``u0="model"``) all use them.
     """
 
     law: LawSpec = field(default_factory=LawSpec)
@@ -116,6 +120,7 @@ class ILCSetup:
     reference_file: str | None = None
     wn: float | None = None
     zeta: float | None = None
+    gravity_compensated: bool = False
 
     def __post_init__(self) -> None:
         as_choice("plant", self.plant, PLANTS)
@@ -192,6 +197,8 @@ class ILCSetup:
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
             out["law"].pop("adapt", None)
+        if not self.gravity_compensated:  # as before the option existed
+            out.pop("gravity_compensated")
         out["n_samples"] = self.n_samples
         kp, kd = self.feedback_gains(self.model_arm())
         out["kp"], out["kd"] = kp.tolist(), kd.tolist()
@@ -200,7 +207,13 @@ class ILCSetup:
     # ---------------------------------------------------------------- arms and references
     def model_arm(self) -> Arm:
         """The arm the laws learn with: the robot with :attr:`model_params` applied."""
-        return apply_edits(self.robot, self.model_params, self.locked_joints, "model_params")
+        return apply_edits(
+            self.robot, self._gravity(self.model_params), self.locked_joints, "model_params"
+        )
+
+    def _gravity(self, params: Mapping[str, float]) -> Mapping[str, float]:
+        """``params``, with gravity off for a gravity-compensated robot."""
+        return {**params, "g": 0.0} if self.gravity_compensated else params
 
     def arms(self) -> tuple[Arm, Arm]:
         """``(true_arm, model_arm)``, each an independent copy.
@@ -209,7 +222,9 @@ class ILCSetup:
             InputError: an unknown robot, or an edit naming an unknown link, joint or frame.
             ModelError: a URDF or an edit that gives no valid arm.
         """
-        true = apply_edits(self.robot, self.true_params, self.locked_joints, "true_params")
+        true = apply_edits(
+            self.robot, self._gravity(self.true_params), self.locked_joints, "true_params"
+        )
         return true, self.model_arm()
 
     def endpoints(self, model: Arm) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -43,6 +43,7 @@ from __future__ import annotations
 import io
 import os
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -263,7 +264,12 @@ class LearningSession:
     # -- learning --------------------------------------------------------------------------
 
     def record(
-        self, measured: MeasuredTrial | str | os.PathLike[str], *, t0: float | None = None
+        self,
+        measured: MeasuredTrial | str | os.PathLike[str],
+        *,
+        t0: float | None = None,
+        attachments: Mapping[str, bytes] | None = None,
+        extra_meta: Mapping[str, Any] | None = None,
     ) -> TrialOutcome:
         """Learn from one measured trial: check and align it, compute the next input, commit.
 
@@ -274,6 +280,9 @@ class LearningSession:
                 read_trial`). Columns ``t``, ``q:<joint>``, optionally ``v:<joint>`` and
                 ``tau:<joint>`` (the total applied torque).
             t0: the log time of the trial's start [s]; default the log's first timestamp.
+            attachments: more files of the trial, ``{name: bytes}``, committed with it (e.g. a
+                runner's whole robot log, ``robot_log.npz``).
+            extra_meta: more JSON-ready entries of the trial's manifest meta (e.g. ``"robot"``).
 
         Returns:
             The trial's :class:`~twolink_pin.session.history.TrialOutcome`.
@@ -336,10 +345,16 @@ class LearningSession:
             "tau_from_log": aligned.tau is not None,
             "t0": aligned.t0,
         }
+        for key, value in (extra_meta or {}).items():
+            if key in meta:
+                raise InputError(f"extra_meta: {key!r} is the session's own entry", "extra_meta")
+            meta[key] = value
         estimates = getattr(law, "estimates", None)
         if estimates and estimates[-1].get("trial") == index:
             meta["adapt"] = estimates[-1]
         with self.store.begin_trial(meta) as writer:
+            for extra_name, data in (attachments or {}).items():
+                writer.write_bytes(extra_name, data)
             if raw is not None:
                 writer.write_bytes(name, raw)
             else:

@@ -1,0 +1,91 @@
+"""A learning session's trials on a robot: :func:`run_session_trials`.
+
+Each trial is the session's next input, a homing move to its start, the trial on the robot
+through a :class:`~twolink_pin.robots.runner.TrialRunner`, and
+:meth:`LearningSession.record <twolink_pin.session.learning_session.LearningSession.record>` of
+the measured trial (its whole :class:`~twolink_pin.robots.runner.RobotLog` committed with it as
+``robot_log.npz``, the log's figures in the manifest meta under ``"robot"``). The store commits
+each trial atomically, so a kill at any instant leaves the session at its last committed trial;
+an aborted trial (:class:`~twolink_pin.exceptions.TrialAborted`) is not recorded and the
+exception goes to the caller, the session unchanged.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from twolink_pin._validation import as_int
+
+if TYPE_CHECKING:  # pragma: no cover
+    from twolink_pin.robots.runner import RobotLog, TrialRunner
+    from twolink_pin.session.history import TrialOutcome
+    from twolink_pin.session.learning_session import LearningSession
+
+__all__ = ["ROBOT_LOG", "RobotTrial", "run_session_trials"]
+
+#: The file of a trial that holds its robot log.
+ROBOT_LOG = "robot_log.npz"
+
+
+@dataclass(frozen=True)
+class RobotTrial:
+    """One trial run on the robot and recorded.
+
+    Attributes:
+        outcome: the session's :class:`~twolink_pin.session.history.TrialOutcome`.
+        log: the runner's :class:`~twolink_pin.robots.runner.RobotLog` of it.
+    """
+
+    outcome: TrialOutcome
+    log: RobotLog
+
+    def line(self) -> str:
+        """``trial k: rms ... rad, max ... rad, missed cycles m, clipped samples c``."""
+        o, log = self.outcome, self.log
+        return (
+            f"trial {o.index}: rms {o.rms_error:.4g} rad, max {o.max_error:.4g} rad, "
+            f"missed cycles {log.missed_cycles}, clipped samples {log.clipped_samples}"
+        )
+
+
+def run_session_trials(
+    session: LearningSession,
+    runner: TrialRunner,
+    trials: int,
+    progress: Callable[[str], None] | None = None,
+) -> list[RobotTrial]:
+    """Run ``trials`` trials of ``session`` on ``runner``: next -> home -> run -> record.
+
+    Args:
+        session: a writable session.
+        runner: the robot.
+        trials: how many, >= 1.
+        progress: called with one line per recorded trial (:meth:`RobotTrial.line`).
+
+    Returns:
+        The recorded trials.
+
+    Raises:
+        TrialAborted: a trial stopped on the robot; it is not recorded.
+        RobotError: homing failed, or the robot cannot be driven.
+    """
+    count = as_int("trials", trials, minimum=1)
+    done: list[RobotTrial] = []
+    for _ in range(count):
+        ff = session.next_input()
+        runner.home(ff.q_ref[0])
+        measured = runner.run(ff)
+        log = runner.last_log
+        assert log is not None
+        outcome = session.record(
+            measured,
+            attachments={ROBOT_LOG: log.to_npz_bytes()},
+            extra_meta={"robot": log.summary()},
+        )
+        result = RobotTrial(outcome, log)
+        done.append(result)
+        if progress is not None:
+            progress(result.line())
+    return done
