@@ -1,8 +1,8 @@
-"""Benchmark of the constrained norm-optimal step (:mod:`ilc.constrained_step`) and its QP solver.
+"""Benchmark of the constrained norm-optimal step (:mod:`ilc.constrained.step`) and its QP solver.
 
 One update of ``ilc.constrained_norm_optimal_step`` (build the sparse QP, solve, polish,
 check, project) with each candidate solver behind the same adapter interface
-(:class:`ilc.qp_solve.QPSolver`): Clarabel (interior point, ``ilc.ClarabelSolver``), OSQP
+(:class:`ilc.constrained.solve.QPSolver`): Clarabel (interior point, ``ilc.ClarabelSolver``), OSQP
 (ADMM) and ProxQP (proxsuite's sparse proximal augmented Lagrangian), next to the baseline
 measured in the same run: the unconstrained Riccati step ``ilc.norm_optimal_step``.
 
@@ -40,12 +40,12 @@ from typing import Any
 import numpy as np
 
 import ilc
+from ilc.constrained.polish import objective
+from ilc.constrained.problem import StepProblem
+from ilc.constrained.qp import SparseQP, qp_model
+from ilc.constrained.solve import RawSolution, WarmStart
 from ilc.model import lifted_norm
 from ilc.norm_optimal import R_REL
-from ilc.qp import SparseQP, qp_model
-from ilc.qp_polish import objective
-from ilc.qp_problem import StepProblem
-from ilc.qp_solve import RawSolution, WarmStart
 
 
 class OSQPSolver:

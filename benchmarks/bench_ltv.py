@@ -29,8 +29,8 @@ from collections.abc import Callable
 import numpy as np
 
 from twolink_pin import Arm, ArmPlant, PDFeedback, quintic_reference, simulate
+from twolink_pin.experiments.setup import GOAL, Q0, ILCSetup, LawSpec
 from twolink_pin.learning.model_based import ltv_norm_optimal_step, trial_ltv
-from twolink_pin.learning.setup import GOAL, Q0, ILCSetup, LawSpec
 
 MISMATCH = {"m1": 1.3, "m2": 1.3, "payload": 0.2}
 

@@ -43,7 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "peers"))
 
 from ilc.law import Trial
 from twolink_pin import PDFeedback, simulate, simulate_batch
-from twolink_pin.learning.setup import ILCSetup, LawSpec
+from twolink_pin.experiments.setup import ILCSetup, LawSpec
 
 ROBOTS = {"ur5_robot": "tool0", "panda": "panda_hand_tcp"}
 

@@ -25,9 +25,10 @@ from __future__ import annotations
 
 from ilc.analysis import Analysis, analyze
 from ilc.averaging import TrialAveraging
-from ilc.clarabel_solver import ClarabelSolver
-from ilc.constrained import ConstrainedNormOptimal
-from ilc.constrained_step import StepInfo, constrained_norm_optimal_step
+from ilc.constrained.clarabel_solver import ClarabelSolver
+from ilc.constrained.law import ConstrainedNormOptimal
+from ilc.constrained.solve import QPSolveError, WarmStart
+from ilc.constrained.step import StepInfo, constrained_norm_optimal_step
 from ilc.decreasing_gain import DecreasingGain
 from ilc.exceptions import (
     ILCError,
@@ -53,7 +54,6 @@ from ilc.norm_optimal import NormOptimal
 from ilc.pd import DType, PDType, PType
 from ilc.plant import Plant, influence_mask, plant_relative_degree
 from ilc.qfilter import QFilter
-from ilc.qp_solve import QPSolveError, WarmStart
 from ilc.riccati import norm_optimal_step
 from ilc.runner import ILCResult, run
 from ilc.tuning import GainChoice, pick_gain

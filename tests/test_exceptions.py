@@ -87,13 +87,13 @@ def test_a_reference_away_from_q0_warns_with_the_base() -> None:
 
 
 def _ilc_setup(**kwargs: Any) -> Any:
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
 
     return ILCSetup(**kwargs)
 
 
 def _law_spec(**kwargs: Any) -> Any:
-    from twolink_pin.learning.setup import LawSpec
+    from twolink_pin.experiments.setup import LawSpec
 
     return LawSpec(**kwargs)
 
@@ -112,7 +112,7 @@ def _linearize(**kwargs: Any) -> Any:
 
 
 def _sample_arms(**kwargs: Any) -> Any:
-    from twolink_pin.learning.sweeps import sample_arms
+    from twolink_pin.experiments.sweeps import sample_arms
 
     return sample_arms({"m1": (1.0, 1.1)}, **kwargs)
 

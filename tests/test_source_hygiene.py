@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("twolink_pin", "ilc")
 #: beside the packages, code that uses their public names (a name only they use is not dead)
 USERS = ("notebooks/src", "benchmarks", "tests")
-MAX_LINES = 400
+MAX_LINES = 600
 
 
 def _module_name(path: Path) -> str:

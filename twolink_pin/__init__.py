@@ -61,10 +61,10 @@ _LAZY: dict[str, str] = {
     "linearize_trial": "twolink_pin.learning.ltv",
     "ModelBasedILC": "twolink_pin.learning.model_based",
     "ltv_norm_optimal_step": "twolink_pin.learning.model_based",
-    "ILCSetup": "twolink_pin.learning.setup",
-    "LawSpec": "twolink_pin.learning.setup",
-    "SweepResult": "twolink_pin.learning.sweeps",
-    "sweep": "twolink_pin.learning.sweeps",
+    "ILCSetup": "twolink_pin.experiments.setup",
+    "LawSpec": "twolink_pin.experiments.setup",
+    "SweepResult": "twolink_pin.experiments.sweeps",
+    "sweep": "twolink_pin.experiments.sweeps",
     # identification from trials
     "identify": "twolink_pin.identification.identify",
     "Identification": "twolink_pin.identification.result",
@@ -159,14 +159,14 @@ if TYPE_CHECKING:  # pragma: no cover
         ViewerError,
         VisualGeometryWarning,
     )
+    from twolink_pin.experiments.setup import ILCSetup, LawSpec
+    from twolink_pin.experiments.sweeps import SweepResult, sweep
     from twolink_pin.identification.identify import identify
     from twolink_pin.identification.result import Identification
     from twolink_pin.identification.trials import TrialData
     from twolink_pin.learning.arm_plant import ArmPlant
     from twolink_pin.learning.ltv import LTVModel, linearize_trial
     from twolink_pin.learning.model_based import ModelBasedILC, ltv_norm_optimal_step
-    from twolink_pin.learning.setup import ILCSetup, LawSpec
-    from twolink_pin.learning.sweeps import SweepResult, sweep
     from twolink_pin.model import closed_form, urdf_template
     from twolink_pin.model.arm import Arm
     from twolink_pin.model.example_robots import example_robot_urdf

@@ -11,14 +11,14 @@ import pytest
 
 from twolink_pin.cli import main
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.memory_budget import (
+from twolink_pin.experiments.memory_budget import (
     format_size,
     machine_memory,
     memory_budget,
     parse_size,
     run_bytes,
 )
-from twolink_pin.learning.setup import ILCSetup, LawSpec
+from twolink_pin.experiments.setup import ILCSetup, LawSpec
 
 BUDGET = "(TWOLINK_ILC_MEMORY_BUDGET=8G; set TWOLINK_ILC_MEMORY_BUDGET, e.g. to 16G, to change it)"
 
@@ -33,9 +33,9 @@ def _nothing_runs(monkeypatch: pytest.MonkeyPatch) -> None:
 
     monkeypatch.setenv("TWOLINK_ILC_MEMORY_BUDGET", "8G")
     monkeypatch.setattr(ILCSetup, "run", refuse)
-    import twolink_pin.learning.sweeps
+    import twolink_pin.experiments.sweeps
 
-    monkeypatch.setattr(twolink_pin.learning.sweeps, "sweep", refuse)
+    monkeypatch.setattr(twolink_pin.experiments.sweeps, "sweep", refuse)
 
 
 def _error(capsys: pytest.CaptureFixture[str], argv: list[str], tmp_path: Path) -> str:

@@ -101,7 +101,7 @@ def test_options_and_paths_are_checked_before_any_computation(
     monkeypatch: pytest.MonkeyPatch,
     kind: str,
 ) -> None:
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
 
     monkeypatch.setattr(ILCSetup, "run", _no_run)
     a_file = tmp_path / "a_file"
@@ -124,7 +124,7 @@ def test_options_and_paths_are_checked_before_any_computation(
 def test_unstable_sampled_pd_is_rejected_up_front_naming_dt_and_fb_kd(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
 
     monkeypatch.setattr(ILCSetup, "run", _no_run)
     rc = main(["run", "--law", "pd", "--dt", "0.01", "--trials", "2", "--out", str(tmp_path)])
@@ -136,7 +136,7 @@ def test_unstable_sampled_pd_is_rejected_up_front_naming_dt_and_fb_kd(
 
 def test_stability_check_passes_the_default_loop_and_flags_a_large_kd() -> None:
     from twolink_pin.exceptions import InputError
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
 
     setup = ILCSetup(horizon=1.0)
     true, _ = setup.arms()
@@ -152,7 +152,7 @@ def test_stability_check_passes_the_default_loop_and_flags_a_large_kd() -> None:
 def test_a_first_trial_that_diverges_gives_exit_2_and_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
 
     # bypass the up-front check: the loop at dt = 10 ms is unstable, trial 1 diverges
     monkeypatch.setattr(ILCSetup, "check_feedback", lambda self, arm: 0.0)

@@ -62,12 +62,12 @@ def test_bad_options_are_named_before_any_run(
     option: list[str],
     message: str,
 ) -> None:
-    import twolink_pin.learning.sweeps
+    import twolink_pin.experiments.sweeps
 
     def no_sweep(*args: object, **kwargs: object) -> None:
         raise AssertionError("the sweep ran before the options were checked")
 
-    monkeypatch.setattr(twolink_pin.learning.sweeps, "sweep", no_sweep)
+    monkeypatch.setattr(twolink_pin.experiments.sweeps, "sweep", no_sweep)
     assert main(["sweep", "--out", str(tmp_path), "--no-progress", *option]) == 1
     assert message in capsys.readouterr().err
 
@@ -75,10 +75,10 @@ def test_bad_options_are_named_before_any_run(
 def test_out_that_is_a_file_is_rejected_before_any_run(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import twolink_pin.learning.sweeps
+    import twolink_pin.experiments.sweeps
 
     monkeypatch.setattr(
-        twolink_pin.learning.sweeps, "sweep", None
+        twolink_pin.experiments.sweeps, "sweep", None
     )  # calling it would raise TypeError
     a_file = tmp_path / "a_file"
     a_file.write_text("x")

@@ -67,7 +67,7 @@ def hit():
 
 
 if mode == "append":  # after the k-th run is journalled
-    from twolink_pin.learning import sweep_journal
+    from twolink_pin.experiments import sweep_journal
 
     real_append = sweep_journal.Journal.append
 
@@ -226,7 +226,7 @@ def test_workers_exit_when_the_sweep_is_killed_from_outside(tmp_path: Path) -> N
     script = tmp_path / "slow.py"
     script.write_text(
         "import sys, time\n"
-        "from twolink_pin.learning import sweeps\n"
+        "from twolink_pin.experiments import sweeps\n"
         "real = sweeps.run_one\n"
         "def slow(setup, index):\n"
         "    time.sleep(60)\n"

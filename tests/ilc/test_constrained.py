@@ -8,8 +8,8 @@ import pytest
 import scipy.sparse as sp
 
 import ilc
-from ilc.qp import build_qp, qp_model
-from ilc.qp_solve import RawSolution
+from ilc.constrained.qp import build_qp, qp_model
+from ilc.constrained.solve import RawSolution
 
 N = 60
 
@@ -94,7 +94,7 @@ def test_binding_limits_hold_on_every_trial() -> None:
     assert res.rms_error[-1] < np.sqrt(np.mean((r - clipped)[res.mask] ** 2))
 
 
-def _objective(qp: ilc.qp.SparseQP, x: np.ndarray) -> float:
+def _objective(qp: ilc.constrained.qp.SparseQP, x: np.ndarray) -> float:
     p_full = qp.P + sp.triu(qp.P, 1).T
     return float(0.5 * x @ (p_full @ x) + qp.q @ x)
 
@@ -223,7 +223,7 @@ class _FailingSolver:
     def __init__(self, how: str) -> None:
         self.how = how
 
-    def solve(self, qp: ilc.qp.SparseQP, warm_start: object) -> RawSolution:
+    def solve(self, qp: ilc.constrained.qp.SparseQP, warm_start: object) -> RawSolution:
         if self.how == "raise":
             raise RuntimeError("solver internals exploded")
         x = np.full(qp.n_variables, np.nan)
@@ -304,8 +304,8 @@ def test_projection_lands_within_the_limits_and_keeps_feasible_inputs() -> None:
 def test_screening_changes_the_cost_not_the_answer() -> None:
     """Seeds far from where the limits bind: constraint generation adds the rows the reduced
     solution violates, and the result is the full QP's."""
-    from ilc.qp_problem import StepProblem
-    from ilc.qp_solve import solve
+    from ilc.constrained.problem import StepProblem
+    from ilc.constrained.solve import solve
 
     plant = _plant(400)
     e, u, du = _step_data(plant)

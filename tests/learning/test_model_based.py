@@ -10,8 +10,8 @@ import pytest
 import ilc
 from twolink_pin import Arm, ArmPlant, PDFeedback, RolloutOptions, quintic_reference
 from twolink_pin.exceptions import InputError
+from twolink_pin.experiments.setup import ILCSetup, LawSpec
 from twolink_pin.learning.model_based import ModelBasedILC, ltv_norm_optimal_step, trial_ltv
-from twolink_pin.learning.setup import ILCSetup, LawSpec
 
 MISMATCH: dict[str, Any] = {"m1": 1.3, "m2": 1.3, "payload": 0.2}
 

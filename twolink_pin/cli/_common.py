@@ -173,7 +173,7 @@ def check_out_file(path: Path, option: str = "--html") -> Path:
 
 def add_setup_arguments(p: argparse.ArgumentParser) -> None:
     """The options that describe an experiment (plant, reference, feedback, law options)."""
-    from twolink_pin.learning.setup import PLANTS
+    from twolink_pin.experiments.setup import PLANTS
 
     g = p.add_argument_group("experiment")
     g.add_argument("--robot", default="paper", metavar="NAME|URDF",
@@ -244,13 +244,13 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) -> Any:
-    """The :class:`~twolink_pin.learning.setup.ILCSetup` the options describe, for law ``law``.
+    """The :class:`~twolink_pin.experiments.setup.ILCSetup` the options describe, for law ``law``.
 
     Raises:
         InputError: a bad option, named by its flag.
     """
-    from twolink_pin.learning.edit_spec import parse_edits
-    from twolink_pin.learning.setup import ILCSetup, LawSpec
+    from twolink_pin.experiments.setup import ILCSetup, LawSpec
+    from twolink_pin.model.edits import parse_edits
 
     reference = args.reference or ("quintic" if args.plant == "nonlinear" else "step")
     if args.reference_file is not None and args.reference is None:
@@ -281,7 +281,7 @@ def _adapt(args: argparse.Namespace) -> tuple[str, ...] | None:
 
 def check_experiment(setup: Any) -> tuple[Any, Any]:
     """Build what ``setup`` names before anything runs or is written: the arms (robot, locked
-    joints, edits), the memory a run needs (:meth:`~twolink_pin.learning.setup.ILCSetup.
+    joints, edits), the memory a run needs (:meth:`~twolink_pin.experiments.setup.ILCSetup.
     check_size`), the reference (limits, file) and the gains (one per joint).
 
     Returns:

@@ -76,7 +76,7 @@ def _check_q_order(order: int, cutoff: float, dt: float, n_samples: int) -> None
 def _check_gains(setup: Any, model: Any, laws: Sequence[str]) -> None:
     spec = setup.law
     kp_fb, kd_fb = setup.feedback_gains(model)
-    from twolink_pin.learning.law_spec import DEFAULT_GAINS
+    from twolink_pin.experiments.law_spec import DEFAULT_GAINS
 
     for name in laws:
         gain = DEFAULT_GAINS.get(name, 1.0) if spec.gain is None else spec.gain
@@ -101,7 +101,7 @@ def check_law_options(setup: Any, model: Any, laws: Sequence[str]) -> None:
     """Check ``--lead``, ``--q-order`` and ``--gain`` of ``setup.law`` for the laws ``laws``.
 
     Args:
-        setup: the :class:`~twolink_pin.learning.setup.ILCSetup` (its ``law`` holds the
+        setup: the :class:`~twolink_pin.experiments.setup.ILCSetup` (its ``law`` holds the
             options; its ``n_samples`` and ``dt`` the grid).
         model: the model arm (its feedback gains scale ``--gain``).
         laws: the law names that will run.

@@ -7,7 +7,7 @@ Example::
         --samples 1 --trials 10 --seed 0 --out results/robustness
 
 runs every law under the rigid arm (``none``), each effect alone and all together, on
-``--samples`` seeded variations (:mod:`twolink_pin.learning.robustness`), and writes into
+``--samples`` seeded variations (:mod:`twolink_pin.experiments.robustness`), and writes into
 ``--out``: ``robustness.md`` (the markdown table, also printed), ``robustness.json`` (the
 summary and every run) and ``robustness.png`` (a heat map of the final true RMS). The default
 horizon is 2 s (``--horizon``) and the tolerance 1e-4 rad. Every option is checked before any
@@ -42,7 +42,7 @@ DEFAULT_LAWS = "model-based,model-based-constrained,pd"
 
 def add_parser(subparsers: Any) -> None:
     """Register the ``robustness`` sub-command."""
-    from twolink_pin.learning.robustness import EFFECTS
+    from twolink_pin.experiments.robustness import EFFECTS
 
     p = subparsers.add_parser(
         "robustness",
@@ -76,7 +76,12 @@ def run(args: argparse.Namespace) -> int:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    from twolink_pin.learning.robustness import EffectLevels, check_effects, check_laws, robustness
+    from twolink_pin.experiments.robustness import (
+        EffectLevels,
+        check_effects,
+        check_laws,
+        robustness,
+    )
 
     try:
         laws = check_laws(parse_list(args.laws))

@@ -6,12 +6,12 @@ Examples::
     twolink-ilc run --robot ur5_robot --true payload=1.0@tool0 --law model-based --trials 10
 
 ``--robot`` names the arm (``paper``, the default; an example-robot-data name; a URDF path) and
-``--true`` the edits that make the true arm (:mod:`twolink_pin.learning.edit_spec`). Each run
+``--true`` the edits that make the true arm (:mod:`twolink_pin.model.edits`). Each run
 writes ``results/run/results.json``: ``law``, ``status``, ``reason``, ``trials`` (recorded),
 per-trial ``rms_error`` and ``max_error`` lists [rad] (trial 1 first), ``reduction`` (first RMS /
 last RMS: below 1 when the error grew), ``best_rms_error`` and ``best_trial`` (1-based),
 ``reduction_best`` (first / best RMS), the wall times and ``parameters`` (the whole
-:class:`~twolink_pin.learning.setup.ILCSetup`, with the PD gains used), ``robot``,
+:class:`~twolink_pin.experiments.setup.ILCSetup`, with the PD gains used), ``robot``,
 ``joint_names`` and ``parameter_diff`` (where the true arm differs from the model arm, as
 :meth:`Arm.parameter_diff <twolink_pin.Arm.parameter_diff>` records; ``value`` is the true
 arm's). Wall times [s]:
@@ -27,7 +27,7 @@ arm's). Wall times [s]:
 ``--html FILE`` also writes the Meshcat replay of the trials (a self-contained page, trials
 labelled from 1). Every option (the robot, the edits, the memory the run needs, the reference,
 the law options, the sampled PD loop) and output path is checked before any computation or
-output: a run that cannot fit in memory (:mod:`~twolink_pin.learning.memory_budget`; the budget
+output: a run that cannot fit in memory (:mod:`~twolink_pin.experiments.memory_budget`; the budget
 is half the machine's memory, or ``TWOLINK_ILC_MEMORY_BUDGET``, e.g. ``16G``) is refused with
 the estimate and the flag to change, a lead of ``N`` samples or more, a Q-filter order that
 cannot be built at ``--q-cutoff`` and ``--dt``, or a gain that overflows is refused naming
@@ -69,7 +69,7 @@ DEFAULT_OUT = Path("results") / "run"
 
 def add_parser(subparsers: Any) -> None:
     """Register the ``run`` sub-command."""
-    from twolink_pin.learning.setup import LAWS
+    from twolink_pin.experiments.setup import LAWS
 
     p = subparsers.add_parser(
         "run",
@@ -140,7 +140,7 @@ def adapt_line(estimate: dict[str, Any], shown: int = 4) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc run``."""
-    from twolink_pin.learning.edit_spec import parse_edits
+    from twolink_pin.model.edits import parse_edits
 
     check_setup_arguments(args)
     setup = setup_from_args(args, args.law, parse_edits(args.true, "--true"))

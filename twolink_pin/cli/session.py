@@ -40,7 +40,7 @@ _NOISE_KEYS = ("process", "position", "velocity")
 
 def add_parser(subparsers: Any) -> None:
     """Register the ``session`` sub-command and its actions."""
-    from twolink_pin.learning.setup import LAWS
+    from twolink_pin.experiments.setup import LAWS
     from twolink_pin.session.plan import FEEDBACK_MODES
 
     p = subparsers.add_parser(
@@ -214,7 +214,7 @@ def parse_noise(text: str) -> Any:
 
 def parse_true(text: str) -> dict[str, float]:
     """``--true`` edits as the set-up's ``true_params``."""
-    from twolink_pin.learning.edit_spec import parse_edits
+    from twolink_pin.model.edits import parse_edits
 
     return dict(parse_edits(text, "--true"))
 

@@ -11,7 +11,7 @@ Examples::
 draws ``--samples`` true arms uniformly from the ranges (seeded), runs every law on each with
 the experiment options of ``twolink-ilc run`` and writes into ``--out``: ``runs.jsonl`` (the
 journal: a header naming the sweep, then one line per finished run, written as runs arrive;
-:mod:`~twolink_pin.learning.sweep_journal`), then, when every run is in, ``table.txt`` (also
+:mod:`~twolink_pin.experiments.sweep_journal`), then, when every run is in, ``table.txt`` (also
 printed), ``sweep.png`` (RMS error against trial) and last ``sweep.json`` (the summary and every
 run). ``--vary KEY=MIN:MAX`` (repeatable) takes any edit key of ``--true``
 (``payload=MIN:MAX@FRAME``, ``LINK.mass*=MIN:MAX``, ...); on the paper arm ``--m1 MIN:MAX`` etc.
@@ -22,11 +22,11 @@ which exit if the sweep dies.
 Before any run, every option is checked: the robot, the names the ranges edit, the true arm at
 both ends of every range (a negative payload would fail every run drawn there), the law options
 (:mod:`twolink_pin.cli._law_options`), the memory the runs and their records need against the
-budget (:mod:`~twolink_pin.learning.memory_budget`: half the machine's memory, or
+budget (:mod:`~twolink_pin.experiments.memory_budget`: half the machine's memory, or
 ``TWOLINK_ILC_MEMORY_BUDGET``), the model arm's PD loop and ``--out``.
 
 Stopped at any point (``SIGKILL`` included), the directory still describes one sweep, with no
-file half-written (:mod:`~twolink_pin.learning.sweep_outputs`): the previous outputs are removed
+file half-written (:mod:`~twolink_pin.experiments.sweep_outputs`): the previous outputs are removed
 before the new journal starts, and ``sweep.json`` is written last. ``--resume`` keeps the runs
 already in the journal (same seeds and arms) and runs only the others, for the same
 ``sweep.json`` as an uninterrupted sweep (wall times aside); a journal of a sweep with other
@@ -69,7 +69,7 @@ DEFAULT_RANGES = {"m1": (1.0, 1.5), "m2": (1.0, 1.5), "payload": (0.0, 0.3)}
 
 def add_parser(subparsers: Any) -> None:
     """Register the ``sweep`` sub-command."""
-    from twolink_pin.learning.setup import ARM_KEYS
+    from twolink_pin.experiments.setup import ARM_KEYS
 
     p = subparsers.add_parser(
         "sweep",
@@ -123,19 +123,19 @@ def _check_range_ends(
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc sweep``."""
     from twolink_pin.cli._law_options import check_law_options
-    from twolink_pin.learning.edit_spec import check_names, parse_vary
-    from twolink_pin.learning.setup import ARM_KEYS, LAWS, LawSpec
-    from twolink_pin.learning.size_check import check_sweep_size
-    from twolink_pin.learning.sweep_journal import Journal, sweep_key
-    from twolink_pin.learning.sweep_outputs import (
+    from twolink_pin.experiments.setup import ARM_KEYS, LAWS, LawSpec
+    from twolink_pin.experiments.size_check import check_sweep_size
+    from twolink_pin.experiments.sweep_journal import Journal, sweep_key
+    from twolink_pin.experiments.sweep_outputs import (
         JOURNAL,
         clean_temporaries,
         clear_outputs,
         sweep_lock,
         write_outputs,
     )
-    from twolink_pin.learning.sweep_pool import process_pool
-    from twolink_pin.learning.sweeps import check_ranges, parse_range, sweep
+    from twolink_pin.experiments.sweep_pool import process_pool
+    from twolink_pin.experiments.sweeps import check_ranges, parse_range, sweep
+    from twolink_pin.model.edits import check_names, parse_vary
 
     names = parse_list(args.laws)
     unknown = [name for name in names if name not in LAWS]

@@ -98,7 +98,7 @@ def energy_equations(
     return Equations(np.concatenate(rows_a), np.concatenate(rows_b), tuple(counts))
 
 
-def _window_integral(f: FloatArray, ends: FloatArray, dt: float) -> FloatArray:
-    """Trapezoidal integrals ``(n_windows, nv)`` of samples ``f`` between successive ends."""
+def _window_integral(f: FloatArray, ends: np.ndarray, dt: float) -> FloatArray:
+    """Trapezoidal integrals ``(n_windows, nv)`` of ``f`` between successive indices ``ends``."""
     cum = np.concatenate([np.zeros((1, f.shape[1])), np.cumsum(0.5 * dt * (f[1:] + f[:-1]), 0)])
     return np.diff(cum[ends], axis=0)

@@ -26,7 +26,7 @@ sample (input held: ZOH), :math:`h = \Delta t / s` with ``s`` sub-steps:
     \Gamma_h = h \sum_{i=0}^{3} \frac{(h A)^i}{(i+1)!} B, \qquad
     A_t = \Phi_h^s, \quad B_t = \sum_{j<s} \Phi_h^j \Gamma_h.
 
-Both steps run compiled (numba, :mod:`twolink_pin.learning._ltv_numba`) for the models the
+Both steps run compiled (numba, :mod:`twolink_pin.sim._kernels.ltv_numba`) for the models the
 compiled rollout takes (trees of revolute and prismatic joints), in one pass over the trial with
 no Python per sample; other models, or ``method="pinocchio"``, take one
 ``pin.computeABADerivatives`` per sample and the NumPy discretisation. The two agree to
@@ -215,7 +215,7 @@ def linearize_along(
 ) -> tuple[FloatArray, FloatArray]:
     r"""Continuous-time Jacobians :math:`(A^c_t, B^c_t)` of a Pinocchio model at each sample.
 
-    Compiled (one pass, :mod:`twolink_pin.learning._aba_derivatives_numba`) when the model
+    Compiled (one pass, :mod:`twolink_pin.sim._kernels.aba_derivatives_numba`) when the model
     allows, else one ``computeABADerivatives`` per sample writing into preallocated stacks.
 
     Args:
@@ -236,7 +236,7 @@ def linearize_along(
     n, nv = q.shape
     packed = _packed(model, d, method)
     if packed is not None:
-        from twolink_pin.learning._aba_derivatives_numba import continuous_along
+        from twolink_pin.sim._kernels.aba_derivatives_numba import continuous_along
 
         a_c, b_c = np.zeros((n, 2 * nv, 2 * nv)), np.zeros((n, 2 * nv, nv))
         continuous_along(packed.ints, packed.params, q, v, tau, d, a_c, b_c)
@@ -332,7 +332,7 @@ def linearize_trial(
         delay: the transport delay of the command the model assumes [samples], >= 0 (sampled
             feedback or none).
         method: ``"auto"`` (compiled when the model allows: one pass of
-            :mod:`twolink_pin.learning._ltv_numba`), ``"numba"`` (compiled, or an error) or
+            :mod:`twolink_pin.sim._kernels.ltv_numba`), ``"numba"`` (compiled, or an error) or
             ``"pinocchio"`` (``computeABADerivatives`` per sample and NumPy).
 
     Returns:
@@ -355,7 +355,7 @@ def linearize_trial(
     if lags is None and not delay:  # the compiled pass knows the rigid arm only
         packed = _packed(model, d, method)
         if packed is not None:
-            from twolink_pin.learning._ltv_numba import discrete_along
+            from twolink_pin.sim._kernels.ltv_numba import discrete_along
 
             dt = as_scalar("dt", dt, low=0.0, strict=True)
             substeps = as_int("substeps", substeps, minimum=1)

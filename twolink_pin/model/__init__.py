@@ -19,4 +19,7 @@
 - :mod:`~twolink_pin.model.dynamic_parameters`: the bodies' ``(nv, 10)`` inertial parameters.
 - :mod:`~twolink_pin.model.parameter_diff`: the parameters in which two arms differ.
 - :mod:`~twolink_pin.model.arm_like`: what rollouts need of an arm (:class:`ArmLike`).
+- :mod:`~twolink_pin.model.robots`: naming and loading a robot (paper arm, example-robot-data
+  name, URDF path; locked joints) and its default move.
+- :mod:`~twolink_pin.model.edits`: parameter edits of an arm as ``{key: number}`` data.
 """

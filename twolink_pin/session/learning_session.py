@@ -62,7 +62,7 @@ from twolink_pin.session.store import SessionStore
 from twolink_pin.session.trial_io import read_trial, write_trial
 
 if TYPE_CHECKING:  # pragma: no cover
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
 
 FloatArray = NDArray[np.float64]
 

@@ -2,7 +2,7 @@ r"""What a learning session derives from its configuration: :class:`SessionPlan`
 
 The configuration (``config.json``, written once by
 :meth:`~twolink_pin.session.learning_session.LearningSession.create`) holds the
-:class:`~twolink_pin.learning.setup.ILCSetup` (robot, model arm, reference, ``dt``, ``N``,
+:class:`~twolink_pin.experiments.setup.ILCSetup` (robot, model arm, reference, ``dt``, ``N``,
 feedback gains, law), the PD loop's mode and the alignment options. From it the plan rebuilds,
 the same way every time the session is opened:
 
@@ -44,7 +44,7 @@ from twolink_pin.sim.options import RolloutOptions
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
     from twolink_pin.model.arm import Arm
 
 FloatArray = NDArray[np.float64]

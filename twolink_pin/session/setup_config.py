@@ -1,11 +1,11 @@
-"""An :class:`~twolink_pin.learning.setup.ILCSetup` to JSON and back, for a session's
+"""An :class:`~twolink_pin.experiments.setup.ILCSetup` to JSON and back, for a session's
 ``config.json``.
 
 ``ILCSetup.to_dict()`` gives every parameter, JSON-ready, the PD gains as used (a PD design's
 ``wn`` and ``zeta`` are then dropped: the gains they gave are kept); this module adds the way back,
 :func:`setup_from_dict`, without touching the set-up module: each dataclass field of
 ``ILCSetup`` is taken from the dict (lists become tuples, the law's dict a
-:class:`~twolink_pin.learning.setup.LawSpec`), keys that ``to_dict`` derives (``n_samples``)
+:class:`~twolink_pin.experiments.setup.LawSpec`), keys that ``to_dict`` derives (``n_samples``)
 are skipped, and the rebuilt set-up must give the very same dict again, so a configuration that
 this version of the library would read differently is refused rather than silently changed.
 When ``ILCSetup`` has its own ``from_dict``, that is used instead.
@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 from twolink_pin.exceptions import InputError, SessionStoreError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
 
 __all__ = ["setup_from_dict", "setup_to_dict"]
 
@@ -37,7 +37,7 @@ def setup_to_dict(setup: ILCSetup) -> dict[str, Any]:
     Raises:
         InputError: ``setup`` is not an ``ILCSetup``, or holds values JSON cannot keep.
     """
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
 
     if not isinstance(setup, ILCSetup):
         raise InputError(f"setup: expected an ILCSetup, got {type(setup).__name__}", "setup")
@@ -60,7 +60,7 @@ def _tuples(value: Any) -> Any:
 
 
 def _field_value(name: str, value: Any, setup_type: type) -> Any:
-    from twolink_pin.learning.setup import LawSpec
+    from twolink_pin.experiments.setup import LawSpec
 
     if name == "law" and isinstance(value, Mapping):
         return LawSpec(**{k: _tuples(v) for k, v in value.items()})
@@ -71,7 +71,7 @@ def _field_value(name: str, value: Any, setup_type: type) -> Any:
 
 
 def setup_from_dict(data: Mapping[str, Any], where: str = "config.json") -> ILCSetup:
-    """The :class:`~twolink_pin.learning.setup.ILCSetup` that :func:`setup_to_dict` wrote.
+    """The :class:`~twolink_pin.experiments.setup.ILCSetup` that :func:`setup_to_dict` wrote.
 
     Args:
         data: the dict.
@@ -84,7 +84,7 @@ def setup_from_dict(data: Mapping[str, Any], where: str = "config.json") -> ILCS
         SessionStoreError: a key this version does not know, a value it refuses, or a set-up
             that would not give ``data`` back (written by another version of the library).
     """
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
 
     from_dict = getattr(ILCSetup, "from_dict", None)
     try:

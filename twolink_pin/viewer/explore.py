@@ -34,7 +34,7 @@ from twolink_pin.exceptions import InputError
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
     from twolink_pin.model.arm import Arm
     from twolink_pin.viewer.playback import CommandSink, Replay
     from twolink_pin.viewer.scene import ArmScene
@@ -152,8 +152,8 @@ class Explorer:
         Raises:
             InputError: an unknown control or a bad value (a negative payload, an unknown law).
         """
-        from twolink_pin.learning.law_spec import LawSpec
-        from twolink_pin.learning.setup import ILCSetup
+        from twolink_pin.experiments.law_spec import LawSpec
+        from twolink_pin.experiments.setup import ILCSetup
 
         v = {**self.values, **self._checked(values)}
         edits: dict[str, float] = {}
@@ -276,7 +276,7 @@ def _with_weight(setup: ILCSetup, gain: float) -> Any:
     law = setup.law
     if law.name not in ("norm-optimal", "model-based"):
         return law
-    from twolink_pin.learning.law_spec import default_r_weight
+    from twolink_pin.experiments.law_spec import default_r_weight
 
     model = setup.model_arm()
     base = default_r_weight(model, setup.make_reference(model).q[0])

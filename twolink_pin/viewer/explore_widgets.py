@@ -17,7 +17,7 @@ from typing import Any
 
 from ilc.exceptions import ILCError
 from twolink_pin.exceptions import TwoLinkError
-from twolink_pin.learning.law_spec import LAWS
+from twolink_pin.experiments.law_spec import LAWS
 from twolink_pin.viewer.explore import Explorer, Outcome
 
 

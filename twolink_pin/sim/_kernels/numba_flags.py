@@ -10,7 +10,7 @@ process on a machine and the later ones. The linearisation kernels are compiled 
 only (:data:`REPRODUCIBLE`, :data:`REPRODUCIBLE_NO_ALLOC`), which gave the same bits fresh and
 from the cache (the Riccati step has no fast math at all), so that a model-based run gives the
 same bits in every process: a sweep on a process pool equals the same sweep on threads, as
-``tests/learning/test_sweep.py`` requires, also on a cold cache.
+``tests/experiments/test_sweep.py`` requires, also on a cold cache.
 
 A function that allocates nothing and only reads and writes arrays it is given is compiled
 without numba's reference counting where this numba has the switch (``_nrt``): the counting is

@@ -10,9 +10,9 @@ import pytest
 import ilc
 import twolink_pin as tp
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.law_spec import LawSpec, default_r_weight
+from twolink_pin.experiments.law_spec import LawSpec, default_r_weight
+from twolink_pin.experiments.robustness import check_effects, check_laws, robustness
 from twolink_pin.learning.model_based import ModelBasedILC
-from twolink_pin.learning.robustness import check_effects, check_laws, robustness
 from twolink_pin.sim.effects import ActuatorLag, Effects, Friction
 
 
@@ -62,7 +62,7 @@ def test_done_when_friction_lag_delay_100x() -> None:
 def test_done_when_decreasing_gain_under_noise() -> None:
     setup = tp.ILCSetup(horizon=1.0, trials=30, tol=1e-12)
     limit = np.full(2, 1e3)
-    from twolink_pin.learning.robustness import EffectLevels, run_case
+    from twolink_pin.experiments.robustness import EffectLevels, run_case
 
     final = {}
     for name in ("model-based", "model-based-decreasing"):

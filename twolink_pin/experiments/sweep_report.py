@@ -1,6 +1,6 @@
 """Summaries of a robustness sweep: per-law statistics, a text table and a plot.
 
-Used by :class:`twolink_pin.learning.sweeps.SweepResult`; matplotlib is imported only by
+Used by :class:`twolink_pin.experiments.sweeps.SweepResult`; matplotlib is imported only by
 :func:`plot_sweep`.
 """
 
@@ -28,7 +28,7 @@ def summarize(outcomes: Sequence[Any], laws: Sequence[str]) -> dict[str, dict[st
     ``trials_to_tol`` and ``final_rms`` [rad] (median and max over the runs that have one).
 
     Args:
-        outcomes: :class:`~twolink_pin.learning.sweeps.Outcome` objects.
+        outcomes: :class:`~twolink_pin.experiments.sweeps.Outcome` objects.
         laws: the law names, in report order.
     """
     out: dict[str, dict[str, Any]] = {}

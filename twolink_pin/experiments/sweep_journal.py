@@ -10,7 +10,7 @@ appended as it arrives:
 
 ``"sweep"`` (:func:`sweep_key`) is everything the runs depend on: the base set-up, the laws,
 the ranges, the number of arms and the seed of their draw. A run line is an
-:class:`~twolink_pin.learning.sweeps.Outcome` with the draw's ``seed``; its ``index`` and
+:class:`~twolink_pin.experiments.sweeps.Outcome` with the draw's ``seed``; its ``index`` and
 ``params`` say which arm of the draw it ran. :meth:`Journal.resume` reads a journal back: it
 refuses one whose header names another sweep (saying what differs), and it drops a last line cut
 short (a kill while it was written) and runs that no longer match the draw.
@@ -50,7 +50,7 @@ def sweep_key(
     """Everything a sweep's runs depend on, JSON-normalised (tuples as lists).
 
     Args:
-        setup: the base :class:`~twolink_pin.learning.setup.ILCSetup` (its law left out).
+        setup: the base :class:`~twolink_pin.experiments.setup.ILCSetup` (its law left out).
         laws: ``{name: LawSpec}``.
         ranges: ``{name: (low, high)}``, checked.
         samples: arms drawn.

@@ -2,7 +2,7 @@
 
 Clarabel (Goulart & Chen, an interior-point method with a sparse LDL^T factorisation of the
 quasi-definite KKT system, homogeneous embedding for infeasibility detection) takes the QP of
-:mod:`ilc.qp` as
+:mod:`ilc.constrained.qp` as
 
 .. math::
 
@@ -23,15 +23,15 @@ from typing import Any
 
 import numpy as np
 
-from ilc.qp import SparseQP
-from ilc.qp_solve import RawSolution, WarmStart
+from ilc.constrained.qp import SparseQP
+from ilc.constrained.solve import RawSolution, WarmStart
 
 
 class ClarabelSolver:
     """Clarabel's interior-point method (``pip install clarabel``; imported on first use).
 
-    A solve on the same matrices (the same :class:`~ilc.qp.SparseQP` matrix objects, as an LTI
-    law reuses them every trial) updates the vectors of the previous solver instance instead
+    A solve on the same matrices (the same :class:`~ilc.constrained.qp.SparseQP` matrix objects, as
+    an LTI law reuses them every trial) updates the vectors of the previous solver instance instead
     of setting it up again (Clarabel keeps the symbolic factorisation and equilibration).
 
     Args:

@@ -42,7 +42,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from twolink_pin.learning._spatial_numba import (
+from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE, REPRODUCIBLE_NO_ALLOC
+from twolink_pin.sim._kernels.packed_model import JOINT_RECORD as _JR
+from twolink_pin.sim._kernels.spatial_numba import (
     cholesky,
     cross_force,
     cross_motion,
@@ -53,8 +55,6 @@ from twolink_pin.learning._spatial_numba import (
     solve,
     sum_up,
 )
-from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE, REPRODUCIBLE_NO_ALLOC
-from twolink_pin.sim._kernels.packed_model import JOINT_RECORD as _JR
 
 
 @njit(**REPRODUCIBLE)

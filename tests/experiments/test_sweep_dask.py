@@ -6,8 +6,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import distributed  # test extra: required, never skipped
 
-from twolink_pin.learning.setup import ILCSetup
-from twolink_pin.learning.sweeps import sweep
+from twolink_pin.experiments.setup import ILCSetup
+from twolink_pin.experiments.sweeps import sweep
 
 
 def test_dask_executor_gives_identical_results() -> None:

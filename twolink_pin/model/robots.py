@@ -1,10 +1,10 @@
 r"""Naming a robot and loading it: the bundled paper arm, an example-robot-data arm or a URDF.
 
 An experiment names its robot by a string, so that a set-up stays small, picklable and
-JSON-able (:class:`~twolink_pin.learning.setup.ILCSetup` ships it to sweep workers):
+JSON-able (:class:`~twolink_pin.experiments.setup.ILCSetup` ships it to sweep workers):
 
 - ``"paper"``: the bundled two-link arm of the paper (:meth:`Arm.paper
-  <twolink_pin.Arm.paper>`; with the template keys of :mod:`~twolink_pin.learning.edit_spec`,
+  <twolink_pin.Arm.paper>`; with the template keys of :mod:`~twolink_pin.model.edits`,
   :meth:`Arm.from_params <twolink_pin.Arm.from_params>`);
 - an ``example-robot-data`` name, e.g. ``"ur5_robot"`` or ``"panda"``
   (:func:`~twolink_pin.model.example_robots.example_robot_urdf`);

@@ -1,4 +1,5 @@
-"""Constraint screening for the QP of :mod:`ilc.qp`: solve on the limit rows that can matter.
+"""Constraint screening for the QP of :mod:`ilc.constrained.qp`: solve on the limit rows that can
+matter.
 
 Of the ``~2 N m`` limit rows of a constrained step only a few bind (18 of 32 000 on eq. 8 at
 N = 8000 with the limits at 80 % of the free step's peak), and they bind near the samples where
@@ -6,8 +7,8 @@ the unconstrained step (or the last trial's solution) breaks the limits. The sol
 first sees only the rows within ``d`` samples of those *seed* rows (:func:`dilate`,
 :func:`restrict`), about half the KKT system; a row left out that the solution violates is
 added with its neighbourhood and the reduced QP solved again (constraint generation). The
-result is checked against *every* row (then polished on the full QP, :mod:`ilc.qp_solve`), so
-screening changes the cost, never the answer.
+result is checked against *every* row (then polished on the full QP, :mod:`ilc.constrained.solve`),
+so screening changes the cost, never the answer.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import dataclasses
 
 import numpy as np
 
-from ilc.qp import SparseQP
+from ilc.constrained.qp import SparseQP
 
 
 def neighbourhood(n_samples: int) -> int:
@@ -28,7 +29,7 @@ def dilate(qp: SparseQP, seeds: np.ndarray, d: int) -> np.ndarray:
     """``(n_in,)`` bool: the rows whose sample is within ``d`` samples of a seed row's.
 
     Args:
-        qp: the QP (its :attr:`~ilc.qp.SparseQP.rows` metadata).
+        qp: the QP (its :attr:`~ilc.constrained.qp.SparseQP.rows` metadata).
         seeds: ``(n_in,)`` bool.
         d: half-width [samples].
     """

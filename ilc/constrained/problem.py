@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from ilc.constrained.qp import QPModel, SparseQP, build_matrices, build_vectors, limit_rows
 from ilc.limits import InputLimits
-from ilc.qp import QPModel, SparseQP, build_matrices, build_vectors, limit_rows
 
 
 def step_scale(du: np.ndarray, u: np.ndarray, limits: InputLimits) -> np.ndarray:
@@ -40,10 +40,11 @@ def step_scale(du: np.ndarray, u: np.ndarray, limits: InputLimits) -> np.ndarray
 
 
 class StepProblem:
-    """Builds the :class:`ilc.qp.SparseQP` of a step for a trial's ``(e, u)`` at an input scale.
+    """Builds the :class:`ilc.constrained.qp.SparseQP` of a step for a trial's ``(e, u)`` at an
+    input scale.
 
     Args:
-        model: the checked model (:func:`ilc.qp.qp_model`).
+        model: the checked model (:func:`ilc.constrained.qp.qp_model`).
         limits: the input limits.
     """
 

@@ -1,6 +1,6 @@
 r"""Which law survives what: :func:`robustness`, every law under every effect of the true arm.
 
-Each law of the study runs on the experiment of an :class:`~twolink_pin.learning.setup.ILCSetup`
+Each law of the study runs on the experiment of an :class:`~twolink_pin.experiments.setup.ILCSetup`
 with the true arm carrying one effect (:data:`EFFECTS`), none (``"none"``, the baseline) or all
 at once (``"all"``), on ``samples`` seeded variations: variation 0 has the nominal levels of
 :class:`EffectLevels`, the others scale every level (but the delay) by a factor drawn from
@@ -11,7 +11,7 @@ can influence), the trials until it fell below the tolerance, and the largest de
 (:data:`LIMIT_FRACTION` of the peak of the model arm's inverse dynamics along the reference;
 applied to the true arm only under ``"limits"`` and ``"all"``, where the constrained and
 clipped laws are given it; elsewhere they run without limits, i.e. as ``model-based``). Runs go
-through any :class:`concurrent.futures.Executor`, as :func:`~twolink_pin.learning.sweeps.sweep`.
+through any :class:`concurrent.futures.Executor`, as :func:`~twolink_pin.experiments.sweeps.sweep`.
 """
 
 from __future__ import annotations
@@ -27,9 +27,9 @@ import numpy as np
 
 from twolink_pin._validation import as_int
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.law_spec import LAWS
-from twolink_pin.learning.robustness_report import CaseOutcome
-from twolink_pin.learning.setup import ILCSetup
+from twolink_pin.experiments.law_spec import LAWS
+from twolink_pin.experiments.robustness_report import CaseOutcome
+from twolink_pin.experiments.setup import ILCSetup
 
 #: the effects of the study, in table order
 EFFECTS = ("friction", "lag", "delay", "quantization", "noise", "initial-state", "limits")
@@ -199,23 +199,23 @@ def robustness(
 
     Args:
         setup: the experiment (robot, reference, horizon, feedback, trials K, tolerance).
-        laws: law names (:data:`~twolink_pin.learning.law_spec.LAWS`; the nonlinear plant).
+        laws: law names (:data:`~twolink_pin.experiments.law_spec.LAWS`; the nonlinear plant).
         effects: names from :data:`EFFECTS`.
         samples: seeded variations per case, >= 1.
         seed: seed of the variations.
         levels: the nominal levels (default :class:`EffectLevels`).
         executor: any ``concurrent.futures.Executor``; default a local process pool
-            (:func:`~twolink_pin.learning.sweeps.sweep`'s), shut down afterwards.
+            (:func:`~twolink_pin.experiments.sweeps.sweep`'s), shut down afterwards.
 
     Returns:
-        The :class:`~twolink_pin.learning.robustness_report.RobustnessResult`.
+        The :class:`~twolink_pin.experiments.robustness_report.RobustnessResult`.
 
     Raises:
         InputError: an unknown law or effect (listing the valid ones), bad samples or seed,
             a law that cannot run on the plant.
     """
-    from twolink_pin.learning.robustness_report import RobustnessResult
-    from twolink_pin.learning.sweep_pool import default_executor
+    from twolink_pin.experiments.robustness_report import RobustnessResult
+    from twolink_pin.experiments.sweep_pool import default_executor
 
     names = check_laws(laws)
     chosen = check_effects(effects)

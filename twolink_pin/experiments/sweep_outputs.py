@@ -1,6 +1,6 @@
 """The files of a sweep in its directory, written as one consistent set.
 
-A sweep directory holds ``runs.jsonl`` (:mod:`~twolink_pin.learning.sweep_journal`) and the
+A sweep directory holds ``runs.jsonl`` (:mod:`~twolink_pin.experiments.sweep_journal`) and the
 outputs ``table.txt``, ``sweep.png`` and ``sweep.json``. Whatever kills the sweep, and when, the
 directory describes one sweep:
 
@@ -95,7 +95,7 @@ def clear_outputs(out: Path) -> None:
 
 def write_outputs(result: Any, out: Path) -> str:
     """Write ``table.txt``, ``sweep.png`` and then ``sweep.json`` of the
-    :class:`~twolink_pin.learning.sweeps.SweepResult` ``result`` into ``out``.
+    :class:`~twolink_pin.experiments.sweeps.SweepResult` ``result`` into ``out``.
 
     Returns:
         The table's text.

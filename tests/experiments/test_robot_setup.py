@@ -12,7 +12,15 @@ import numpy as np
 import pytest
 
 from twolink_pin.exceptions import InputError, ModelError
-from twolink_pin.learning.edit_spec import (
+from twolink_pin.experiments.law_spec import R_WEIGHT, default_r_weight
+from twolink_pin.experiments.setup import GOAL, Q0, ILCSetup, LawSpec
+from twolink_pin.learning.feedback_design import (
+    check_sampled_pd,
+    design_pd,
+    largest_stable_scale,
+    sampled_maps,
+)
+from twolink_pin.model.edits import (
     apply_edits,
     check_names,
     format_edits,
@@ -20,16 +28,8 @@ from twolink_pin.learning.edit_spec import (
     parse_key,
     parse_vary,
 )
-from twolink_pin.learning.feedback_design import (
-    check_sampled_pd,
-    design_pd,
-    largest_stable_scale,
-    sampled_maps,
-)
-from twolink_pin.learning.law_spec import R_WEIGHT, default_r_weight
-from twolink_pin.learning.robot_spec import default_move, load_robot
-from twolink_pin.learning.setup import GOAL, Q0, ILCSetup, LawSpec
 from twolink_pin.model.resources import bundled_urdf_path
+from twolink_pin.model.robots import default_move, load_robot
 
 UR5 = "ur5_robot"
 

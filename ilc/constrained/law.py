@@ -8,9 +8,10 @@
 
 on a linear model (the plant when it is linear, as for :class:`ilc.NormOptimal`, whose weights
 and default ``r`` it shares). The QP's matrices are built once at setup (states as variables,
-O(N) non-zeros, :mod:`ilc.qp`); each update fills in the trial's error and input and solves it,
-warm-started from the previous trial's solution (:mod:`ilc.qp_solve`). Unlike a clipped law,
-the optimiser knows the limits, so it moves the effort the limits deny to where it is allowed.
+O(N) non-zeros, :mod:`ilc.constrained.qp`); each update fills in the trial's error and input and
+solves it, warm-started from the previous trial's solution (:mod:`ilc.constrained.solve`). Unlike a
+clipped law, the optimiser knows the limits, so it moves the effort the limits deny to where it is
+allowed.
 """
 
 from __future__ import annotations
@@ -20,15 +21,15 @@ from typing import Any
 import numpy as np
 
 from ilc import _validate as v
-from ilc.clarabel_solver import ClarabelSolver
-from ilc.constrained_step import StepInfo, limit_tolerance, limits_arguments, solve_step
+from ilc.constrained.clarabel_solver import ClarabelSolver
+from ilc.constrained.problem import StepProblem
+from ilc.constrained.qp import qp_model
+from ilc.constrained.solve import QPSolveError, QPSolver, WarmStart
+from ilc.constrained.step import StepInfo, limit_tolerance, limits_arguments, solve_step
 from ilc.law import LearningLaw, Trial
 from ilc.limits import input_limits
 from ilc.model import check_finite_model, lifted_norm, model_argument, quiet, resolve_model
 from ilc.norm_optimal import R_REL, NormOptimal
-from ilc.qp import qp_model
-from ilc.qp_problem import StepProblem
-from ilc.qp_solve import QPSolveError, QPSolver, WarmStart
 
 ON_FAILURE = ("raise", "diverge")
 
@@ -44,15 +45,16 @@ class ConstrainedNormOptimal(LearningLaw):
         du_max: largest ``|u(t_{j+1}) - u(t_j)|``, scalar or ``(m,)`` [input units per
             sample]; None: none.
         model: linear model (:class:`ilc.LinearPlant`); None uses the plant.
-        solver: a :class:`ilc.qp_solve.QPSolver`; None for :class:`ilc.qp_solve.ClarabelSolver`.
-        warm_start: start each QP from the previous trial's solution (default True).
-        on_failure: ``"raise"`` (default) raises :class:`ilc.QPSolveError` when the QP fails;
+        solver: a :class:`ilc.constrained.solve.QPSolver`; None for
+        :class:`ilc.constrained.solve.ClarabelSolver`. warm_start: start each QP from the previous
+        trial's solution (default True). on_failure: ``"raise"`` (default) raises
+        :class:`ilc.QPSolveError` when the QP fails;
             ``"diverge"`` returns a NaN input instead, so :func:`ilc.run` stops with status
             ``"diverged"`` (the message is kept in :attr:`failure`).
         feasibility_tol: as in :func:`ilc.constrained_norm_optimal_step`.
 
     Attributes:
-        last_info: the :class:`ilc.constrained_step.StepInfo` of the last update (None before).
+        last_info: the :class:`ilc.constrained.step.StepInfo` of the last update (None before).
         failure: the last failure's message (``""`` if none).
     """
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.setup import ILCSetup, LawSpec
-from twolink_pin.learning.sweeps import Outcome, parse_range, sample_arms, sweep
+from twolink_pin.experiments.setup import ILCSetup, LawSpec
+from twolink_pin.experiments.sweeps import Outcome, parse_range, sample_arms, sweep
 
 #: a short set-up: 1 s at 4 ms, 4 trials
 SMALL = ILCSetup(horizon=1.0, dt=4e-3, trials=4, tol=1e-4)
@@ -148,7 +148,7 @@ _SCRIPT = """
 import sys
 {threads}
 from twolink_pin import ILCSetup
-from twolink_pin.learning.sweeps import sweep
+from twolink_pin.experiments.sweeps import sweep
 
 print("body runs", flush=True)
 res = sweep(ILCSetup(trials=2, horizon=0.2, dt=4e-3), {{"m1": (1.0, 1.5)}}, laws=["pd"],

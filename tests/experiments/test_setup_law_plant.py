@@ -8,7 +8,7 @@ import pytest
 
 from twolink_pin.cli import main
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.setup import ILCSetup, LawSpec
+from twolink_pin.experiments.setup import ILCSetup, LawSpec
 
 MESSAGE = r"law: 'model-based' needs plant 'nonlinear' .*got plant 'linear'; .*'norm-optimal'"
 

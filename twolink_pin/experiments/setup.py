@@ -1,10 +1,10 @@
 r"""One ILC experiment on an arm, as data: :class:`ILCSetup` (behind ``twolink-ilc run`` and
-:func:`twolink_pin.learning.sweeps`).
+:func:`twolink_pin.experiments.sweeps`).
 
-A set-up names the robot (:mod:`~twolink_pin.learning.robot_spec`: the bundled paper arm by
+A set-up names the robot (:mod:`~twolink_pin.model.robots`: the bundled paper arm by
 default, an example-robot-data name or a URDF path, with locked joints), the edits that make the
 true arm (``true_params``) and the model arm the laws learn with (``model_params``, the unedited
-robot by default; :mod:`~twolink_pin.learning.edit_spec`), the plant, the reference, the feedback
+robot by default; :mod:`~twolink_pin.model.edits`), the plant, the reference, the feedback
 and the law (:class:`LawSpec`). It is a frozen, picklable dataclass of plain values, so a sweep
 ships it to worker processes or a Dask cluster. Every arm goes through the same code path.
 
@@ -13,10 +13,10 @@ down, :math:`q_0 = (-\pi/2, 0)`, and follows a quintic (minimum-jerk) move to
 :math:`(0, \pi/2)` over the first 6 s of an 8 s trial at 1 ms, under PD feedback
 :math:`K_p = (50, 20)` N m/rad, :math:`K_d = (5, 2)` N m s/rad. On any other robot the move
 starts at mid-limits and moves every joint by up to 0.5 rad
-(:func:`~twolink_pin.learning.robot_spec.default_move`), and the PD gains are designed per joint
+(:func:`~twolink_pin.model.robots.default_move`), and the PD gains are designed per joint
 from the model arm's mass matrix at the start (:func:`~twolink_pin.learning.feedback_design.
 design_pd`; asked for on the paper's arm by giving ``wn`` or ``zeta``). The reference may also
-come from a waypoint or trajectory file (:mod:`~twolink_pin.learning.reference_file`).
+come from a waypoint or trajectory file (:mod:`~twolink_pin.experiments.reference_file`).
 ``plant="linear"`` swaps the nonlinear arm for its LTI linearisation at the start (deviation
 coordinates, the same PD loop); the step reference moves each joint by up to 0.5 rad.
 """
@@ -32,16 +32,16 @@ import numpy as np
 
 from twolink_pin._validation import FloatArray, as_choice, as_int, as_scalar
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.edit_spec import TEMPLATE_KEYS, apply_edits, check_edits
-from twolink_pin.learning.law_spec import DEFAULT_GAINS, LAWS, LawSpec
-from twolink_pin.learning.robot_spec import (
+from twolink_pin.experiments.law_spec import DEFAULT_GAINS, LAWS, LawSpec
+from twolink_pin.experiments.size_check import check_grid, check_run_size
+from twolink_pin.model.edits import TEMPLATE_KEYS, apply_edits, check_edits
+from twolink_pin.model.robots import (
     PAPER,
     as_numbers,
     check_in_limits,
     default_move,
     per_joint,
 )
-from twolink_pin.learning.size_check import check_grid, check_run_size
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
@@ -61,7 +61,7 @@ PAPER_KP, PAPER_KD = (50.0, 20.0), (5.0, 2.0)
 PLANTS = ("nonlinear", "linear")
 REFERENCES = ("quintic", "step", "file")
 U0S = ("zero", "model")
-#: Keys of the paper arm's template (more edit keys: :mod:`twolink_pin.learning.edit_spec`).
+#: Keys of the paper arm's template (more edit keys: :mod:`twolink_pin.model.edits`).
 ARM_KEYS = TEMPLATE_KEYS
 
 
@@ -74,7 +74,7 @@ class ILCSetup:
         plant: ``"nonlinear"`` (the Pinocchio arm, RK4) or ``"linear"`` (its LTI model at the
             start; the ``"model-based"`` law does not run on it: :meth:`LawSpec.check_plant`).
         true_params: edits that make the true arm from the robot, e.g. ``{"m1": 1.3}`` on the
-            paper's arm or ``{"payload@tool0": 1.0}`` (:mod:`~twolink_pin.learning.edit_spec`).
+            paper's arm or ``{"payload@tool0": 1.0}`` (:mod:`~twolink_pin.model.edits`).
         model_params: edits that make the model arm (default none: the unedited robot).
         reference: ``"quintic"``, ``"step"`` or ``"file"`` (set when ``reference_file`` is).
         horizon: trial length [s].
@@ -179,7 +179,7 @@ class ILCSetup:
     def check_size(self, nv: int, names: Mapping[str, str] | None = None) -> float:
         """The memory one run on an arm of ``nv`` joints needs [bytes], refused (``InputError``
         naming ``dt``, ``horizon`` or ``trials``, or ``names`` of them) over the budget:
-        :func:`~twolink_pin.learning.size_check.check_run_size`."""
+        :func:`~twolink_pin.experiments.size_check.check_run_size`."""
         return check_run_size(self, nv, names)
 
     def with_true(self, params: Mapping[str, float]) -> ILCSetup:
@@ -239,7 +239,7 @@ class ILCSetup:
         Args:
             model: the model arm (its joints and limits); default :meth:`model_arm`.
         """
-        from twolink_pin.learning.reference_file import read_reference
+        from twolink_pin.experiments.reference_file import read_reference
         from twolink_pin.sim.references import quintic_reference, step_reference
 
         arm = self.model_arm() if model is None else model

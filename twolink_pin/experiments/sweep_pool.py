@@ -138,13 +138,13 @@ def _fork_is_safe() -> bool:
 
 def default_executor() -> Executor:
     """A process pool over the local cores whose workers exit if this process dies
-    (:func:`~twolink_pin.learning.sweep_pool.process_pool`).
+    (:func:`~twolink_pin.experiments.sweep_pool.process_pool`).
 
     On Linux, when this process runs no other thread, the workers are forked (and started at
     once, before any progress-bar thread): they inherit the loaded modules and the compiled
     kernels, and a plain script without a ``__main__`` guard works. Otherwise the workers start
     by ``forkserver`` (or ``spawn``), which re-imports the main script in each: without a guard
-    the script's body would run again there, and :func:`~twolink_pin.learning.sweeps.sweep`
+    the script's body would run again there, and :func:`~twolink_pin.experiments.sweeps.sweep`
     raises a clear error instead.
     """
     import multiprocessing

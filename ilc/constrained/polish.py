@@ -1,4 +1,4 @@
-"""Exact solution of the QP of :mod:`ilc.qp` on a guessed active set: :func:`polish`.
+"""Exact solution of the QP of :mod:`ilc.constrained.qp` on a guessed active set: :func:`polish`.
 
 With the active limit rows ``G_a w = t_a`` (each at its lower or upper bound) held as
 equalities, the KKT system
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ilc.qp import SparseQP
+from ilc.constrained.qp import SparseQP
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ def resolve_conflicts(qp: SparseQP, active: np.ndarray, priority: np.ndarray) ->
     """Keep one amplitude row per run of active rate rows (the one of highest ``priority``).
 
     Args:
-        qp: the QP (its :attr:`~ilc.qp.SparseQP.rows` metadata).
+        qp: the QP (its :attr:`~ilc.constrained.qp.SparseQP.rows` metadata).
         active: ``(n_in,)`` bool candidate set.
         priority: ``(n_in,)`` float.
 

@@ -3,7 +3,7 @@ r"""The closed-loop LTV model of a trial in one compiled pass (numba): what
 takes (:func:`twolink_pin.sim._kernels.packed_model.pack_model`).
 
 Per sample: the derivatives of the forward dynamics
-(:func:`twolink_pin.learning._aba_derivatives_numba.derivatives`, saturated torques' columns
+(:func:`twolink_pin.sim._kernels.aba_derivatives_numba.derivatives`, saturated torques' columns
 dropped, a continuous-time feedback closed there), RK4's map of the frozen linear system over
 the sample, and a sampled feedback closed after it:
 
@@ -13,7 +13,7 @@ the sample, and a sampled feedback closed after it:
 
 the series of :func:`~twolink_pin.learning.ltv.discretize_rk4` in Horner form, each product
 with :math:`A = [0\; I;\; X\; Y]` costing half a dense one (its top block row is a copy) and
-made by :func:`~twolink_pin.learning._spatial_numba.matmul` (BLAS, loops for the smallest). No
+made by :func:`~twolink_pin.sim._kernels.spatial_numba.matmul` (BLAS, loops for the smallest). No
 Python runs per sample and no ``(N, nx, nx)`` temporaries are made besides the result.
 """
 
@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from twolink_pin.learning._aba_derivatives_numba import derivatives, make_work
-from twolink_pin.learning._spatial_numba import matmul
+from twolink_pin.sim._kernels.aba_derivatives_numba import derivatives, make_work
 from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE
+from twolink_pin.sim._kernels.spatial_numba import matmul
 
 
 @njit(**REPRODUCIBLE)

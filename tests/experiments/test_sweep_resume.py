@@ -11,15 +11,15 @@ from typing import Any
 import pytest
 
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.setup import ILCSetup, LawSpec
-from twolink_pin.learning.sweep_journal import MAGIC, Journal
-from twolink_pin.learning.sweep_outputs import (
+from twolink_pin.experiments.setup import ILCSetup, LawSpec
+from twolink_pin.experiments.sweep_journal import MAGIC, Journal
+from twolink_pin.experiments.sweep_outputs import (
     clean_temporaries,
     clear_outputs,
     sweep_lock,
     write_outputs,
 )
-from twolink_pin.learning.sweeps import SweepResult, sweep
+from twolink_pin.experiments.sweeps import SweepResult, sweep
 
 #: 0.4 s at 4 ms, 2 trials: a run takes a few milliseconds
 TINY = ILCSetup(horizon=0.4, dt=4e-3, trials=2, tol=1e-4)

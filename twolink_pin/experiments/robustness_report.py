@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from twolink_pin._io import atomic_write_text
-from twolink_pin.learning.setup import ILCSetup
+from twolink_pin.experiments.setup import ILCSetup
 
 
 def _fmt(x: float | None, spec: str = ".2e") -> str:
@@ -71,7 +71,7 @@ class RobustnessResult:
         seed: seed of the variations.
         levels: the nominal effect levels.
         limit: the actuator limit per joint [N m].
-        outcomes: one :class:`~twolink_pin.learning.robustness.CaseOutcome` per run.
+        outcomes: one :class:`~twolink_pin.experiments.robustness.CaseOutcome` per run.
     """
 
     setup: ILCSetup

@@ -1,8 +1,8 @@
 """Refuse experiments that cannot fit in memory, naming the estimate, the budget and the knob.
 
-:meth:`ILCSetup.check_size <twolink_pin.learning.setup.ILCSetup.check_size>` (a run) and
+:meth:`ILCSetup.check_size <twolink_pin.experiments.setup.ILCSetup.check_size>` (a run) and
 :func:`check_sweep_size` (a sweep: its workers' runs and the runs it keeps) compare the
-estimates of :mod:`twolink_pin.learning.memory_budget` with its budget. Each message names the
+estimates of :mod:`twolink_pin.experiments.memory_budget` with its budget. Each message names the
 argument to change; ``names`` maps the arguments to what the caller calls them (the CLI passes
 its flags, so ``twolink-ilc run --dt 1e-7`` is told to raise ``--dt``).
 """
@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING, Protocol
 
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.memory_budget import (
+from twolink_pin.experiments.memory_budget import (
     BUDGET_ENV,
     WORKER_BYTES,
     format_size,
@@ -24,7 +24,7 @@ from twolink_pin.learning.memory_budget import (
 )
 
 if TYPE_CHECKING:  # pragma: no cover
-    from twolink_pin.learning.law_spec import LawSpec
+    from twolink_pin.experiments.law_spec import LawSpec
 
 
 class SizedExperiment(Protocol):
@@ -140,10 +140,10 @@ def check_sweep_size(
 ) -> float:
     """Raise if a sweep of ``runs`` runs, ``workers`` at a time, exceeds the memory budget.
 
-    The sweep's process keeps every finished run (:func:`~twolink_pin.learning.memory_budget.
+    The sweep's process keeps every finished run (:func:`~twolink_pin.experiments.memory_budget.
     sweep_record_bytes`) and its workers each hold one run of the largest law
-    (:func:`~twolink_pin.learning.memory_budget.run_bytes`) besides their own
-    :data:`~twolink_pin.learning.memory_budget.WORKER_BYTES`.
+    (:func:`~twolink_pin.experiments.memory_budget.run_bytes`) besides their own
+    :data:`~twolink_pin.experiments.memory_budget.WORKER_BYTES`.
 
     Args:
         setup: the base experiment.

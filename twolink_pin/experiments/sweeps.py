@@ -7,11 +7,11 @@ tolerance and the final RMS error (:class:`SweepResult`: a table, JSON, a plot).
 
 Runs go through any :class:`concurrent.futures.Executor`: by default a process pool over the
 local cores (forked on Linux, so a plain script works; its workers exit if this process dies:
-:mod:`~twolink_pin.learning.sweep_pool`); a Dask cluster's ``client.get_executor()`` works the
+:mod:`~twolink_pin.experiments.sweep_pool`); a Dask cluster's ``client.get_executor()`` works the
 same and gives the same numbers. At most a few runs per worker are submitted at a time. A run
 that raises is reported as ``status="failed"`` with its law, parameters and error while the
 others complete; each finished run is appended to a ``journal`` as it arrives
-(:mod:`~twolink_pin.learning.sweep_journal`), so a stopped sweep loses only the runs in flight
+(:mod:`~twolink_pin.experiments.sweep_journal`), so a stopped sweep loses only the runs in flight
 and ``resume=True`` runs only the others, with the same result.
 """
 
@@ -32,24 +32,24 @@ import numpy as np
 from twolink_pin._io import atomic_write_text
 from twolink_pin._validation import as_int, as_seed
 from twolink_pin.exceptions import InputError
-from twolink_pin.learning.edit_spec import check_names, parse_key
-from twolink_pin.learning.setup import ILCSetup, LawSpec
-from twolink_pin.learning.sweep_journal import Journal, sweep_key
-from twolink_pin.learning.sweep_pool import (
+from twolink_pin.experiments.setup import ILCSetup, LawSpec
+from twolink_pin.experiments.sweep_journal import Journal, sweep_key
+from twolink_pin.experiments.sweep_pool import (
     MAIN_GUARD_HINT,
     bootstrap_failure,
     check_not_bootstrapping,
     default_executor,
 )
-from twolink_pin.learning.sweep_report import plot_sweep, summarize, table
+from twolink_pin.experiments.sweep_report import plot_sweep, summarize, table
+from twolink_pin.model.edits import check_names, parse_key
 
 
 def check_ranges(ranges: Mapping[str, Sequence[float]]) -> dict[str, tuple[float, float]]:
     """Validated ``{name: (low, high)}``; ``low == high`` holds a parameter fixed.
 
-    Names are edit keys (:mod:`twolink_pin.learning.edit_spec`), e.g. ``"m1"`` on the paper's
+    Names are edit keys (:mod:`twolink_pin.model.edits`), e.g. ``"m1"`` on the paper's
     arm, ``"payload@tool0"`` or ``"forearm_link.mass*"``; whether the robot has the links and
-    frames they name is checked by :func:`sweep` (:func:`~twolink_pin.learning.edit_spec.
+    frames they name is checked by :func:`sweep` (:func:`~twolink_pin.model.edits.
     check_names`).
 
     Raises:
@@ -245,10 +245,10 @@ def sweep(
     Args:
         setup: the base set-up; its ``true_params`` are updated by each draw, its model arm,
             plant, reference, feedback, trials and tolerance are kept.
-        ranges: ``{name: (min, max)}`` of edit keys (:mod:`~twolink_pin.learning.edit_spec`),
+        ranges: ``{name: (min, max)}`` of edit keys (:mod:`~twolink_pin.model.edits`),
             e.g. ``{"m1": (1.0, 1.5), "payload": (0.0, 0.3)}`` on the paper's arm or
             ``{"payload@tool0": (0.0, 2.0), "forearm_link.mass*": (0.8, 1.2)}`` on a UR5.
-        laws: law names or :class:`~twolink_pin.learning.setup.LawSpec` objects.
+        laws: law names or :class:`~twolink_pin.experiments.setup.LawSpec` objects.
         samples: arms drawn, >= 1.
         seed: seed of the draw.
         executor: any ``concurrent.futures.Executor`` (e.g. a Dask ``client.get_executor()``);
@@ -257,7 +257,7 @@ def sweep(
             its workers re-import the main script, so call :func:`sweep` under
             ``if __name__ == "__main__":`` (without it a :class:`RuntimeError` says so).
         progress: show a tqdm progress bar.
-        journal: the JSON-lines journal (:mod:`~twolink_pin.learning.sweep_journal`): started
+        journal: the JSON-lines journal (:mod:`~twolink_pin.experiments.sweep_journal`): started
             afresh (a header naming the sweep), then each finished run appended as it arrives.
         resume: with ``journal``, keep the runs already in it (same sweep, same arms: refused
             otherwise) and run only the others; the result is that of an uninterrupted sweep.
@@ -268,14 +268,14 @@ def sweep(
     Raises:
         InputError: bad ranges (unknown parameter, a link or frame the robot lacks, min > max),
             samples, seed or laws; more runs than fit in memory (``argument="samples"``,
-            :func:`~twolink_pin.learning.size_check.check_sweep_size`); ``resume`` without a
+            :func:`~twolink_pin.experiments.size_check.check_sweep_size`); ``resume`` without a
             journal, or with the journal of another sweep (``argument="resume"``).
         RuntimeError: the default pool's workers could not start (a script without a
             ``__main__`` guard on a platform where the pool cannot fork).
     """
     from tqdm.auto import tqdm
 
-    from twolink_pin.learning.size_check import check_sweep_size
+    from twolink_pin.experiments.size_check import check_sweep_size
 
     checked = check_ranges(ranges)
     check_names(setup.robot, list(checked), setup.locked_joints, "ranges")

@@ -123,7 +123,7 @@ class SparseQP:
         rows: ``(n_in, 3)`` int, per limit row: sample j, input i, and 1 for a rate row (on
             ``du_{j+1} - du_j``) or 0 for an amplitude row (on ``du_j``).
         du_scale: ``(m,)`` the variables' input unit: the QP's ``du_j`` variable is the input
-            change divided by it (:mod:`ilc.qp_problem`; ones when unscaled).
+            change divided by it (:mod:`ilc.constrained.problem`; ones when unscaled).
     """
 
     P: Any

@@ -90,7 +90,7 @@ def run_bytes(n_samples: float, nv: int, trials: int, law: str) -> float:
 def sweep_record_bytes(runs: float, trials: int, keys: int) -> float:
     """Estimated memory a sweep's process keeps for ``runs`` finished runs [bytes].
 
-    Each run is an :class:`~twolink_pin.learning.sweeps.Outcome` (two lists of ``trials``
+    Each run is an :class:`~twolink_pin.experiments.sweeps.Outcome` (two lists of ``trials``
     floats, the drawn ``keys`` parameters), held three times at the end (the outcomes, their
     ``sweep.json`` dictionary and its indented text): about ``5000 + 350 trials + 300 keys``
     bytes (measured with ``tracemalloc``: 4.9 KB at 2 trials and 1 key, 7.9 KB at 10 and 3,

@@ -8,10 +8,10 @@
 
 the :class:`ilc.NormOptimal` step with the limits of :mod:`ilc.limits` on the next input. The
 lifted ``G`` is never formed: the QP has the model's states as variables (the dynamics as
-equality constraints, :mod:`ilc.qp`), so its KKT system is banded with O(N) non-zeros; it is
-solved by an interior-point method, then polished exactly on the active set
-(:mod:`ilc.qp_solve`). The solver's rounding-level violations of the limits are checked against
-``feasibility_tol`` and removed by :meth:`ilc.limits.InputLimits.project`.
+equality constraints, :mod:`ilc.constrained.qp`), so its KKT system is banded with O(N) non-zeros;
+it is solved by an interior-point method, then polished exactly on the active set
+(:mod:`ilc.constrained.solve`). The solver's rounding-level violations of the limits are checked
+against ``feasibility_tol`` and removed by :meth:`ilc.limits.InputLimits.project`.
 
 The step is stateless and takes per-sample ``(A_j, B_j, C_j)`` as :func:`ilc.norm_optimal_step`
 does: a robot-side law calls it with the linearization of each trial, passing the previous
@@ -27,19 +27,19 @@ from typing import Any
 import numpy as np
 
 from ilc import _validate as v
-from ilc.clarabel_solver import ClarabelSolver
+from ilc.constrained.clarabel_solver import ClarabelSolver
+from ilc.constrained.polish import bound_scale, polish
+from ilc.constrained.problem import StepProblem, step_scale
+from ilc.constrained.qp import qp_model
+from ilc.constrained.screen import violated
+from ilc.constrained.solve import QPInfo, QPSolveError, QPSolver, WarmStart, solve
 from ilc.exceptions import ShapeError
 from ilc.limits import InputLimits, input_limits
-from ilc.qp import qp_model
-from ilc.qp_polish import bound_scale, polish
-from ilc.qp_problem import StepProblem, step_scale
-from ilc.qp_screen import violated
-from ilc.qp_solve import QPInfo, QPSolveError, QPSolver, WarmStart, solve
 
 
 @dataclass
 class StepInfo:
-    """What one constrained step did (:class:`ilc.qp_solve.QPInfo` plus the limit checks).
+    """What one constrained step did (:class:`ilc.constrained.solve.QPInfo` plus the limit checks).
 
     Attributes:
         qp: how the QP was solved (solver, status, iterations, polish, active rows, time [s]).
@@ -77,10 +77,10 @@ def solve_step(
     2. ``unconstrained``: the KKT solve with no limit active, taken when within the limits
        (then it is the optimum: the unconstrained norm-optimal step); skipped when the warm
        start had active limits (they most likely bind again);
-    3. ``solver``: :func:`ilc.qp_solve.solve` on the QP in units of ``scale``
-       (:mod:`ilc.qp_problem`; None: from the unconstrained step, or the warm start's when
+    3. ``solver``: :func:`ilc.constrained.solve.solve` on the QP in units of ``scale``
+       (:mod:`ilc.constrained.problem`; None: from the unconstrained step, or the warm start's when
        that step was skipped), screened around the rows the unconstrained step violates and
-       the warm start's active rows (:mod:`ilc.qp_screen`).
+       the warm start's active rows (:mod:`ilc.constrained.screen`).
 
     Raises:
         QPSolveError: the solver failed, or its result violates the limits by more than
@@ -173,8 +173,8 @@ def constrained_norm_optimal_step(
             per sample], >= 0; None: none.
         warm_start: ``info.warm_start`` of the previous step (same N and limits), or None.
         D: feedthrough ``(p, m)`` or ``(N, p, m)``; None for zero.
-        solver: a :class:`ilc.qp_solve.QPSolver`; None for a new
-            :class:`ilc.qp_solve.ClarabelSolver`.
+        solver: a :class:`ilc.constrained.solve.QPSolver`; None for a new
+            :class:`ilc.constrained.solve.ClarabelSolver`.
         feasibility_tol: largest violation of the limits accepted from the solver, relative to
             ``1 + max |finite limit|`` (then removed by projection).
 

@@ -1,17 +1,18 @@
-"""Solving the sparse QP of :mod:`ilc.qp` by a QP solver, then an exact polish: :func:`solve`.
+"""Solving the sparse QP of :mod:`ilc.constrained.qp` by a QP solver, then an exact polish:
+:func:`solve`.
 
 The QP ``min 1/2 w^T P w + q^T w`` s.t. ``A_eq w = b_eq``, ``low <= G w <= high`` is solved by
 a :class:`QPSolver` (:class:`ilc.ClarabelSolver` by default, an interior-point method) to its
 tolerance; then the KKT system on the solver's active set is solved exactly
-(:func:`ilc.qp_polish.polish`), with up to two primal-dual active-set corrections (rows with
-wrong-signed multipliers released, violated rows added). The polished point is taken when it is
+(:func:`ilc.constrained.polish.polish`), with up to two primal-dual active-set corrections (rows
+with wrong-signed multipliers released, violated rows added). The polished point is taken when it is
 within the bounds and either passes the multiplier check or has an objective no worse than the
 solver's (so it is at least as good; in the usual non-degenerate case it is the optimum to
 rounding, whatever the solver's tolerance and regularisation). Otherwise the solver's own
 solution is returned.
 
 A solver's own exception, a failure status without a usable polish, or a non-finite solution
-raise :class:`QPSolveError`, never a raw solver error. :mod:`ilc.constrained_step` runs the
+raise :class:`QPSolveError`, never a raw solver error. :mod:`ilc.constrained.step` runs the
 cheaper stages first (the warm-started polish and the unconstrained solution).
 """
 
@@ -24,10 +25,10 @@ from typing import Protocol
 
 import numpy as np
 
+from ilc.constrained.polish import Polished, active_sets, bound_scale, objective, polish
+from ilc.constrained.qp import SparseQP
+from ilc.constrained.screen import dilate, neighbourhood, restrict, violated
 from ilc.exceptions import ILCError
-from ilc.qp import SparseQP
-from ilc.qp_polish import Polished, active_sets, bound_scale, objective, polish
-from ilc.qp_screen import dilate, neighbourhood, restrict, violated
 
 
 class QPSolveError(ILCError, RuntimeError):
@@ -69,7 +70,7 @@ class WarmStart:
     Attributes:
         x: primal ``(V,)`` (input changes in units of ``du_scale``); y_in: limit multipliers
         ``(n_in,)``; lower, upper: ``(n_in,)`` bool active sets; du_scale: ``(m,)`` the QP's
-        input scale (:mod:`ilc.qp_problem`).
+        input scale (:mod:`ilc.constrained.problem`).
     """
 
     x: np.ndarray
@@ -162,9 +163,9 @@ def _raw(qp: SparseQP, solver: QPSolver, warm: WarmStart | None) -> RawSolution:
 def _screened(
     qp: SparseQP, solver: QPSolver, keep: np.ndarray, rounds: int
 ) -> tuple[RawSolution, int] | None:
-    """The solver's solution on the rows ``keep`` and those it violates (:mod:`ilc.qp_screen`),
-    its multipliers mapped to all rows, and the iterations of all rounds; None when rows kept
-    being violated."""
+    """The solver's solution on the rows ``keep`` and those it violates
+    (:mod:`ilc.constrained.screen`), its multipliers mapped to all rows, and the iterations of all
+    rounds; None when rows kept being violated."""
     d = neighbourhood(qp.shape[0])
     keep = keep.copy()
     iterations = 0
@@ -197,8 +198,8 @@ def solve(
         warm_start: handed to the solver when it has ``qp``'s size and input scale (and no
             screening is done).
         refinements: times the polish may release rows whose multiplier has the wrong sign.
-        seeds: ``(n_in,)`` bool rows to screen around (:mod:`ilc.qp_screen`); None: all rows.
-        rounds: screened solves at most before one on all rows.
+        seeds: ``(n_in,)`` bool rows to screen around (:mod:`ilc.constrained.screen`); None: all
+        rows. rounds: screened solves at most before one on all rows.
 
     Returns:
         The solution (a :class:`WarmStart` for the next step) and its :class:`QPInfo`.

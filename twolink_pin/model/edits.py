@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from twolink_pin.exceptions import InputError, ModelError
-from twolink_pin.learning.robot_spec import PAPER, load_robot, source_stamp
+from twolink_pin.model.robots import PAPER, load_robot, source_stamp
 
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.arm import Arm
