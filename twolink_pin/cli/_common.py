@@ -55,7 +55,7 @@ FLAGS = {
     "reference_file": "--reference-file", "dt": "--dt", "horizon": "--horizon",
     "trials": "--trials", "tol": "--tol", "u0": "--u0", "plant": "--plant",
     "reference": "--reference", "samples": "--samples", "workers": "--workers",
-    "adapt": "--adapt",
+    "adapt": "--adapt", "effects": "--effects",
 }  # fmt: skip
 
 
@@ -243,6 +243,16 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
                      "flag for several (default: a fixed model)")  # fmt: skip
 
 
+def add_effects_argument(p: argparse.ArgumentParser) -> None:
+    """The ``--effects`` option: effects of the simulated true arm
+    (:func:`~twolink_pin.sim.effects_spec.parse_effects`)."""
+    p.add_argument("--effects", default="", metavar="KEY=VALUE,...",
+                   help="effects of the true arm: friction=N_M, lag=S, delay=SAMPLES, "
+                   "quantization=COUNTS, torque_rate=N_M_S, static, viscous, q_sigma, v_sigma, "
+                   "load, load_sigma, load_time; per joint a:b:..., e.g. "
+                   "friction=0.5,lag=0.005,delay=1 (default: none)")  # fmt: skip
+
+
 def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) -> Any:
     """The :class:`~twolink_pin.learning.setup.ILCSetup` the options describe, for law ``law``.
 
@@ -251,7 +261,9 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
     """
     from twolink_pin.learning.edit_spec import parse_edits
     from twolink_pin.learning.setup import ILCSetup, LawSpec
+    from twolink_pin.sim.effects_spec import parse_effects
 
+    parse_effects(getattr(args, "effects", ""), "--effects")  # its errors name the flag once
     reference = args.reference or ("quintic" if args.plant == "nonlinear" else "step")
     if args.reference_file is not None and args.reference is None:
         reference = "file"
@@ -270,6 +282,7 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
             feedback=not args.no_feedback, trials=args.trials, tol=args.tol, u0=args.u0,
             robot=args.robot, locked_joints=locked, q_start=args.q_start, q_goal=args.q_goal,
             reference_file=args.reference_file, wn=args.fb_wn, zeta=args.fb_zeta,
+            effects=getattr(args, "effects", ""),
         )  # fmt: skip
 
 
@@ -298,7 +311,27 @@ def check_experiment(setup: Any) -> tuple[Any, Any]:
         setup.check_size(model.nv, FLAGS)  # before the reference: N samples must fit
         setup.make_reference(model)
     _check_gains(setup, model)
+    _check_effects(setup, true, model)
     return true, model
+
+
+def _check_effects(setup: Any, true: Any, model: Any) -> None:
+    """The effects against the true arm (one per joint, the RK4 step, the feedback mode):
+    a rollout of two samples with them."""
+    import numpy as np
+
+    from twolink_pin.sim.effects_spec import effects_options
+    from twolink_pin.sim.records import PDFeedback
+    from twolink_pin.sim.rollout import simulate
+
+    options = effects_options(setup.effects)
+    if options.effects is None:
+        return
+    ref = setup.make_reference(model)
+    with flag_errors("--effects"):
+        feedback = PDFeedback(*setup.feedback_gains(model)) if setup.feedback else None
+        simulate(true, np.zeros((2, true.nv)), setup.dt, q0=ref.q[0], feedback=feedback,
+                 reference=ref.q[:3], options=options, on_divergence="flag")  # fmt: skip
 
 
 def _check_gains(setup: Any, model: Any) -> None:

@@ -52,6 +52,7 @@ from typing import Any
 
 from twolink_pin._io import atomic_write_text
 from twolink_pin.cli._common import (
+    add_effects_argument,
     add_out_argument,
     add_setup_arguments,
     check_experiment,
@@ -88,6 +89,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--html", type=Path, default=None, metavar="FILE", help="write the replay")
     p.add_argument("--quiet", action="store_true", help="no per-trial lines on stderr")
     add_setup_arguments(p)
+    add_effects_argument(p)
     p.set_defaults(func=run)
 
 

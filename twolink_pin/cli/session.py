@@ -22,11 +22,13 @@ and the session is left as it was.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
 
 from twolink_pin.cli._common import (
+    add_effects_argument,
     add_setup_arguments,
     check_out_file,
     check_setup_arguments,
@@ -98,6 +100,7 @@ def add_parser(subparsers: Any) -> None:
     sim.add_argument("--noise", default="", metavar="K=V,...",
                      help="noise standard deviations: process [N m], position [rad], velocity "
                      "[rad/s], e.g. position=1e-4,velocity=1e-3")  # fmt: skip
+    add_effects_argument(sim)
     sim.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     sim.add_argument("--log", type=Path, default=None, metavar="FILE",
                      help="keep the stand-in's log here (default: a temporary file)")  # fmt: skip
@@ -222,16 +225,19 @@ def parse_true(text: str) -> dict[str, float]:
 def run_simulate(args: argparse.Namespace) -> int:
     """``session simulate``: the next trial on a stand-in robot, recorded as a real log."""
     from twolink_pin.session.stand_in import StandInRobot, simulate_next
+    from twolink_pin.sim.effects_spec import parse_effects
 
     edits, noise = parse_true(args.true), parse_noise(args.noise)
+    effects = parse_effects(args.effects)
     if args.log is not None:
         check_out_file(args.log, "--log")
         if args.log.suffix.lower() not in (".csv", ".npz"):
             raise InputError(f"--log: expected a .csv or .npz file, got {str(args.log)!r}", "--log")
     with _open(args, writable=True) as session:
         true_arm = session.setup.with_true(edits).arms()[0]
+        options = dataclasses.replace(session.plan.options, effects=effects)
         robot = StandInRobot.for_session(
-            session, true_arm, noise=noise, seed=args.seed,
+            session, true_arm, noise=noise, seed=args.seed, options=options,
             log_velocity=not args.no_velocity, log_torque=not args.no_torque,
         )  # fmt: skip
         outcome = simulate_next(session, robot, args.log)

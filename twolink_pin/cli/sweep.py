@@ -49,6 +49,7 @@ from typing import Any
 from twolink_pin._validation import as_seed
 from twolink_pin.cli._common import (
     FLAGS,
+    add_effects_argument,
     add_out_argument,
     add_setup_arguments,
     check_count,
@@ -96,6 +97,7 @@ def add_parser(subparsers: Any) -> None:
                    "otherwise) and run only the others")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_setup_arguments(p)
+    add_effects_argument(p)
     p.set_defaults(func=run)
 
 

@@ -42,6 +42,7 @@ from twolink_pin.learning.robot_spec import (
     per_joint,
 )
 from twolink_pin.learning.size_check import check_grid, check_run_size
+from twolink_pin.sim.effects_spec import check_effects_text, effects_options
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
@@ -94,6 +95,7 @@ class ILCSetup:
         reference_file: a waypoint/trajectory CSV or ``.npz`` file for the reference.
         wn: natural frequency of the designed PD loop [rad/s]; ``None``: 10.
         zeta: damping ratio of the designed PD loop [-]; ``None``: 1.
+        effects: the true arm's effects as text (:mod:`~twolink_pin.sim.effects_spec`); ``""``.
     """
 
     law: LawSpec = field(default_factory=LawSpec)
@@ -116,6 +118,7 @@ class ILCSetup:
     reference_file: str | None = None
     wn: float | None = None
     zeta: float | None = None
+    effects: str = ""
 
     def __post_init__(self) -> None:
         as_choice("plant", self.plant, PLANTS)
@@ -138,6 +141,7 @@ class ILCSetup:
         if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
             raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
         self._check_robot_fields()
+        check_effects_text(self.effects, self.plant == "linear")
 
     def _check_robot_fields(self) -> None:
         if not isinstance(self.robot, str) or not self.robot:
@@ -192,6 +196,7 @@ class ILCSetup:
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
             out["law"].pop("adapt", None)
+        out = {k: v for k, v in out.items() if k != "effects" or v}  # none: as before effects
         out["n_samples"] = self.n_samples
         kp, kd = self.feedback_gains(self.model_arm())
         out["kp"], out["kd"] = kp.tolist(), kd.tolist()
@@ -361,7 +366,8 @@ class ILCSetup:
             shifted = _ShiftedPlant(lp, x_ref @ self._feedback_matrix(model).T)
             return shifted, ref.outputs(0) - start, model
         feedback = PDFeedback(*self.feedback_gains(model)) if self.feedback else None
-        plant = ArmPlant(true, self.dt, self.n_samples, q0=start, feedback=feedback, reference=ref)
+        plant = ArmPlant(true, self.dt, self.n_samples, q0=start, feedback=feedback, reference=ref,
+                         options=effects_options(self.effects))  # fmt: skip
         return plant, plant.output_reference, model
 
     def run(self, callback: Callable[..., None] | None = None) -> ilc.ILCResult:
@@ -372,12 +378,9 @@ class ILCSetup:
         plant, ref, model = self.build()
         law = self.law.build(self, model)
         u0 = self.inverse_dynamics(model) if self.u0 == "model" else None
-        result = ilc.run(
-            plant, ref, law, u0, max_trials=self.trials, tol=self.tol, stop="rms",
-            callback=callback,
-        )  # fmt: skip
-        result.extra["plant"] = plant
-        result.extra["law"] = law
+        result = ilc.run(plant, ref, law, u0, max_trials=self.trials, tol=self.tol, stop="rms",
+                         callback=callback)  # fmt: skip
+        result.extra.update(plant=plant, law=law)
         return result
 
 
