@@ -12,9 +12,8 @@ import numpy as np
 import pytest
 from conftest import FINGERS, fr3_urdf
 
-from twolink_pin import Arm
+from twolink_pin import Arm, ILCSetup, LawSpec
 from twolink_pin.exceptions import ModelWarning, RobotError, TrialAborted
-from twolink_pin.learning.setup import ILCSetup, LawSpec
 from twolink_pin.robots import SafetyLimits, SimulatedRunner, TrialRunner
 from twolink_pin.robots.franka import FrankaRunner
 from twolink_pin.robots.session_run import ROBOT_LOG, run_session_trials
