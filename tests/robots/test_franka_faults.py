@@ -6,26 +6,24 @@ not simulate)."""
 from __future__ import annotations
 
 import threading
-import warnings
 
 import numpy as np
 import pytest
 from conftest import HOST, start_server, stop_server
 from test_franka_runner import KD, KP, fr3_setup
 
-from twolink_pin.exceptions import ModelWarning, TrialAborted
+from twolink_pin.exceptions import TrialAborted
 from twolink_pin.robots import HomingOptions
 from twolink_pin.robots.franka import FrankaRunner
 from twolink_pin.robots.session_run import run_session_trials
 from twolink_pin.session.learning_session import LearningSession
 
+#: the URDF's joint friction is ignored by the model (a ModelWarning on every load)
+pytestmark = pytest.mark.filterwarnings("ignore::twolink_pin.exceptions.ModelWarning")
+
+
 LOW = ([1.0] * 7, [2.0] * 7, [5.0] * 6, [10.0] * 6)
 HIGH = ([80.0] * 7, [100.0] * 7, [80.0] * 6, [100.0] * 6)
-
-
-@pytest.fixture(autouse=True)
-def _quiet() -> None:
-    warnings.simplefilter("ignore", ModelWarning)
 
 
 def test_the_server_killed_mid_trial_is_a_network_abort_and_the_session_is_unchanged(

@@ -4,20 +4,26 @@ on every implementation: homing, a trial's log, torque clipping, the tracking ab
 from __future__ import annotations
 
 import io
+import os
 import re
+import signal
 import sys
-import warnings
+import threading
 
 import numpy as np
 import pytest
 from conftest import FINGERS, fr3_urdf
 
 from twolink_pin import Arm, ILCSetup, LawSpec
-from twolink_pin.exceptions import ModelWarning, RobotError, TrialAborted
+from twolink_pin.exceptions import RobotError, TrialAborted
 from twolink_pin.robots import SafetyLimits, SimulatedRunner, TrialRunner
 from twolink_pin.robots.franka import FrankaRunner
 from twolink_pin.robots.session_run import ROBOT_LOG, run_session_trials
 from twolink_pin.session.learning_session import LearningSession
+
+#: the URDF's joint friction is ignored by the model (a ModelWarning on every load)
+pytestmark = pytest.mark.filterwarnings("ignore::twolink_pin.exceptions.ModelWarning")
+
 
 Q_START = (0.0, 0.0, 0.0, -1.57, 0.0, 1.57, 0.785)
 KP = (300.0, 300.0, 300.0, 300.0, 100.0, 60.0, 30.0)
@@ -33,11 +39,6 @@ def fr3_setup(horizon: float = 0.6, move: float = 0.1) -> ILCSetup:
         law=LawSpec("model-based"), robot=fr3_urdf(), locked_joints=FINGERS, q_start=Q_START,
         q_goal=goal, horizon=horizon, dt=1e-3, kp=KP, kd=KD, gravity_compensated=True,
     )  # fmt: skip
-
-
-@pytest.fixture(scope="module", autouse=True)
-def _quiet() -> None:
-    warnings.simplefilter("ignore", ModelWarning)  # the URDF's Coulomb friction, ignored
 
 
 def franka(host: str, **kwargs: object) -> FrankaRunner:
@@ -146,3 +147,38 @@ def test_bad_arguments_are_named() -> None:
         FrankaRunner("127.0.0.1", realtime="sometimes")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="tracking_error: expected a finite number > 0"):
         SafetyLimits(tracking_error=0.0)
+
+
+@pytest.mark.parametrize("kind", ["simulated", "franka"])
+def test_sigterm_in_mid_trial_stops_the_robot_and_aborts(
+    kind: str, request: pytest.FixtureRequest, tmp_path
+) -> None:
+    setup = fr3_setup(horizon=3.0)
+    if kind == "franka":
+        runner: TrialRunner = franka(request.getfixturevalue("franky_server"))
+    else:
+        arm = Arm.from_urdf(fr3_urdf(), locked_joints=list(FINGERS)).with_armature(ARMATURE)
+        runner = SimulatedRunner(arm, KP, KD, q0=Q_START)
+    before = signal.getsignal(signal.SIGTERM)
+    try:
+        with LearningSession.create(tmp_path / "s", setup) as session:
+            ff = session.next_input()
+            runner.home(ff.q_ref[0])
+            delay = 1.0 if kind == "franka" else 0.05  # the trial lasts >= 3 s, >= 0.15 s
+            timer = threading.Timer(delay, os.kill, (os.getpid(), signal.SIGTERM))
+            timer.start()
+            try:
+                with pytest.raises(
+                    TrialAborted, match=r"^trial aborted: interrupted by SIGTERM at sample \d+$"
+                ) as info:
+                    runner.run(ff)
+            finally:
+                timer.join()
+            assert info.value.cause == "interrupted"
+            log = runner.last_log
+            assert log is not None and log.aborted == "interrupted"
+            assert log.n_cycles < session.plan.n_samples
+            assert session.n_trials == 0
+        assert signal.getsignal(signal.SIGTERM) is before  # the handler is given back
+    finally:
+        runner.close()

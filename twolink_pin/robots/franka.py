@@ -45,9 +45,11 @@ FR3_JOINTS = tuple(f"fr3_joint{i}" for i in range(1, 8))
 #: The FR3's joint torque limits [N m] and torque-rate limit [N m/s] (Franka's datasheet).
 FR3_TORQUE_LIMIT = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FR3_TORQUE_RATE = 1000.0
-#: Default homing gains [N m/rad], [N m s/rad] (libfranka's examples' joint impedance).
-HOMING_KP = (600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0)
-HOMING_KD = (40.0, 40.0, 40.0, 30.0, 10.0, 6.0, 2.0)
+#: Default homing gains [N m/rad], [N m s/rad]: libfranka's joint-impedance example's
+#: stiffness on joints 1-5, stiffer wrist joints 6-7 (against their friction), damping chosen
+#: on franky-sim's model (docs/robots.md).
+HOMING_KP = (600.0, 600.0, 600.0, 600.0, 250.0, 200.0, 200.0)
+HOMING_KD = (40.0, 40.0, 40.0, 30.0, 10.0, 8.0, 6.0)
 REALTIME = ("enforce", "ignore")
 
 

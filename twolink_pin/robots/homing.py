@@ -50,8 +50,9 @@ def homing_loop(
     ``q_start``: the quintic move, zero feedforward, then settle (``options``)."""
     q, v = quintic_move(q_now, q_start, options.speed, options.min_duration, cycle)
     rule = SettleRule(
-        options.q_tol, options.v_tol, max(round(options.settle / cycle), 1), options.timeout
-    )
+        options.q_tol, options.v_tol, max(round(options.settle / cycle), 1), options.timeout,
+        options.integral,
+    )  # fmt: skip
     return TorqueLoop(
         cycle, np.zeros_like(q), q, v, kp, kd, torque_limit, limits.torque_rate,
         limits.tracking_error, cycle=cycle, settle=rule,

@@ -68,8 +68,6 @@ class LoopRunner:
         homing: the homing options (its ``kp``/``kd``, else ``homing_gains``).
         homing_gains: the default homing gains ``(kp, kd)``.
         cycle: the robot's control period [s].
-        engage: the pre-roll before each trial [s] (see
-            :class:`~twolink_pin.robots.torque_loop.TorqueLoop`).
     """
 
     def __init__(
@@ -82,7 +80,6 @@ class LoopRunner:
         homing: HomingOptions | None,
         homing_gains: tuple[ArrayLike, ArrayLike],
         cycle: float = 1e-3,
-        engage: float = 0.0,
     ) -> None:
         self._names = tuple(joint_names)
         n = len(self._names)
@@ -98,7 +95,7 @@ class LoopRunner:
             self._vector("homing.kp", hk),
             self._vector("homing.kd", hd),
         )
-        self.cycle, self.engage = float(cycle), float(engage)
+        self.cycle = float(cycle)
         self._last_log: RobotLog | None = None
         self._home_residual: tuple[float, float] | None = None
         assert n == self.kp.shape[0]
@@ -181,7 +178,7 @@ class LoopRunner:
         loop = TorqueLoop(
             ff.dt, ff.tau_ff[:, order], ff.q_ref[:, order], ff.v_ref[:, order], self.kp, self.kd,
             self.torque_limit, self.limits.torque_rate, self.limits.tracking_error,
-            cycle=self.cycle, engage=self.engage,
+            cycle=self.cycle,
         )  # fmt: skip
         residual, self._home_residual = self._home_residual, None
         try:

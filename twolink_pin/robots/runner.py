@@ -74,22 +74,29 @@ class HomingOptions:
         v_tol: ... and every ``|dq|`` below it [rad/s] ...
         settle: ... for this long [s].
         timeout: give up (``RobotError``) when not settled this long after the move [s].
+        integral: integral action while settling [1/s] (``kp * integral * integral(e dt)``; 0:
+            none): it pulls the last of the error out against joint friction.
         kp: homing PD gains [N m/rad] ``(n,)``; ``None``: the runner's default.
         kd: homing PD gains [N m s/rad] ``(n,)``; ``None``: the runner's default.
     """
 
     speed: float = 0.5
     min_duration: float = 1.0
-    q_tol: float = 1e-3
+    q_tol: float = 3e-4
     v_tol: float = 5e-3
     settle: float = 0.2
     timeout: float = 5.0
+    integral: float = 0.0
     kp: tuple[float, ...] | None = None
     kd: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         for name in ("speed", "min_duration", "q_tol", "v_tol", "settle", "timeout"):
             _positive(name, getattr(self, name))
+        if not (np.isfinite(self.integral) and self.integral >= 0):
+            raise InputError(
+                f"integral: expected a number >= 0 [1/s], got {self.integral!r}", "integral"
+            )
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,7 +14,8 @@ reference's end (homing: :class:`SettleRule`). A tracking error past the bound e
 :data:`ABORT`, the sample and a message kept for the caller, which stops the robot and raises.
 
 Every buffer (the command, the error, the log of ``capacity`` cycles) is allocated when the
-loop is built; :meth:`TorqueLoop.step` writes into them with ``out=`` operations only.
+loop is built; :meth:`TorqueLoop.step` copies the robot's state into its log row and does the
+arithmetic in one compiled call (:func:`~twolink_pin.robots.step_numba.torque_step`).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from numpy.typing import ArrayLike
 from twolink_pin._validation import FloatArray
 from twolink_pin.exceptions import InputError, RobotError
 from twolink_pin.robots.runner import RobotLog
+from twolink_pin.robots.step_numba import torque_step
 
 __all__ = ["ABORT", "CONTINUE", "DONE", "SettleRule", "TorqueLoop"]
 
@@ -44,12 +46,15 @@ class SettleRule:
         v_tol: ... and every ``|dq|`` below it [rad/s] ...
         cycles: ... for this many consecutive cycles.
         timeout: the most time past the reference's end [s] before ``RobotError``.
+        integral: integral action while holding the end, ``kp * integral * integral(e dt)``
+            [1/s] (0: none), which pulls the last of the error out against friction.
     """
 
     q_tol: float
     v_tol: float
     cycles: int
     timeout: float
+    integral: float = 0.0
 
 
 def _rows(name: str, x: ArrayLike, shape: tuple[int, int]) -> FloatArray:
@@ -74,10 +79,6 @@ class TorqueLoop:
         tracking_error: the abort bound on ``max |q_ref - q|`` [rad].
         cycle: the robot's nominal control period [s].
         settle: hold the end until settled (homing), or ``None`` (a trial: stop at the end).
-        engage: a pre-roll before the trial's first sample [s]: the loop holds ``q_ref[0]``
-            at rest while the feedforward ramps smoothly from 0 to ``tau_ff[0]`` (over the
-            first 60 %), so the trial starts from the equilibrium its input asks for and its
-            first command is not cut by the rate limit. Not logged; times count from its end.
     """
 
     def __init__(
@@ -94,7 +95,6 @@ class TorqueLoop:
         *,
         cycle: float = 1e-3,
         settle: SettleRule | None = None,
-        engage: float = 0.0,
     ) -> None:
         q_ref = np.ascontiguousarray(q_ref, dtype=np.float64)
         if q_ref.ndim != 2 or q_ref.shape[0] < 1:
@@ -115,9 +115,6 @@ class TorqueLoop:
         self.dt, self.cycle = float(dt), float(cycle)
         self.rate, self.bound = float(torque_rate), float(tracking_error)
         self.settle = settle
-        self.engage = float(engage)
-        if not (np.isfinite(self.engage) and self.engage >= 0):
-            raise InputError(f"engage: expected a time >= 0 [s], got {engage!r}", "engage")
         end = (self.N - 1) * self.dt
         extra = settle.timeout if settle is not None else 0.0
         capacity = int(np.ceil((end + self.dt + extra) / self.cycle)) + 2
@@ -128,15 +125,13 @@ class TorqueLoop:
         self.clipped = np.zeros((capacity, n), dtype=bool)
         self.missed = np.zeros(capacity, dtype=np.int64)
         self.tau = np.zeros(n)  # the command to send
-        self._raw, self._e, self._tmp = np.zeros(n), np.zeros(n), np.zeros(n)
-        self._lo, self._hi = np.zeros(n), np.zeros(n)
-        self._neg_limit = -self.limit
+        self._e, self._integral = np.zeros(n), np.zeros(n)
+        self._integral_rate = settle.integral if settle is not None else 0.0
         self._end, self._settled = end, 0
         self.i = 0
         self.t_prev = 0.0
         self.abort_sample: int | None = None
         self.abort_message = ""
-        self._engaged = False
 
     @property
     def capacity(self) -> int:
@@ -162,12 +157,10 @@ class TorqueLoop:
         Raises:
             RobotError: homing did not settle within its timeout.
         """
-        if t < self.engage - 1e-9:
-            return self._engage_step(t, q, dq)
-        t -= self.engage
         i = self.i
         k = int(t / self.dt + 1e-6)
         settle = self.settle
+        holding = False
         if k >= self.N:
             if settle is None:
                 return DONE
@@ -179,7 +172,7 @@ class TorqueLoop:
                     f"{settle.v_tol:g} rad/s)",
                     "homing",
                 )
-            k = self.N - 1
+            k, holding = self.N - 1, True
         if i >= self.capacity:  # pragma: no cover - capacity covers the trial and the timeout
             return DONE
         qi, dqi = self.q[i], self.dq[i]
@@ -187,68 +180,31 @@ class TorqueLoop:
         dqi[:] = dq
         self.tau_measured[i] = tau_measured
         self.t[i], self.missed[i] = t, missed
-        e, tmp, raw = self._e, self._tmp, self._raw
-        np.subtract(self.q_ref[k], qi, out=e)
-        np.multiply(self.kp, e, out=raw)
-        raw += self.tau_ff[k]
-        np.subtract(self.v_ref[k], dqi, out=tmp)
-        tmp *= self.kd
-        raw += tmp
-        np.clip(raw, self._neg_limit, self.limit, out=tmp)
-        step = self.rate * (t - self.t_prev if i or self._engaged else self.cycle)
-        np.subtract(self.tau, step, out=self._lo)
-        np.add(self.tau, step, out=self._hi)
-        np.clip(tmp, self._lo, self._hi, out=self.tau)
-        np.not_equal(self.tau, raw, out=self.clipped[i])
-        self.tau_cmd[i] = self.tau
+        elapsed = t - self.t_prev if i else self.cycle
+        integral_step = self._integral_rate * elapsed if holding else 0.0
+        tau = self.tau
+        worst = torque_step(
+            k, qi, dqi, self.q_ref, self.v_ref, self.tau_ff, self.kp, self.kd, self.limit,
+            self.rate * elapsed, self._integral, integral_step, tau, self._e, self.clipped[i],
+        )  # fmt: skip
+        self.tau_cmd[i] = tau
         self.t_prev = t
         self.i = i + 1
-        np.abs(e, out=tmp)
-        if tmp.max() > self.bound:
-            j = int(tmp.argmax())
+        if worst > self.bound:
+            j = int(np.argmax(np.abs(self._e)))
             self.abort_sample = k
             self.abort_message = (
-                f"tracking error {tmp[j]:.3g} rad > {self.bound:g} rad on joint {j} at sample "
+                f"tracking error {worst:.3g} rad > {self.bound:g} rad on joint {j} at sample "
                 f"{k} (t = {t:.3f} s)"
             )
             return ABORT
         if settle is not None and k == self.N - 1 and t >= self._end:
-            np.abs(dqi, out=raw)
-            if tmp.max() < settle.q_tol and raw.max() < settle.v_tol:
+            if worst < settle.q_tol and float(np.max(np.abs(dqi))) < settle.v_tol:
                 self._settled += 1
                 if self._settled >= settle.cycles:
                     return DONE
             else:
                 self._settled = 0
-        return CONTINUE
-
-    def _engage_step(self, t: float, q: ArrayLike, dq: ArrayLike) -> int:
-        """A pre-roll cycle (see ``engage``): hold ``q_ref[0]``, ramp in ``tau_ff[0]``."""
-        s = min(t / (0.6 * self.engage), 1.0)
-        w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-        e, tmp, raw = self._e, self._tmp, self._raw
-        tmp[:] = q
-        np.subtract(self.q_ref[0], tmp, out=e)
-        np.multiply(self.kp, e, out=raw)
-        tmp[:] = dq
-        tmp *= self.kd
-        raw -= tmp
-        np.multiply(self.tau_ff[0], w, out=tmp)
-        raw += tmp
-        np.clip(raw, self._neg_limit, self.limit, out=tmp)
-        step = self.rate * (t - self.engage - self.t_prev if self._engaged else self.cycle)
-        np.subtract(self.tau, step, out=self._lo)
-        np.add(self.tau, step, out=self._hi)
-        np.clip(tmp, self._lo, self._hi, out=self.tau)
-        self.t_prev, self._engaged = t - self.engage, True
-        np.abs(e, out=tmp)
-        if tmp.max() > self.bound:
-            self.abort_sample = 0
-            self.abort_message = (
-                f"tracking error {tmp.max():.3g} rad > {self.bound:g} rad before the trial's "
-                f"start (engaging)"
-            )
-            return ABORT
         return CONTINUE
 
     def log(
