@@ -39,10 +39,9 @@ from threadpoolctl import threadpool_limits
 
 import ilc
 from twolink_pin import Noise, RolloutOptions
-from twolink_pin.experiments.law_spec import default_r_weight
 from twolink_pin.experiments.setup import ILCSetup
 from twolink_pin.learning.arm_plant import ArmPlant
-from twolink_pin.learning.model_based import ModelBasedILC
+from twolink_pin.learning.model_based import ModelBasedILC, default_r_weight
 from twolink_pin.sim.records import PDFeedback
 
 VARIANTS: dict[str, dict[str, Any]] = {

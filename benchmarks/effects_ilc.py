@@ -21,9 +21,8 @@ import time
 
 import ilc
 import twolink_pin as tp
-from twolink_pin.experiments.law_spec import default_r_weight
 from twolink_pin.learning.arm_plant import ArmPlant
-from twolink_pin.learning.model_based import ModelBasedILC
+from twolink_pin.learning.model_based import ModelBasedILC, default_r_weight
 from twolink_pin.sim.effects import ActuatorLag, Effects, Friction
 
 

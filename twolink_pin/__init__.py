@@ -62,6 +62,7 @@ _LAZY: dict[str, str] = {
     "ModelBasedILC": "twolink_pin.learning.model_based",
     "ltv_norm_optimal_step": "twolink_pin.learning.model_based",
     "ILCSetup": "twolink_pin.experiments.setup",
+    "Experiment": "twolink_pin.experiments.experiment",
     "LawSpec": "twolink_pin.experiments.setup",
     "SweepResult": "twolink_pin.experiments.sweeps",
     "sweep": "twolink_pin.experiments.sweeps",
@@ -88,6 +89,7 @@ __all__ = [
     "Arm",
     "ArmPlant",
     "Effects",
+    "Experiment",
     "FrameNotFound",
     "Friction",
     "ILCSetup",
@@ -159,6 +161,7 @@ if TYPE_CHECKING:  # pragma: no cover
         ViewerError,
         VisualGeometryWarning,
     )
+    from twolink_pin.experiments.experiment import Experiment
     from twolink_pin.experiments.setup import ILCSetup, LawSpec
     from twolink_pin.experiments.sweeps import SweepResult, sweep
     from twolink_pin.identification.identify import identify

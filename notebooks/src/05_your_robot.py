@@ -40,7 +40,8 @@ np.set_printoptions(precision=4, suppress=True, linewidth=110)
 # %%
 import ilc
 from twolink_pin import ILCSetup
-from twolink_pin.experiments.law_spec import LawSpec, default_r_weight
+from twolink_pin.experiments.law_spec import LawSpec
+from twolink_pin.learning.model_based import default_r_weight
 
 T, dt = (2.0, 5e-3) if FAST else (8.0, 1e-3)
 trials_mb, trials_pd = (5, 8) if FAST else (10, 20)

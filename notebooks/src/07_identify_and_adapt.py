@@ -140,9 +140,8 @@ fig.tight_layout()
 import time
 
 import ilc
-from twolink_pin.experiments.law_spec import default_r_weight
 from twolink_pin.learning.arm_plant import ArmPlant
-from twolink_pin.learning.model_based import ModelBasedILC
+from twolink_pin.learning.model_based import ModelBasedILC, default_r_weight
 
 TRIALS = 3 if FAST else 10
 

@@ -11,6 +11,7 @@ import pytest
 
 from twolink_pin.cli import main
 from twolink_pin.exceptions import InputError
+from twolink_pin.experiments.experiment import Experiment
 from twolink_pin.experiments.memory_budget import (
     format_size,
     machine_memory,
@@ -33,6 +34,7 @@ def _nothing_runs(monkeypatch: pytest.MonkeyPatch) -> None:
 
     monkeypatch.setenv("TWOLINK_ILC_MEMORY_BUDGET", "8G")
     monkeypatch.setattr(ILCSetup, "run", refuse)
+    monkeypatch.setattr(Experiment, "run", refuse)
     import twolink_pin.experiments.sweeps
 
     monkeypatch.setattr(twolink_pin.experiments.sweeps, "sweep", refuse)
@@ -139,7 +141,7 @@ def test_a_law_that_ignores_an_option_is_not_refused_for_it() -> None:
     from twolink_pin.cli._law_options import check_law_options
 
     setup = ILCSetup(law=LawSpec("model-based", lead=10**8, q_order=100), horizon=1.0, dt=4e-3)
-    check_law_options(setup, setup.model_arm(), ["model-based"])
+    check_law_options(setup, setup.feedback_gains(setup.model_arm()), ["model-based"])
 
 
 RANGES = [
@@ -338,7 +340,7 @@ def test_seeded_hostile_options_are_refused_in_one_named_line_or_accepted(
     def accepted(*args: object, **kwargs: object) -> None:
         raise _Accepted
 
-    monkeypatch.setattr(ILCSetup, "run", accepted)
+    monkeypatch.setattr(Experiment, "run", accepted)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:

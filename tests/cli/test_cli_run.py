@@ -155,7 +155,7 @@ def test_a_first_trial_that_diverges_gives_exit_2_and_one_line(
     from twolink_pin.experiments.setup import ILCSetup
 
     # bypass the up-front check: the loop at dt = 10 ms is unstable, trial 1 diverges
-    monkeypatch.setattr(ILCSetup, "check_feedback", lambda self, arm: 0.0)
+    monkeypatch.setattr(ILCSetup, "check_feedback", lambda self, arm, *args, **kwargs: 0.0)
     rc = main(["run", "--law", "pd", "--dt", "0.01", "--horizon", "2", "--trials", "2",
                "--out", str(tmp_path), "--quiet"])  # fmt: skip
     assert rc == 2

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from twolink_pin.exceptions import InputError, ModelError
-from twolink_pin.experiments.law_spec import R_WEIGHT, default_r_weight
 from twolink_pin.experiments.setup import GOAL, Q0, ILCSetup, LawSpec
 from twolink_pin.learning.feedback_design import (
     check_sampled_pd,
@@ -20,6 +19,7 @@ from twolink_pin.learning.feedback_design import (
     largest_stable_scale,
     sampled_maps,
 )
+from twolink_pin.learning.model_based import R_WEIGHT, default_r_weight
 from twolink_pin.model.edits import (
     apply_edits,
     check_names,

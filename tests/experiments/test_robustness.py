@@ -10,9 +10,9 @@ import pytest
 import ilc
 import twolink_pin as tp
 from twolink_pin.exceptions import InputError
-from twolink_pin.experiments.law_spec import LawSpec, default_r_weight
+from twolink_pin.experiments.law_spec import LawSpec
 from twolink_pin.experiments.robustness import check_effects, check_laws, robustness
-from twolink_pin.learning.model_based import ModelBasedILC
+from twolink_pin.learning.model_based import ModelBasedILC, default_r_weight
 from twolink_pin.sim.effects import ActuatorLag, Effects, Friction
 
 

@@ -9,11 +9,11 @@ import pytest
 import ilc
 from twolink_pin import Noise, RolloutOptions
 from twolink_pin.exceptions import FrameNotFound, InputError
-from twolink_pin.experiments.law_spec import LawSpec, default_r_weight
+from twolink_pin.experiments.law_spec import LawSpec
 from twolink_pin.experiments.setup import ILCSetup
 from twolink_pin.learning.adaptive import AdaptiveModel, estimate_curve
 from twolink_pin.learning.arm_plant import ArmPlant
-from twolink_pin.learning.model_based import ModelBasedILC
+from twolink_pin.learning.model_based import ModelBasedILC, default_r_weight
 
 #: the paper arm carrying 0.5 kg at its tip that the model does not know; short trials
 SETUP = ILCSetup(true_params={"payload@tip": 0.5}, horizon=4.0, dt=4e-3, trials=3, tol=1e-12)

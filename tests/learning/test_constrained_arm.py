@@ -8,9 +8,8 @@ import pytest
 import ilc
 import twolink_pin as tp
 from twolink_pin.exceptions import InputError
-from twolink_pin.experiments.law_spec import default_r_weight
 from twolink_pin.learning.constrained import ClippedILC, ConstrainedModelBasedILC
-from twolink_pin.learning.model_based import ModelBasedILC
+from twolink_pin.learning.model_based import ModelBasedILC, default_r_weight
 
 
 def _setup(horizon: float = 0.5):  # type: ignore[no-untyped-def]

@@ -279,47 +279,6 @@ def _adapt(args: argparse.Namespace) -> tuple[str, ...] | None:
     return tuple(words) if words else None
 
 
-def check_experiment(setup: Any) -> tuple[Any, Any]:
-    """Build what ``setup`` names before anything runs or is written: the arms (robot, locked
-    joints, edits), the memory a run needs (:meth:`~twolink_pin.experiments.setup.ILCSetup.
-    check_size`), the reference (limits, file) and the gains (one per joint).
-
-    Returns:
-        ``(true_arm, model_arm)``.
-
-    Raises:
-        InputError: the first problem, named by its flag.
-    """
-    with flag_errors("--model"):
-        setup.model_arm()
-    with flag_errors("--true"):
-        true, model = setup.arms()
-    with flag_errors():
-        setup.check_size(model.nv, FLAGS)  # before the reference: N samples must fit
-        setup.make_reference(model)
-    _check_gains(setup, model)
-    return true, model
-
-
-def _check_gains(setup: Any, model: Any) -> None:
-    """The PD gains as given or designed (``--fb-wn``, ``--fb-zeta``), finite."""
-    import numpy as np
-
-    flag = "--fb-wn" if setup.wn is not None else "--fb-zeta" if setup.zeta is not None else None
-    with flag_errors(flag or "--fb-kp"):
-        kp, kd = setup.feedback_gains(model)
-    if flag is not None and not (np.all(np.isfinite(kp)) and np.all(np.isfinite(kd))):
-        from twolink_pin.learning.feedback_design import DEFAULT_WN, DEFAULT_ZETA
-
-        wn = DEFAULT_WN if setup.wn is None else setup.wn
-        zeta = DEFAULT_ZETA if setup.zeta is None else setup.zeta
-        raise InputError(
-            f"{flag}: the PD gains designed with --fb-wn {wn:g} rad/s and --fb-zeta {zeta:g} "
-            f"are not finite (kp {kp.tolist()}, kd {kd.tolist()}); expected a smaller {flag}",
-            flag,
-        )
-
-
 def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None = None) -> None:
     """Check the experiment options by their flag names, before anything is computed.
 

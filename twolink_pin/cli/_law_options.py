@@ -73,9 +73,9 @@ def _check_q_order(order: int, cutoff: float, dt: float, n_samples: int) -> None
     )
 
 
-def _check_gains(setup: Any, model: Any, laws: Sequence[str]) -> None:
+def _check_gains(setup: Any, gains: Any, laws: Sequence[str]) -> None:
     spec = setup.law
-    kp_fb, kd_fb = setup.feedback_gains(model)
+    kp_fb, kd_fb = gains
     from twolink_pin.experiments.law_spec import DEFAULT_GAINS
 
     for name in laws:
@@ -97,13 +97,13 @@ def _check_gains(setup: Any, model: Any, laws: Sequence[str]) -> None:
                 )
 
 
-def check_law_options(setup: Any, model: Any, laws: Sequence[str]) -> None:
+def check_law_options(setup: Any, gains: Any, laws: Sequence[str]) -> None:
     """Check ``--lead``, ``--q-order`` and ``--gain`` of ``setup.law`` for the laws ``laws``.
 
     Args:
         setup: the :class:`~twolink_pin.experiments.setup.ILCSetup` (its ``law`` holds the
             options; its ``n_samples`` and ``dt`` the grid).
-        model: the model arm (its feedback gains scale ``--gain``).
+        gains: the PD feedback gains ``(kp, kd)`` (they scale ``--gain``).
         laws: the law names that will run.
 
     Raises:
@@ -125,4 +125,4 @@ def check_law_options(setup: Any, model: Any, laws: Sequence[str]) -> None:
         )
     if spec.q_cutoff > 0:
         _check_q_order(spec.q_order, spec.q_cutoff, setup.dt, n)
-    _check_gains(setup, model, used)
+    _check_gains(setup, gains, used)

@@ -26,7 +26,6 @@ from twolink_pin.cli._common import (
     add_out_argument,
     add_setup_arguments,
     check_count,
-    check_experiment,
     check_number,
     check_out_dir,
     check_setup_arguments,
@@ -34,6 +33,7 @@ from twolink_pin.cli._common import (
     parse_list,
     setup_from_args,
 )
+from twolink_pin.cli._experiment import resolve_experiment
 from twolink_pin.exceptions import InputError
 
 DEFAULT_OUT = Path("results") / "robustness"
@@ -108,9 +108,12 @@ def run(args: argparse.Namespace) -> int:
     for name in laws:
         with flag_errors():
             base.law.__class__(name=name).check_plant(base.plant)
-    check_experiment(base)
-    with flag_errors():
-        base.check_feedback(base.model_arm())
+    experiment = resolve_experiment(base, laws, check_feedback=False)
+    with flag_errors():  # the sampled loop on the model arm, as every case runs it
+        base.check_feedback(
+            experiment.model_arm, model=experiment.model_arm, reference=experiment.reference,
+            gains=(experiment.kp, experiment.kd),
+        )  # fmt: skip
     check_out_dir(args.out)
     levels = EffectLevels(
         coulomb=args.coulomb, lag=args.lag, delay=args.delay, counts=args.counts,

@@ -54,15 +54,13 @@ from twolink_pin._io import atomic_write_text
 from twolink_pin.cli._common import (
     add_out_argument,
     add_setup_arguments,
-    check_experiment,
     check_out_dir,
     check_out_file,
     check_setup_arguments,
-    flag_errors,
     report,
     setup_from_args,
 )
-from twolink_pin.cli._law_options import check_law_options
+from twolink_pin.cli._experiment import resolve_experiment
 
 DEFAULT_OUT = Path("results") / "run"
 
@@ -91,19 +89,21 @@ def add_parser(subparsers: Any) -> None:
     p.set_defaults(func=run)
 
 
-def write_replay(path: Path, setup: Any, result: Any) -> Path:
-    """The HTML replay of every trial (absolute joint angles, the reference as a ghost)."""
+def write_replay(path: Path, experiment: Any, result: Any) -> Path:
+    """The HTML replay of every trial (absolute joint angles, the reference as a ghost) of an
+    :class:`~twolink_pin.experiments.experiment.Experiment`."""
     import numpy as np
 
     from twolink_pin.viewer.playback import Replay
 
-    true_arm, model = setup.arms()
-    start = setup.make_reference(model).q[0]
+    setup = experiment.setup
+    start = experiment.start
     offset = start if setup.plant == "linear" else np.zeros_like(start)
     labels = [f"trial {k}: rms {e:.2e} rad" for k, e in enumerate(result.rms_error, start=1)]
     replay = Replay(
-        true_arm, result.y + offset, setup.dt, reference=result.reference + offset, labels=labels
-    )
+        experiment.true_arm, result.y + offset, experiment.dt,
+        reference=result.reference + offset, labels=labels,
+    )  # fmt: skip
     return replay.to_html(path, title=f"twolink-ilc run --law {setup.law.name}")
 
 
@@ -145,11 +145,8 @@ def run(args: argparse.Namespace) -> int:
     check_setup_arguments(args)
     setup = setup_from_args(args, args.law, parse_edits(args.true, "--true"))
     setup.law.check_plant(setup.plant)
-    true, model = check_experiment(setup)
-    check_law_options(setup, model, [setup.law.name])
-    with flag_errors():
-        setup.check_feedback(true)  # an unstable sampled PD loop: fail before running
-        setup.law.check_adapt(setup, model)  # --adapt: unknowns of the model, long enough
+    experiment = resolve_experiment(setup)  # everything checked and built once, by its flag
+    true, model = experiment.true_arm, experiment.model_arm
     check_out_dir(args.out)
     if args.html is not None:
         check_out_file(args.html)
@@ -162,7 +159,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"trial {trial.index + 1}: rms {rms_error:.3e} rad, max {max_error:.3e} rad",
                   file=sys.stderr)  # fmt: skip
 
-    result = setup.run(callback=progress)
+    result = experiment.run(callback=progress)
     end = time.perf_counter()
     rms = [float(x) for x in result.rms_error]
     out = {
@@ -173,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
         "rms_error": rms,
         "max_error": [float(x) for x in result.max_error],
         **summarize(rms, stamps[: len(rms)], start, end),
-        "parameters": setup.to_dict(),
+        "parameters": setup.to_dict((experiment.kp, experiment.kd)),
         "robot": setup.robot,
         "joint_names": true.joint_names,
         "parameter_diff": [change.to_dict() for change in true.parameter_diff(model)],
@@ -197,7 +194,7 @@ def run(args: argparse.Namespace) -> int:
         report("run", f"diverged: {result.reason}")
     if args.html is not None:
         try:
-            html = write_replay(args.html, setup, result)
+            html = write_replay(args.html, experiment, result)
             print(f"replay: {html}")
         except ImportError as exc:  # the viewer or meshcat missing: results stand
             report("run", f"no replay written ({exc})")

@@ -52,7 +52,6 @@ from twolink_pin.cli._common import (
     add_out_argument,
     add_setup_arguments,
     check_count,
-    check_experiment,
     check_out_dir,
     check_setup_arguments,
     flag_errors,
@@ -60,6 +59,7 @@ from twolink_pin.cli._common import (
     report,
     setup_from_args,
 )
+from twolink_pin.cli._experiment import resolve_experiment
 from twolink_pin.exceptions import InputError
 
 DEFAULT_OUT = Path("results") / "sweep"
@@ -122,7 +122,6 @@ def _check_range_ends(
 
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc sweep``."""
-    from twolink_pin.cli._law_options import check_law_options
     from twolink_pin.experiments.setup import ARM_KEYS, LAWS, LawSpec
     from twolink_pin.experiments.size_check import check_sweep_size
     from twolink_pin.experiments.sweep_journal import Journal, sweep_key
@@ -174,11 +173,13 @@ def run(args: argparse.Namespace) -> int:
             base, nv, runs=args.samples * len(laws), keys=len(ranges), workers=workers,
             laws=names, names=FLAGS,
         )  # fmt: skip
-    _, model = check_experiment(base)
-    check_law_options(base, model, names)
+    experiment = resolve_experiment(base, names, check_feedback=False)
     _check_range_ends(base, ranges, flags)
-    with flag_errors():
-        base.check_feedback(model)  # the loop unstable on the model arm: every run would fail
+    with flag_errors():  # the loop unstable on the model arm: every run would fail
+        base.check_feedback(
+            experiment.model_arm, model=experiment.model_arm, reference=experiment.reference,
+            gains=(experiment.kp, experiment.kd),
+        )  # fmt: skip
     out = check_out_dir(args.out)
     specs = {spec.name: spec for spec in laws}
     journal_key = sweep_key(base, specs, check_ranges(ranges), args.samples, args.seed)

@@ -1,17 +1,10 @@
 r"""A learning law of an experiment by name, with its options: :class:`LawSpec`.
 
-The input-change weight of the norm-optimal step of the ``model-based`` law scales with the
-model arm (:func:`default_r_weight`): the step trades :math:`\lVert e \rVert^2` [rad^2] against
-:math:`R \lVert \delta u \rVert^2`, and the angle a torque change moves scales as
-:math:`1/M`, so a weight fixed in [1/(N m)^2] that suits the paper's light arm is some
-:math:`10^4` times too stiff for a UR5. There the inputs near the ends of the horizon (few
-outputs left to act on) learn at a rate :math:`\approx g^2 / (g^2 + R)` per trial with
-:math:`g \sim \Delta t^2 / M`, so the error stalls there: measured with :math:`R = 10^{-8}`,
-a UR5 carrying 1.5 kg at ``tool0`` stalls at 1.2e-5 rad RMS in 10 trials (x1e4), with the
-scaled default it reaches 5.3e-7 rad (x2.2e5). Scaling :math:`R` as :math:`1/\bar m^2`, with
-:math:`\bar m` the mean of the diagonal of the model's :math:`M(q_s)` at the start, makes the
-step invariant to a uniform scale of the arm's inertia, and keeps the tuned
-:math:`R = 10^{-8}` on the paper's arm.
+The ``model-based`` laws take the input-change weight scaled with the model arm's inertia by
+default (:func:`~twolink_pin.learning.model_based.default_r_weight`, the default of
+:class:`~twolink_pin.learning.model_based.ModelBasedILC` itself): measured with a fixed
+:math:`R = 10^{-8}`, a UR5 carrying 1.5 kg at ``tool0`` stalls at 1.2e-5 rad RMS in 10 trials
+(x1e4), with the scaled default it reaches 5.3e-7 rad (x2.2e5).
 """
 
 from __future__ import annotations
@@ -21,7 +14,6 @@ from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from twolink_pin._validation import as_choice
 from twolink_pin.exceptions import InputError
@@ -30,12 +22,12 @@ if TYPE_CHECKING:  # pragma: no cover
     import ilc
     from twolink_pin._validation import FloatArray
     from twolink_pin.model.arm import Arm
-    from twolink_pin.sim.references import Reference
 
 
-class Experiment(Protocol):
-    """What a law needs of its experiment (:class:`~twolink_pin.ILCSetup` is one): the grid,
-    the plant kind, the reference, the PD gains and the LTI model of the loop."""
+class LawContext(Protocol):
+    """What a law needs of its experiment (:class:`~twolink_pin.ILCSetup` is one, and what
+    :meth:`~twolink_pin.ILCSetup.resolve` hands a law as it is built): the grid, the plant kind,
+    the PD gains and the LTI model of the loop."""
 
     @property
     def plant(self) -> str: ...
@@ -45,8 +37,6 @@ class Experiment(Protocol):
 
     @property
     def n_samples(self) -> int: ...
-
-    def make_reference(self, model: Arm | None = None) -> Reference: ...
 
     def feedback_gains(self, model: Arm) -> tuple[FloatArray, FloatArray]: ...
 
@@ -62,23 +52,6 @@ LAWS = (
 MODEL_BASED = tuple(name for name in LAWS if name.startswith("model-based"))
 #: Default ``gain`` per model-free law (tuned on the default set-up, docs/nonlinear-ilc.md).
 DEFAULT_GAINS = {"p": 1.0, "d": 2.0, "pd": 1.0}
-#: Input-change weight of the model-based law on the paper's arm [1/(N m)^2] ...
-R_WEIGHT = 1e-8
-#: ... whose mean diagonal inertia at the start, ``M(q0)`` of ``Arm.paper()``, is this [kg m^2].
-R_INERTIA = 0.135
-
-
-def default_r_weight(model_arm: Arm, q_start: ArrayLike) -> float:
-    r"""The model-based law's default input-change weight [1/(N m)^2] on ``model_arm``.
-
-    .. math::
-        R = R_0 \left(\frac{\bar m_0}{\bar m}\right)^2, \qquad
-        \bar m = \tfrac{1}{n} \operatorname{tr} M(q_s),
-
-    with :math:`R_0` = :data:`R_WEIGHT` at :math:`\bar m_0` = :data:`R_INERTIA` (the paper's arm).
-    """
-    mean = float(np.trace(model_arm.mass_matrix(q_start))) / model_arm.nv
-    return R_WEIGHT * (R_INERTIA / mean) ** 2
 
 
 @dataclass(frozen=True)
@@ -99,7 +72,8 @@ class LawSpec:
         q_order: Butterworth order of one Q-filter pass.
         lead: samples the error leads the input (p/d/pd).
         r_weight: input-change weight of norm-optimal/model-based [1/(N m)^2]; ``None``: the
-            law's default (model-based: :func:`default_r_weight`).
+            law's default (model-based: the scaled
+            :func:`~twolink_pin.learning.model_based.default_r_weight`).
         u_max: torque limit [N m] of ``model-based-constrained`` (the predicted applied torque,
             :class:`~twolink_pin.learning.constrained.ConstrainedModelBasedILC`) and
             ``model-based-clipped`` (its feedforward merely clipped), one or one per joint;
@@ -174,7 +148,7 @@ class LawSpec:
                 "law",
             )
 
-    def check_adapt(self, setup: Experiment, model_arm: Arm) -> None:
+    def check_adapt(self, setup: LawContext, model_arm: Arm) -> None:
         """Raise unless :attr:`adapt` names unknowns of ``model_arm`` that a trial of
         ``setup`` is long enough to identify (nothing to check without ``adapt``).
 
@@ -196,7 +170,7 @@ class LawSpec:
             message = text if text.startswith("adapt") else f"adapt: {text}"
             raise InputError(message, "adapt") from None
 
-    def build(self, setup: Experiment, model_arm: Arm) -> ilc.LearningLaw:
+    def build(self, setup: LawContext, model_arm: Arm) -> ilc.LearningLaw:
         """The :class:`ilc.LearningLaw` for ``setup``, learning with ``model_arm``.
 
         Raises:
@@ -213,9 +187,7 @@ class LawSpec:
         if self.name in ("model-based-constrained", "model-based-clipped"):
             from twolink_pin.learning.constrained import ClippedILC, ConstrainedModelBasedILC
 
-            r = self.r_weight
-            if r is None:
-                r = default_r_weight(model_arm, setup.make_reference(model_arm).q[0])
+            r = self.r_weight  # None: the law's scaled default, at the plant's start
             u_max = None if self.u_max is None else np.array(self.u_max)
             du_max = None if self.du_max is None else np.array(self.du_max)
             if self.name == "model-based-clipped":
@@ -227,10 +199,7 @@ class LawSpec:
         if self.name == "model-based":
             from twolink_pin.learning.model_based import ModelBasedILC
 
-            r = self.r_weight
-            if r is None:
-                r = default_r_weight(model_arm, setup.make_reference(model_arm).q[0])
-            return ModelBasedILC(model_arm, r_weight=r, adapt=self.adapt)
+            return ModelBasedILC(model_arm, r_weight=self.r_weight, adapt=self.adapt)
         if self.name == "norm-optimal":
             # the model arm linearised at q0 with the PD loop: an LTI model (O(N) Riccati path)
             return ilc.NormOptimal(r=self.r_weight, model=setup.linear_model(model_arm))

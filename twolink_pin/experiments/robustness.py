@@ -142,14 +142,14 @@ def run_case(setup: ILCSetup, case: str, effects: Sequence[str], levels: EffectL
     limited = case == "limits" or (case == "all" and "limits" in effects)
     if limited and spec.name in ("model-based-constrained", "model-based-clipped"):
         spec = replace(spec, u_max=tuple(limit.tolist()))  # the actuator's limit, known
-    built, ref, model = setup.build()
-    base: Any = built  # an ArmPlant: the study runs the nonlinear plant
+    experiment = replace(setup, law=spec).resolve()
+    base: Any = experiment.plant  # an ArmPlant: the study runs the nonlinear plant
+    ref, law = experiment.target, experiment.law
     plant: Any = ArmPlant(
         base.arm, base.dt, base.n_samples, q0=base.q0, feedback=base.feedback,
         reference=base.reference, options=rollout_options(case, effects, levels, scale, limit),
         seed=seed,
     )  # fmt: skip
-    law = spec.build(setup, model)
     n = plant.n_samples
     rms: list[float] = []
     peaks: list[float] = []
@@ -164,10 +164,9 @@ def run_case(setup: ILCSetup, case: str, effects: Sequence[str], levels: EffectL
         demand = trial.u + kp * (r_q - res.q_meas[:n]) + kd * (r_v - res.v_meas[:n])
         peaks.append(float(np.max(np.abs(demand) / limit)))
 
-    u0 = setup.inverse_dynamics(model) if setup.u0 == "model" else None
     result = ilc.run(
-        plant, ref, law, u0, max_trials=setup.trials, tol=np.finfo(float).tiny, stop="rms",
-        callback=record,
+        plant, ref, law, experiment.u0, max_trials=setup.trials, tol=np.finfo(float).tiny,
+        stop="rms", callback=record,
     )  # fmt: skip
     below = [k for k, r in enumerate(rms) if r < setup.tol]
     return CaseOutcome(

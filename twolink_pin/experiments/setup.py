@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -45,6 +45,7 @@ from twolink_pin.model.robots import (
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
+    from twolink_pin.experiments.experiment import Experiment
     from twolink_pin.model.arm import Arm
     from twolink_pin.sim.references import Reference
 
@@ -87,7 +88,9 @@ class ILCSetup:
         tol: RMS error at which a run has converged [rad].
         u0: first feedforward: ``"zero"``, or ``"model"``, the model arm's inverse dynamics
             along the reference (computed torque; nonlinear plant only).
-        robot: ``"paper"``, an example-robot-data name or a URDF path.
+        robot: ``"paper"``, an example-robot-data name, a URDF path, or an
+            :class:`~twolink_pin.Arm` itself (e.g. one carrying a payload; used as built: no
+            locked joints or template edits; defaults as on any robot other than the paper's).
         locked_joints: joints to lock; ``None``: the robot's default (Panda's fingers).
         q_start: start of the reference [rad], one per joint; ``None``: the robot's default.
         q_goal: goal of the quintic move (or the step's end) [rad]; ``None``: the default.
@@ -109,7 +112,7 @@ class ILCSetup:
     trials: int = 10
     tol: float = 1e-6
     u0: str = "zero"
-    robot: str = PAPER
+    robot: str | Arm = PAPER
     locked_joints: tuple[str, ...] | None = None
     q_start: tuple[float, ...] | None = None
     q_goal: tuple[float, ...] | None = None
@@ -140,7 +143,14 @@ class ILCSetup:
         self._check_robot_fields()
 
     def _check_robot_fields(self) -> None:
-        if not isinstance(self.robot, str) or not self.robot:
+        if not isinstance(self.robot, str):
+            from twolink_pin.model.arm import Arm
+
+            if not isinstance(self.robot, Arm):
+                raise InputError(
+                    f"robot: expected a name, a URDF path or an Arm, got {self.robot!r}", "robot"
+                )
+        elif not self.robot:
             raise InputError(f"robot: expected a name or a URDF path, got {self.robot!r}", "robot")
         if self.locked_joints is not None:
             names = self.locked_joints
@@ -186,21 +196,43 @@ class ILCSetup:
         """The same set-up on another true arm (``params`` update :attr:`true_params`)."""
         return replace(self, true_params={**self.true_params, **params})
 
-    def to_dict(self) -> dict[str, Any]:
-        """Every parameter, JSON-ready; ``kp`` and ``kd`` as used (designed or default)."""
-        out = asdict(self)
+    @property
+    def robot_name(self) -> str:
+        """The robot as text: its name or path, or the ``repr`` of an :class:`Arm` given."""
+        return self.robot if isinstance(self.robot, str) else repr(self.robot)
+
+    def to_dict(self, gains: tuple[FloatArray, FloatArray] | None = None) -> dict[str, Any]:
+        """Every parameter, JSON-ready; ``kp`` and ``kd`` as used (designed or default; pass
+        ``gains``, e.g. an :class:`Experiment`'s, not to work them out again). An
+        :class:`Arm` given as the robot is written as its ``repr``."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["law"] = asdict(self.law)
+        out["robot"] = self.robot_name
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
             out["law"].pop("adapt", None)
         out["n_samples"] = self.n_samples
-        kp, kd = self.feedback_gains(self.model_arm())
-        out["kp"], out["kd"] = kp.tolist(), kd.tolist()
+        kp, kd = self.feedback_gains(self.model_arm()) if gains is None else gains
+        out["kp"], out["kd"] = np.asarray(kp).tolist(), np.asarray(kd).tolist()
         return out
+
+    def resolve(self, **options: Any) -> Experiment:
+        """The :class:`~twolink_pin.experiments.experiment.Experiment` this set-up describes:
+        the arms, the reference (a file read once), the gains, the plant and the law, each
+        built once (:func:`~twolink_pin.experiments.experiment.resolve`; ``options`` go there).
+        """
+        from twolink_pin.experiments.experiment import resolve
+
+        return resolve(self, **options)
 
     # ---------------------------------------------------------------- arms and references
     def model_arm(self) -> Arm:
         """The arm the laws learn with: the robot with :attr:`model_params` applied."""
         return apply_edits(self.robot, self.model_params, self.locked_joints, "model_params")
+
+    def true_arm(self) -> Arm:
+        """The arm the plant simulates: the robot with :attr:`true_params` applied."""
+        return apply_edits(self.robot, self.true_params, self.locked_joints, "true_params")
 
     def arms(self) -> tuple[Arm, Arm]:
         """``(true_arm, model_arm)``, each an independent copy.
@@ -209,8 +241,7 @@ class ILCSetup:
             InputError: an unknown robot, or an edit naming an unknown link, joint or frame.
             ModelError: a URDF or an edit that gives no valid arm.
         """
-        true = apply_edits(self.robot, self.true_params, self.locked_joints, "true_params")
-        return true, self.model_arm()
+        return self.true_arm(), self.model_arm()
 
     def endpoints(self, model: Arm) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(q_start, q_goal, step)`` [rad] of the quintic and step references.
@@ -225,9 +256,9 @@ class ILCSetup:
             start, goal = default_move(model)
             step = goal - start
         if self.q_start is not None:
-            start = per_joint("q_start", self.q_start, model, self.robot)
+            start = per_joint("q_start", self.q_start, model, self.robot_name)
         if self.q_goal is not None:
-            goal = per_joint("q_goal", self.q_goal, model, self.robot)
+            goal = per_joint("q_goal", self.q_goal, model, self.robot_name)
             step = goal - start
         check_in_limits("q_start", start, model)
         check_in_limits("q_goal", goal, model)
@@ -254,47 +285,70 @@ class ILCSetup:
         return quintic_reference(start, goal, N=n, dt=self.dt, duration=min(6.0, n * self.dt))
 
     # ---------------------------------------------------------------- feedback
-    def feedback_gains(self, model: Arm) -> tuple[FloatArray, FloatArray]:
+    def feedback_gains(
+        self, model: Arm, reference: Reference | None = None
+    ) -> tuple[FloatArray, FloatArray]:
         """``(kp, kd)`` of the PD loop, one per joint: as given, else the robot's default.
 
         The default is the paper's ``(50, 20)``, ``(5, 2)`` on the paper's arm and the design of
-        :func:`~twolink_pin.learning.feedback_design.design_pd` from ``model`` at the start
-        elsewhere, or wherever ``wn`` or ``zeta`` is given.
+        :func:`~twolink_pin.learning.feedback_design.design_pd` from ``model`` at the start of
+        ``reference`` (default :meth:`make_reference`) elsewhere, or wherever ``wn`` or ``zeta``
+        is given.
         """
         from twolink_pin.learning.feedback_design import DEFAULT_WN, DEFAULT_ZETA, design_pd
 
         default: tuple[tuple[float, ...], tuple[float, ...]] = (PAPER_KP, PAPER_KD)
         designed = self.robot != PAPER or self.wn is not None or self.zeta is not None
         if designed and None in (self.kp, self.kd):
-            start = self.make_reference(model).q[0]
+            start = (self.make_reference(model) if reference is None else reference).q[0]
             wn = DEFAULT_WN if self.wn is None else self.wn
             zeta = DEFAULT_ZETA if self.zeta is None else self.zeta
             default = design_pd(model, start, wn, zeta)
         kp = default[0] if self.kp is None else self.kp
         kd = default[1] if self.kd is None else self.kd
-        return per_joint("kp", kp, model, self.robot), per_joint("kd", kd, model, self.robot)
+        label = self.robot_name
+        return per_joint("kp", kp, model, label), per_joint("kd", kd, model, label)
 
-    def _feedback_matrix(self, model: Arm) -> FloatArray:
+    def feedback_matrix(
+        self, model: Arm, gains: tuple[FloatArray, FloatArray] | None = None
+    ) -> FloatArray:
+        """The state feedback ``K`` ``(nv, 2 nv)`` of the PD loop (zeros without feedback);
+        ``gains`` default :meth:`feedback_gains`."""
         from twolink_pin.learning.ltv import feedback_matrix
 
         if not self.feedback:
             return np.zeros((model.nv, 2 * model.nv))
-        return feedback_matrix(*self.feedback_gains(model), model.nv)
+        return feedback_matrix(*(self.feedback_gains(model) if gains is None else gains), model.nv)
 
-    def linear_model(self, arm: Arm, model: Arm | None = None) -> ilc.LinearPlant:
+    def linear_model(
+        self,
+        arm: Arm,
+        model: Arm | None = None,
+        *,
+        reference: Reference | None = None,
+        gains: tuple[FloatArray, FloatArray] | None = None,
+    ) -> ilc.LinearPlant:
         """``arm`` linearised at rest at the start, PD loop closed: an :class:`ilc.LinearPlant`
         from the feedforward to the joint-angle deviation (``model``: the model arm, for the
-        gains and the start; default :meth:`model_arm`)."""
-        import ilc
+        gains and the start; default :meth:`model_arm`; ``reference`` and ``gains`` default
+        :meth:`make_reference` and :meth:`feedback_gains`)."""
+        from twolink_pin.experiments.experiment import linear_loop
 
         model = self.model_arm() if model is None else model
-        n = arm.nv
-        a, b = arm.linearize(self.make_reference(model).q[0], np.zeros(n))
-        a_cl = a - b @ self._feedback_matrix(model)
-        c = np.hstack([np.eye(n), np.zeros((n, n))])
-        return ilc.LinearPlant(a_cl, b, c, self.dt, self.n_samples)
+        ref = self.make_reference(model) if reference is None else reference
+        k = self.feedback_matrix(model, gains)
+        return linear_loop(arm, ref.q[0], k, self.dt, self.n_samples)
 
-    def check_feedback(self, arm: Arm, samples: int = 9) -> float:
+    def check_feedback(
+        self,
+        arm: Arm,
+        samples: int = 9,
+        *,
+        model: Arm | None = None,
+        reference: Reference | None = None,
+        gains: tuple[FloatArray, FloatArray] | None = None,
+        linear: ilc.LinearPlant | None = None,
+    ) -> float:
         r"""Check that the sampled PD loop is stable on ``arm`` along the reference.
 
         :func:`~twolink_pin.learning.feedback_design.check_sampled_pd` at ``samples``
@@ -305,6 +359,10 @@ class ILCSetup:
         Args:
             arm: the arm the loop runs on (the true arm).
             samples: reference configurations checked, >= 1.
+            model, reference, gains: the model arm, the reference and the PD gains, when
+                already worked out (default :meth:`model_arm`, :meth:`make_reference`,
+                :meth:`feedback_gains`).
+            linear: the linear plant's loop, when already built (:meth:`linear_model`).
 
         Returns:
             The largest spectral radius found (0 without feedback).
@@ -318,9 +376,12 @@ class ILCSetup:
 
         if not self.feedback:
             return 0.0
-        model = self.model_arm()
+        model = self.model_arm() if model is None else model
+        ref_ = self.make_reference(model) if reference is None else reference
         if self.plant == "linear":
-            worst = float(np.max(np.abs(np.linalg.eigvals(self.linear_model(arm, model).Ad))))
+            if linear is None:
+                linear = self.linear_model(arm, model, reference=ref_, gains=gains)
+            worst = float(np.max(np.abs(np.linalg.eigvals(linear.Ad))))
             if worst >= 1.0:
                 raise InputError(
                     f"kp, kd: the PD loop of the linear plant is unstable (spectral radius "
@@ -328,70 +389,31 @@ class ILCSetup:
                     "kd",
                 )
             return worst
-        ref = self.make_reference(model).q
+        ref = ref_.q
         configs = ref[np.linspace(0, len(ref) - 1, max(int(samples), 1)).astype(int)]
-        kp, kd = self.feedback_gains(model)
+        kp, kd = self.feedback_gains(model, ref_) if gains is None else gains
         return check_sampled_pd(arm, configs, kp, kd, self.dt)
 
     # ---------------------------------------------------------------- running
-    def inverse_dynamics(self, arm: Arm) -> np.ndarray:
+    def inverse_dynamics(self, arm: Arm, reference: Reference | None = None) -> np.ndarray:
         r"""Torques ``(N, nv)`` [N m] that make ``arm`` follow the reference exactly:
-        :math:`\tau_j = M(r_j)\ddot r_j + C(r_j, \dot r_j)\dot r_j + G(r_j) + D \dot r_j`."""
+        :math:`\tau_j = M(r_j)\ddot r_j + C(r_j, \dot r_j)\dot r_j + G(r_j) + D \dot r_j`
+        (``reference`` default :meth:`make_reference`)."""
         import pinocchio as pin
 
-        ref = self.make_reference()
+        ref = self.make_reference() if reference is None else reference
         data = arm.model.createData()
         n = self.n_samples
         tau = np.array([pin.rnea(arm.model, data, ref.q[j], ref.v[j], ref.a[j]) for j in range(n)])
         return tau + ref.v[:n] * arm.damping
 
     def build(self) -> tuple[ilc.Plant, np.ndarray, Arm]:
-        """``(plant, reference (N, nv), model_arm)``: what :func:`ilc.run` needs, and the model."""
-        from twolink_pin.learning.arm_plant import ArmPlant
-        from twolink_pin.sim.records import PDFeedback
-
-        true, model = self.arms()
-        self.check_size(true.nv)
-        self.check_feedback(true)
-        ref = self.make_reference(model)
-        start = ref.q[0]
-        if self.plant == "linear":
-            lp = self.linear_model(true, model)
-            x_ref = np.hstack([ref.q - start, ref.v])[: self.n_samples]
-            shifted = _ShiftedPlant(lp, x_ref @ self._feedback_matrix(model).T)
-            return shifted, ref.outputs(0) - start, model
-        feedback = PDFeedback(*self.feedback_gains(model)) if self.feedback else None
-        plant = ArmPlant(true, self.dt, self.n_samples, q0=start, feedback=feedback, reference=ref)
-        return plant, plant.output_reference, model
+        """``(plant, reference (N, nv), model_arm)``: what :func:`ilc.run` needs, and the model
+        (the parts of :meth:`resolve`)."""
+        experiment = self.resolve()
+        return experiment.plant, experiment.target, experiment.model_arm
 
     def run(self, callback: Callable[..., None] | None = None) -> ilc.ILCResult:
-        """Build and run: the :class:`ilc.ILCResult` (``extra["plant"]`` holds the plant,
-        ``extra["law"]`` the law, e.g. an adaptive law's ``estimates``)."""
-        import ilc
-
-        plant, ref, model = self.build()
-        law = self.law.build(self, model)
-        u0 = self.inverse_dynamics(model) if self.u0 == "model" else None
-        result = ilc.run(
-            plant, ref, law, u0, max_trials=self.trials, tol=self.tol, stop="rms",
-            callback=callback,
-        )  # fmt: skip
-        result.extra["plant"] = plant
-        result.extra["law"] = law
-        return result
-
-
-class _ShiftedPlant:
-    """An LTI closed loop whose reference enters as a fixed extra input: ``y = G (u + w)``."""
-
-    def __init__(self, linear: ilc.LinearPlant, w: np.ndarray) -> None:
-        self.linear, self.w = linear, w
-        self.n_samples, self.n_inputs = linear.n_samples, linear.n_inputs
-        self.n_outputs, self.dt = linear.n_outputs, linear.dt
-        self.relative_degree = 1
-
-    def initial_output(self) -> np.ndarray:
-        return np.zeros(self.n_outputs)
-
-    def simulate(self, u: np.ndarray) -> np.ndarray:
-        return np.asarray(self.linear.simulate(np.asarray(u) + self.w))
+        """Resolve and run: :meth:`Experiment.run
+        <twolink_pin.experiments.experiment.Experiment.run>` of :meth:`resolve`."""
+        return self.resolve().run(callback)

@@ -90,7 +90,8 @@ class ConstrainedModelBasedILC(ModelBasedILC):
             None: none (a torque-rate limit :math:`r` [N m/s] is ``du_max = r dt``).
         margin: amount [N m] >= 0 the amplitude limits are tightened by, for the feedback.
         q_weight: error weight :math:`Q` [1/rad^2].
-        r_weight: input-change weight :math:`R` [1/(N m)^2].
+        r_weight: input-change weight :math:`R` [1/(N m)^2]; ``None``: the scaled default
+            (:func:`~twolink_pin.learning.model_based.default_r_weight`).
         limit_on: ``"total"`` (default: the predicted applied torque) or ``"feedforward"``.
         lag: an actuator lag the model assumes [s] (as :class:`ModelBasedILC`;
             ``limit_on="feedforward"`` only).
@@ -111,7 +112,7 @@ class ConstrainedModelBasedILC(ModelBasedILC):
         margin: float = 0.0,
         limit_on: str = "total",
         q_weight: ArrayLike = 1.0,
-        r_weight: ArrayLike = 1e-8,
+        r_weight: ArrayLike | None = None,
         lag: ArrayLike | None = None,
         delay: int = 0,
         warm_start: bool = True,
@@ -206,7 +207,7 @@ class ConstrainedModelBasedILC(ModelBasedILC):
         lo, hi = self.bounds()
         mask = np.ones((ltv.n_samples, ltv.ny), dtype=bool) if self.mask is None else self.mask
         q = as_weight("q_weight", self.q_weight, ltv.ny, definite=False)
-        r = as_weight("r_weight", self.r_weight, ltv.nu, definite=True)
+        r = as_weight("r_weight", self._r(), ltv.nu, definite=True)
         u_next, info = ilc.constrained_norm_optimal_step(
             ltv.A, ltv.B, mask[:, :, None] * ltv.C[None], e * mask, u, q, r, u_min=lo,
             u_max=hi, du_max=self.du_max, warm_start=self._warm if self.use_warm_start else None,

@@ -41,7 +41,7 @@ from twolink_pin.exceptions import InputError
 from twolink_pin.learning.adaptive import AdaptiveModel
 from twolink_pin.learning.adaptive_step import predicted_update
 from twolink_pin.learning.ltv import LTVModel, feedback_matrix, linearize_trial
-from twolink_pin.model.arm_like import ArmLike
+from twolink_pin.model.arm_like import ArmLike, arm_parts
 from twolink_pin.sim.records import FeedbackMode
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -54,6 +54,37 @@ STEP_METHODS: tuple[StepMethod, ...] = ("riccati", "lifted")
 
 #: Longest horizon [samples] for which ``method="lifted"`` is accepted (G is (N ny, N nu)).
 MAX_LIFTED_SAMPLES = 2000
+#: Input-change weight of the model-based law on the paper's arm [1/(N m)^2] ...
+R_WEIGHT = 1e-8
+#: ... whose mean diagonal inertia at the start, ``M(q0)`` of ``Arm.paper()``, is this [kg m^2].
+R_INERTIA = 0.135
+
+
+def default_r_weight(model_arm: ArmLike, q_start: ArrayLike) -> float:
+    r"""The model-based law's default input-change weight [1/(N m)^2] on ``model_arm``.
+
+    .. math::
+        R = R_0 \left(\frac{\bar m_0}{\bar m}\right)^2, \qquad
+        \bar m = \tfrac{1}{n} \operatorname{tr} M(q_s),
+
+    with :math:`R_0` = :data:`R_WEIGHT` at :math:`\bar m_0` = :data:`R_INERTIA` (the paper's arm):
+    the step trades :math:`\lVert e \rVert^2` [rad^2] against :math:`R \lVert \delta u
+    \rVert^2`, and the angle a torque change moves scales as :math:`1/M`, so a weight fixed in
+    [1/(N m)^2] that suits the paper's light arm is some :math:`10^4` times too stiff for a UR5
+    (which then stalls near the ends of the horizon, see ``docs/nonlinear-ilc.md``). This is
+    the default of :class:`ModelBasedILC` however it is built (directly or by name through
+    :class:`~twolink_pin.experiments.law_spec.LawSpec`).
+    """
+    mass_matrix = getattr(model_arm, "mass_matrix", None)
+    if callable(mass_matrix):
+        m = np.asarray(mass_matrix(q_start), dtype=float)
+    else:
+        import pinocchio as pin
+
+        model, _ = arm_parts(model_arm, "model_arm")
+        m = np.asarray(pin.crba(model, model.createData(), np.asarray(q_start, dtype=float)))
+    mean = float(np.trace(m)) / m.shape[0]
+    return R_WEIGHT * (R_INERTIA / mean) ** 2
 
 
 def ltv_norm_optimal_step(
@@ -126,7 +157,9 @@ class ModelBasedILC(LearningLaw):
             plant's arm).
         q_weight: error weight :math:`Q` [1/rad^2] (scalar, ``(ny,)`` or ``(ny, ny)``).
         r_weight: input-change weight :math:`R` [1/(N m)^2] (scalar, ``(nu,)`` or ``(nu, nu)``);
-            smaller is faster and less robust to model error.
+            smaller is faster and less robust to model error. ``None`` (the default):
+            :func:`default_r_weight` of the model arm at the plant's start, set in
+            :meth:`setup` (the weight scaled with the arm's inertia).
         method: ``"riccati"`` (O(N), default) or ``"lifted"`` (short horizons).
         step: factor on the norm-optimal step, in ``(0, 1]`` [-].
         lag: an actuator lag the model assumes, time constants [s] (scalar or ``(nv,)``), or
@@ -150,7 +183,7 @@ class ModelBasedILC(LearningLaw):
         model_arm: ArmLike,
         *,
         q_weight: ArrayLike = 1.0,
-        r_weight: ArrayLike = 1e-8,
+        r_weight: ArrayLike | None = None,
         method: StepMethod = "riccati",
         step: float = 1.0,
         lag: ArrayLike | None = None,
@@ -169,10 +202,13 @@ class ModelBasedILC(LearningLaw):
         if not (isinstance(step, (int, float)) and 0.0 < float(step) <= 1.0):
             raise InputError(f"step: expected a number in (0, 1], got {step!r}", "step")
         as_weight("q_weight", q_weight, definite=False)
-        as_weight("r_weight", r_weight, definite=True)
+        if r_weight is not None:
+            as_weight("r_weight", r_weight, definite=True)
         self.model_arm = model_arm
         self.q_weight = q_weight
-        self.r_weight = r_weight
+        #: the input-change weight in use (``None`` until :meth:`setup` sets the default)
+        self.r_weight: ArrayLike | None = r_weight
+        self._r_given = r_weight
         self.method: StepMethod = method
         self.step = float(step)
         lag_constants(lag, int(model_arm.model.nv))
@@ -210,8 +246,18 @@ class ModelBasedILC(LearningLaw):
                 f"{self.model_arm.model.nv}",
                 "model_arm",
             )
+        if self._r_given is None:
+            start = getattr(plant, "q0", None)
+            start = np.asarray(reference)[0] if start is None else start
+            self.r_weight = default_r_weight(self.model_arm, start)
         if self.adaptive is not None:
             self.adaptive.setup(self.n_samples, self.dt)
+
+    def _r(self) -> ArrayLike:
+        """The input-change weight in use (set by :meth:`setup`)."""
+        if self.r_weight is None:  # pragma: no cover - setup sets it before any update
+            raise InputError("r_weight: the law is not set up yet", "r_weight")
+        return self.r_weight
 
     def linearize(self, u: np.ndarray, trial: Trial) -> LTVModel:
         """The model arm's (adaptive: the identified arm's) closed-loop LTV model along the
@@ -235,7 +281,7 @@ class ModelBasedILC(LearningLaw):
         ltv = self.linearize(u, trial)
         self.last_model = ltv
         du = ltv_norm_optimal_step(
-            ltv, e, self.q_weight, self.r_weight, mask=self.mask, method=self.method
+            ltv, e, self.q_weight, self._r(), mask=self.mask, method=self.method
         )
         return np.asarray(u, dtype=float) + self.step * du
 

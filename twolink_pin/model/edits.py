@@ -228,7 +228,7 @@ def _check_name(arm: Arm, edit: Edit, label: str, argument: str) -> None:
 
 
 def check_names(
-    robot: str,
+    robot: str | Arm,
     keys: Sequence[str],
     locked_joints: Sequence[str] | None = None,
     argument: str = "ranges",
@@ -240,14 +240,18 @@ def check_names(
             arm does not have (the message lists the valid names).
     """
     edits = [parse_key(k, argument) for k in keys]
-    _check_template(edits, robot, argument)
-    arm = load_robot(robot, locked_joints)
+    if isinstance(robot, str):
+        _check_template(edits, robot, argument)
+        arm = load_robot(robot, locked_joints)
+    else:
+        _check_template(edits, "an Arm given as the robot", argument)
+        arm = robot
     for edit in edits:
         _check_name(arm, edit, edit.key, argument)
 
 
 def apply_edits(
-    robot: str,
+    robot: str | Arm,
     edits: Edits,
     locked_joints: Sequence[str] | None = None,
     argument: str = "true_params",
@@ -255,7 +259,9 @@ def apply_edits(
     """The arm ``robot`` names with ``edits`` applied (see the module docstring).
 
     Arms are cached per ``(robot, edits, locked joints)``; each call returns an independent
-    copy (its own ``pin.Data``).
+    copy (its own ``pin.Data``). ``robot`` may also be an :class:`~twolink_pin.Arm` itself (e.g.
+    one made with :meth:`~twolink_pin.Arm.with_payload`): the edits act on a copy of it, with no
+    joint to lock and no template key (those name how a robot is loaded).
 
     Raises:
         InputError: a bad key or value, a template key on another arm than the paper's, or a
@@ -263,9 +269,29 @@ def apply_edits(
         ModelError: an edit that gives a non-physical arm (named with the edit).
     """
     checked = check_edits(edits, argument)
+    if not isinstance(robot, str):
+        if locked_joints:
+            raise InputError(
+                f"locked_joints: an Arm given as the robot is used as built; lock joints when "
+                f"building it (Arm.from_urdf(..., locked_joints=...)), got {tuple(locked_joints)}",
+                "locked_joints",
+            )
+        parsed = _parsed(checked, argument)
+        _check_template([e for e, _ in parsed], "an Arm given as the robot", argument)
+        for edit, value in parsed:
+            _check_name(robot, edit, edit.text(value), argument)
+        return _apply(robot, parsed, argument).copy()
     locked = None if locked_joints is None else tuple(locked_joints)
     stamp = source_stamp(robot)
     return _edited(robot, tuple(checked.items()), locked, argument, stamp).copy()
+
+
+def _parsed(checked: Mapping[str, float], argument: str) -> list[tuple[Edit, float]]:
+    """The edits parsed, in the order they are applied (template and gravity first)."""
+    return sorted(
+        ((parse_key(k, argument), v) for k, v in checked.items()),
+        key=lambda item: (_ORDER[item[0].kind], item[0].key),
+    )
 
 
 @functools.lru_cache(maxsize=32)
@@ -277,13 +303,8 @@ def _edited(
     stamp: int,
 ) -> Arm:
     from twolink_pin.model.arm import Arm
-    from twolink_pin.model.urdf_edits import links, parse, read_inertial
 
-    checked = dict(items)
-    parsed = sorted(
-        ((parse_key(k, argument), v) for k, v in checked.items()),
-        key=lambda item: (_ORDER[item[0].kind], item[0].key),
-    )
+    parsed = _parsed(dict(items), argument)
     _check_template([e for e, _ in parsed], robot, argument)
     template = {e.field: (e, v) for e, v in parsed if e.kind == "template"}
     defaults = {"m1": 1.0, "m2": 1.0, "l1": 0.3, "l2": 0.3, "g": 9.8, "payload": 0.0}
@@ -295,6 +316,13 @@ def _edited(
         arm = load_robot(robot, locked_joints, values.get("g"))
     for edit, value in parsed:
         _check_name(arm, edit, edit.text(value), argument)
+    return _apply(arm, parsed, argument)
+
+
+def _apply(arm: Arm, parsed: list[tuple[Edit, float]], argument: str) -> Arm:
+    """``arm`` with the link, payload, damping and armature edits of ``parsed`` applied."""
+    from twolink_pin.model.urdf_edits import links, parse, read_inertial
+
     damping, armature = arm.damping, arm.armature
     for edit, value in parsed:
         try:

@@ -123,10 +123,13 @@ class LearningSession:
             SessionStoreError: the directory holds a session or other files.
             SessionLockedError: another process holds the directory.
         """
-        config = SessionPlan.config_for(setup, feedback_mode, align)
-        plan = SessionPlan(config)
+        config, resolved = SessionPlan.configure(setup, feedback_mode, align)
+        plan = SessionPlan(config, resolved=resolved)
         if plan.feedback is not None and plan.feedback_mode == "sampled":
-            setup.check_feedback(plan.model_arm)  # an unstable sampled loop: refuse it now
+            # an unstable sampled loop: refuse it now
+            setup.check_feedback(
+                plan.model_arm, model=plan.model_arm, reference=plan.reference, gains=plan.gains
+            )
         check_adapt = getattr(setup.law, "check_adapt", None)
         if callable(check_adapt):  # an adaptive law: unknowns of the model, trials long enough
             check_adapt(setup, plan.model_arm)

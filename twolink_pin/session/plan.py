@@ -120,7 +120,9 @@ class SessionPlan:
         SessionStoreError: a configuration this version cannot read.
     """
 
-    def __init__(self, config: Mapping[str, Any], where: str = "config.json") -> None:
+    def __init__(
+        self, config: Mapping[str, Any], where: str = "config.json", *, resolved: Any = None
+    ) -> None:
         if config.get("format") != CONFIG_FORMAT or config.get("version") != CONFIG_VERSION:
             raise SessionStoreError(
                 f"{where}: not a learning-session configuration (format {config.get('format')!r}"
@@ -136,7 +138,12 @@ class SessionPlan:
         setup = self.setup
         self.n_samples, self.dt = int(setup.n_samples), float(setup.dt)
         self.t: FloatArray = np.arange(self.n_samples, dtype=np.float64) * self.dt
-        ref = setup.make_reference()
+        # (model arm, reference) when the caller just worked them out (a new session)
+        model, ref = resolved if resolved is not None else (None, None)
+        if ref is None:
+            model = setup.model_arm()
+            ref = setup.make_reference(model)
+        self._model = model
         self._reference = ref
         n = self.n_samples
         self.q_ref: FloatArray = np.array(ref.q[:n], dtype=np.float64)
@@ -169,10 +176,27 @@ class SessionPlan:
         Raises:
             InputError: a linear plant, an unknown feedback mode or alignment option.
         """
+        return SessionPlan.configure(setup, feedback_mode, align)[0]
+
+    @staticmethod
+    def configure(
+        setup: ILCSetup, feedback_mode: str | None = None, align: Mapping[str, Any] | None = None
+    ) -> tuple[dict[str, Any], Any]:
+        """:meth:`config_for`, and the ``(model arm, reference)`` it worked out (to hand to
+        the plan of a new session: nothing made twice)."""
         from twolink_pin import __version__
 
+        if not isinstance(getattr(setup, "robot", "paper"), str):
+            raise InputError(
+                "setup: a session's configuration names its robot, to rebuild it on every "
+                "open; give robot= a name or a URDF path (with true_params / model_params "
+                "edits such as payload@FRAME), not an Arm",
+                "robot",
+            )
         setup, reference_sha = _pinned_reference_file(setup)
-        data = setup_to_dict(setup)
+        model = setup.model_arm()
+        ref = setup.make_reference(model)  # a reference file: read here, once
+        data = setup_to_dict(setup, setup.feedback_gains(model, ref))
         if getattr(setup, "plant", "nonlinear") != "nonlinear":
             raise InputError(
                 f"setup: a session learns on the robot itself: expected plant 'nonlinear', got "
@@ -191,8 +215,7 @@ class SessionPlan:
                 f"{', '.join(ALIGN_DEFAULTS)}",
                 "align",
             )
-        _, model = setup.arms()
-        return {
+        config = {
             "format": CONFIG_FORMAT,
             "version": CONFIG_VERSION,
             "setup": data,
@@ -202,13 +225,19 @@ class SessionPlan:
             "reference_file_sha256": reference_sha,
             "written_by": f"twolink-ilc {__version__}",
         }
+        return config, (model, ref)
 
     # -- what the plan builds (lazily: reading a session needs none of it) -----------------
+
+    @property
+    def reference(self) -> Any:
+        """The set-up's :class:`~twolink_pin.Reference` (``N + 1`` samples), made once."""
+        return self._reference
 
     @functools.cached_property
     def model_arm(self) -> Arm:
         """The arm the law learns with."""
-        arm = self.setup.arms()[1]
+        arm = self.setup.model_arm() if self._model is None else self._model
         if tuple(arm.joint_names) != self.joint_names:
             raise SessionStoreError(
                 f"config.json: the model arm's joints {list(arm.joint_names)} are not the "
@@ -230,7 +259,11 @@ class SessionPlan:
     def gains(self) -> tuple[FloatArray, FloatArray]:
         """``(kp, kd)`` of the robot's PD loop, one per joint [N m/rad], [N m s/rad]."""
         design = getattr(self.setup, "feedback_gains", None)  # designed per joint when asked
-        kp, kd = design(self.model_arm) if callable(design) else (self.setup.kp, self.setup.kd)
+        kp, kd = (
+            design(self.model_arm, self._reference)
+            if callable(design)
+            else (self.setup.kp, self.setup.kd)
+        )
         n = len(self.joint_names)
         return (
             np.broadcast_to(np.asarray(kp, dtype=np.float64), (n,)).copy(),
@@ -260,7 +293,9 @@ class SessionPlan:
     @functools.cached_property
     def law(self) -> ilc.LearningLaw:
         """The session's law, set up on :attr:`plant` and :attr:`target`."""
-        law = self.setup.law.build(self.setup, self.model_arm)
+        from twolink_pin.experiments.experiment import build_law
+
+        law = build_law(self.setup, self.model_arm, self._reference, self.gains)
         with np.errstate(all="ignore"):
             law.setup(self.plant, self.target)
         return law
@@ -283,7 +318,9 @@ class SessionPlan:
     def first_input(self) -> FloatArray:
         """``u_0`` ``(N, n)`` [N m]: zeros, or the model arm's inverse dynamics (``u0="model"``)."""
         if getattr(self.setup, "u0", "zero") == "model":
-            return np.asarray(self.setup.inverse_dynamics(self.model_arm), dtype=np.float64)
+            return np.asarray(
+                self.setup.inverse_dynamics(self.model_arm, self._reference), dtype=np.float64
+            )
         return np.zeros((self.n_samples, len(self.joint_names)))
 
     def feedforward(self, u: FloatArray) -> Feedforward:

@@ -31,8 +31,9 @@ def _plain(value: Any) -> Any:
     return json.loads(json.dumps(value, allow_nan=False))
 
 
-def setup_to_dict(setup: ILCSetup) -> dict[str, Any]:
-    """``setup.to_dict()``, as JSON reads it back.
+def setup_to_dict(setup: ILCSetup, gains: Any = None) -> dict[str, Any]:
+    """``setup.to_dict(gains)``, as JSON reads it back (``gains``: the PD gains ``(kp, kd)``
+    when already worked out).
 
     Raises:
         InputError: ``setup`` is not an ``ILCSetup``, or holds values JSON cannot keep.
@@ -42,7 +43,7 @@ def setup_to_dict(setup: ILCSetup) -> dict[str, Any]:
     if not isinstance(setup, ILCSetup):
         raise InputError(f"setup: expected an ILCSetup, got {type(setup).__name__}", "setup")
     try:
-        data = dict(_plain(setup.to_dict()))
+        data = dict(_plain(setup.to_dict(gains)))
     except (TypeError, ValueError) as exc:
         raise InputError(f"setup: cannot be written as JSON: {exc}", "setup") from None
     if isinstance(data.get("kp"), list) and isinstance(data.get("kd"), list):

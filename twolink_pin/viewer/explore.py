@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -34,6 +34,7 @@ from twolink_pin.exceptions import InputError
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
+    from twolink_pin.experiments.experiment import ShiftedPlant
     from twolink_pin.experiments.setup import ILCSetup
     from twolink_pin.model.arm import Arm
     from twolink_pin.viewer.playback import CommandSink, Replay
@@ -195,9 +196,10 @@ class Explorer:
         v = {**self.values, **values}
         law = _with_weight(setup, float(v["gain"]))
         setup = replace(setup, law=law)
-        result = setup.run()
+        experiment = setup.resolve()
+        result = experiment.run()
         prediction, analysis = self._predict(setup)
-        true_arm, _ = setup.arms()
+        true_arm = experiment.true_arm
         key = tuple(sorted(setup.true_params.items()))
         if key not in self._scenes:  # loading the meshes takes a while: once per arm
             self._scenes[key] = ArmScene.from_arm(true_arm)
@@ -224,8 +226,9 @@ class Explorer:
         analysis: ilc.Analysis | None = None
         coarse = replace(linear, dt=setup.horizon / ANALYSIS_SAMPLES)
         try:
-            true_arm, model = coarse.arms()
-            analysis = ilc.analyze(coarse.linear_model(true_arm, model), law.build(coarse, model))
+            resolved = coarse.resolve(check_feedback=False)
+            loop = cast("ShiftedPlant", resolved.plant).linear  # the linear plant's LTI loop
+            analysis = ilc.analyze(loop, resolved.law)
         except (ilc.ILCError, np.linalg.LinAlgError, ValueError):  # a prediction, not a must
             analysis = None
         return prediction, analysis
@@ -276,7 +279,7 @@ def _with_weight(setup: ILCSetup, gain: float) -> Any:
     law = setup.law
     if law.name not in ("norm-optimal", "model-based"):
         return law
-    from twolink_pin.experiments.law_spec import default_r_weight
+    from twolink_pin.learning.model_based import default_r_weight
 
     model = setup.model_arm()
     base = default_r_weight(model, setup.make_reference(model).q[0])
