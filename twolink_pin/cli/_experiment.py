@@ -30,6 +30,8 @@ def resolve_experiment(
         InputError: the first problem, named by its flag.
     """
     stage_flags = {"model_arm": "--model", "true_arm": "--true", "gains": _gain_flag(setup)}
+    if getattr(setup, "effects", ""):  # the effects checked against the true arm by the plant
+        stage_flags["plant"] = "--effects"
 
     def before_law(gains: Any) -> None:
         _check_gains(setup, gains)

@@ -50,7 +50,9 @@ __all__ = ["Experiment", "build_law", "linear_loop", "resolve"]
 #: ``stage(name)``: a context manager around one step of :func:`resolve` (e.g. one that names
 #: the CLI flag of an error); the names are those of :data:`STAGES`
 Stage = Callable[[str], AbstractContextManager[None]]
-STAGES = ("model_arm", "true_arm", "size", "reference", "gains", "feedback", "adapt", "law")
+STAGES = (
+    "model_arm", "true_arm", "size", "reference", "gains", "feedback", "adapt", "plant", "law",
+)  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
@@ -308,8 +310,14 @@ def resolve(
         plant = ShiftedPlant(linear, x_ref @ k.T)
         target = reference.outputs(0) - start
     else:
+        from twolink_pin.sim.effects_spec import effects_options
+
         pd = PDFeedback(*gains) if setup.feedback else None
-        plant = ArmPlant(true, setup.dt, n, q0=start, feedback=pd, reference=reference)
+        with step("plant"):  # the plant's options (effects) checked against the true arm
+            plant = ArmPlant(
+                true, setup.dt, n, q0=start, feedback=pd, reference=reference,
+                options=effects_options(setup.effects),
+            )  # fmt: skip
         target = plant.output_reference
     with step("law"):
         law = build_law(setup, model, reference, gains)

@@ -42,6 +42,7 @@ from twolink_pin.model.robots import (
     default_move,
     per_joint,
 )
+from twolink_pin.sim.effects_spec import check_effects_text
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
@@ -97,6 +98,7 @@ class ILCSetup:
         reference_file: a waypoint/trajectory CSV or ``.npz`` file for the reference.
         wn: natural frequency of the designed PD loop [rad/s]; ``None``: 10.
         zeta: damping ratio of the designed PD loop [-]; ``None``: 1.
+        effects: the true arm's effects as text (:mod:`~twolink_pin.sim.effects_spec`); ``""``.
     """
 
     law: LawSpec = field(default_factory=LawSpec)
@@ -119,6 +121,7 @@ class ILCSetup:
     reference_file: str | None = None
     wn: float | None = None
     zeta: float | None = None
+    effects: str = ""
 
     def __post_init__(self) -> None:
         as_choice("plant", self.plant, PLANTS)
@@ -141,6 +144,7 @@ class ILCSetup:
         if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
             raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
         self._check_robot_fields()
+        check_effects_text(self.effects, self.plant == "linear")
 
     def _check_robot_fields(self) -> None:
         if not isinstance(self.robot, str):
@@ -211,6 +215,7 @@ class ILCSetup:
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
             out["law"].pop("adapt", None)
+        out = {k: v for k, v in out.items() if k != "effects" or v}  # none: as before effects
         out["n_samples"] = self.n_samples
         kp, kd = self.feedback_gains(self.model_arm()) if gains is None else gains
         out["kp"], out["kd"] = np.asarray(kp).tolist(), np.asarray(kd).tolist()
