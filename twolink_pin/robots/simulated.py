@@ -3,9 +3,11 @@ rate through the same :class:`~twolink_pin.robots.loop_runner.LoopRunner` as a r
 
 Each control cycle the loop's command is held for one period and the arm's forward dynamics
 are integrated with one RK4 step; a robot that compensates gravity itself (a Franka) is
-mimicked by adding the arm's gravity torque ``G(q)`` to every command. It needs no server, so
-it is the second implementation of :class:`~twolink_pin.robots.runner.TrialRunner` that the
-protocol's contract tests run against, beside :class:`~twolink_pin.robots.franka.FrankaRunner`.
+mimicked by adding the arm's gravity torque ``G(q)`` to the command, continuously (in every RK4
+stage), as the robot's faster inner loop does. The measured torque it reports is the command.
+It needs no server, so it is the second implementation of
+:class:`~twolink_pin.robots.runner.TrialRunner` that the protocol's contract tests run against,
+beside :class:`~twolink_pin.robots.franka.FrankaRunner`.
 """
 
 from __future__ import annotations
@@ -73,6 +75,8 @@ class SimulatedRunner(LoopRunner):
         return self.q.copy()
 
     def _accel(self, q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
+        if self.gravity_compensated:  # the robot's own compensation, continuous in time
+            tau = tau + self.arm.gravity(q)
         return np.asarray(self.arm.forward_dynamics(q, v, tau), dtype=np.float64)
 
     def _execute(self, loop: TorqueLoop, what: str, interrupts: Interrupts) -> None:
@@ -87,7 +91,7 @@ class SimulatedRunner(LoopRunner):
                 raise self.interrupt_abort(loop, what, interrupts.hit)
             if status != CONTINUE:
                 break
-            tau_applied = loop.tau + (self.arm.gravity(self.q) if self.gravity_compensated else 0.0)
+            tau_applied = loop.tau.copy()
             q, v = self.q, self.v
             a1 = self._accel(q, v, tau_applied)
             a2 = self._accel(q + 0.5 * h * v, v + 0.5 * h * a1, tau_applied)
