@@ -82,10 +82,10 @@ class HomingOptions:
 
     speed: float = 0.5
     min_duration: float = 1.0
-    q_tol: float = 3e-4
+    q_tol: float = 5e-4
     v_tol: float = 5e-3
     settle: float = 0.2
-    timeout: float = 5.0
+    timeout: float = 10.0
     integral: float = 0.0
     kp: tuple[float, ...] | None = None
     kd: tuple[float, ...] | None = None
