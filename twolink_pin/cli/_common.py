@@ -246,7 +246,8 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
 def add_effects_argument(p: argparse.ArgumentParser) -> None:
     """The ``--effects`` option: effects of the simulated true arm
     (:func:`~twolink_pin.sim.effects_spec.parse_effects`)."""
-    p.add_argument("--effects", default="", metavar="KEY=VALUE,...",
+    # dest: ``robustness`` has an ``--effects`` of its own (a list of effect names to study)
+    p.add_argument("--effects", dest="true_effects", default="", metavar="KEY=VALUE,...",
                    help="effects of the true arm: friction=N_M, lag=S, delay=SAMPLES, "
                    "quantization=COUNTS, torque_rate=N_M_S, static, viscous, q_sigma, v_sigma, "
                    "load, load_sigma, load_time; per joint a:b:..., e.g. "
@@ -263,7 +264,7 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
     from twolink_pin.model.edits import parse_edits
     from twolink_pin.sim.effects_spec import parse_effects
 
-    parse_effects(getattr(args, "effects", ""), "--effects")  # its errors name the flag once
+    parse_effects(getattr(args, "true_effects", ""), "--effects")  # its errors name the flag once
     reference = args.reference or ("quintic" if args.plant == "nonlinear" else "step")
     if args.reference_file is not None and args.reference is None:
         reference = "file"
@@ -282,7 +283,7 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
             feedback=not args.no_feedback, trials=args.trials, tol=args.tol, u0=args.u0,
             robot=args.robot, locked_joints=locked, q_start=args.q_start, q_goal=args.q_goal,
             reference_file=args.reference_file, wn=args.fb_wn, zeta=args.fb_zeta,
-            effects=getattr(args, "effects", ""),
+            effects=getattr(args, "true_effects", ""),
         )  # fmt: skip
 
 

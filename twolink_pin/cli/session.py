@@ -228,7 +228,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     from twolink_pin.sim.effects_spec import parse_effects
 
     edits, noise = parse_true(args.true), parse_noise(args.noise)
-    effects = parse_effects(args.effects)
+    effects = parse_effects(args.true_effects)
     if args.log is not None:
         check_out_file(args.log, "--log")
         if args.log.suffix.lower() not in (".csv", ".npz"):
