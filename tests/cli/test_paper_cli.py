@@ -141,9 +141,13 @@ def _cells(line: str) -> list[str]:
 
 
 def test_docs_table_is_the_current_output(default_run: dict[str, Any]) -> None:
-    """docs/reproduction.md pastes the table: same rows, same reproduced values and notes
-    (numbers past 1e6, blow-ups and trial bounds that rounding can move, are masked)."""
+    """docs/reproduction.md pastes the table: same rows, same words, and the same numbers to
+    the digits the docs state (numbers past 1e6, blow-ups and trial bounds that rounding can
+    move, are masked; numbers below 1e-6, such as a dead-beat law's rho of ~1e-13, are
+    rounding noise that differs between CPUs and only have to stay below 1e-6)."""
     import re
+
+    from doc_tables import cell_mismatch
 
     doc = (Path(__file__).parents[2] / "docs" / "reproduction.md").read_text(encoding="utf-8")
     block = doc.split("```\nquantity", 1)[1].split("```", 1)[0]
@@ -153,10 +157,8 @@ def test_docs_table_is_the_current_output(default_run: dict[str, Any]) -> None:
     big = re.compile(r"\d\.\d+e\+(0[6-9]|[1-9]\d)|\d{8,}")
     for d, r in zip(doc_rows, run_rows, strict=True):
         for cd, cr in zip(d[1:], r[1:], strict=True):
-            if big.search(cd) or big.search(cr):
-                assert big.sub("#", cd) == big.sub("#", cr), (d[0], cd, cr)
-            else:
-                assert cd == cr, (d[0], cd, cr)
+            why = cell_mismatch(big.sub("#", cd), big.sub("#", cr), rtol=1e-3, floor=1e-6)
+            assert why is None, (d[0], why)
 
 
 def test_figures_exist_and_are_pngs(default_run: dict[str, Any]) -> None:

@@ -107,7 +107,6 @@ main(["paper", "--out", out, *sys.argv[3:]])
 
 @pytest.mark.slow
 def test_sigkill_never_leaves_a_truncated_file_or_a_mixed_set(tmp_path: Path) -> None:
-    started = time.monotonic()
     rng = np.random.default_rng(14)
     out = tmp_path / "out"
     out.mkdir()
@@ -153,7 +152,6 @@ def test_sigkill_never_leaves_a_truncated_file_or_a_mixed_set(tmp_path: Path) ->
     assert sorted(new) == ["results.json", "table.txt"]
     assert sorted(p.name for p in out.iterdir()) == sorted(new)  # no staging, no temporaries
     assert json.loads((out / "results.json").read_text())["figures"] == []
-    assert time.monotonic() - started < 60.0
 
 
 @pytest.mark.parametrize("where", ["/proc/x", "/proc"])

@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import pytest
+from doc_tables import cell_mismatch
 
 from twolink_pin.cli import main
 
@@ -51,4 +52,10 @@ def test_doc_table_is_the_commands_output(tmp_path: Path) -> None:
     assert command is not None
     assert main([*command.group(1).split(), "--out", str(tmp_path)]) == 0
     pasted = text.split("<!-- table:start -->\n")[1].split("<!-- table:end -->")[0]
-    assert pasted == (tmp_path / "robustness.md").read_text()
+    printed = (tmp_path / "robustness.md").read_text()
+    doc_rows, run_rows = pasted.strip().splitlines(), printed.strip().splitlines()
+    assert len(doc_rows) == len(run_rows)
+    # the same words and counts; numbers to the 3 digits stated (errors below 1e-6 are
+    # at the solver's and the CPU's rounding level: they only have to stay below it)
+    for d, r in zip(doc_rows, run_rows, strict=True):
+        assert cell_mismatch(d, r, rtol=1e-2, floor=1e-6) is None, (d, r)

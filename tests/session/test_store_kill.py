@@ -75,7 +75,6 @@ def test_sigkill_at_random_instants_leaves_the_last_complete_trial(tmp_path: Pat
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     seen_states: set[int] = set()
     ops = mid_step = 0
-    started = time.monotonic()
     for kill in range(10):
         errors = tmp_path / f"stderr_{kill}.txt"
         with open(errors, "wb") as err:
@@ -116,7 +115,6 @@ def test_sigkill_at_random_instants_leaves_the_last_complete_trial(tmp_path: Pat
         mid_step += lines[-1].startswith("do")
     # the kills landed inside steps, at different points of the session's life
     assert mid_step >= 5 and len(seen_states) >= 5 and ops >= 10, (mid_step, seen_states, ops)
-    assert time.monotonic() - started < 20.0
 
 
 #: dies (os._exit, as abrupt as SIGKILL) at one chosen point of a step

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import colorsys
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -141,8 +142,12 @@ def test_page_script_runs_to_the_end(replay_file: Path, tmp_path: Path) -> None:
     select = dom.split('id="replay-trial"', 1)[1].split("</select>", 1)[0]
     assert select.count("<option") == 4
     assert "all trials" in select
+    # which trial and time the clock has reached depends on how fast the machine renders (in
+    # "all trials" the replay goes on to trial 2 after trial 1): any trial, any time in it
     label = dom.split('id="replay-label">', 1)[1].split("<", 1)[0]
-    assert label.startswith("trial 1, t = ") and label.endswith(" s")
+    shown = re.fullmatch(r"trial ([123]), t = (\d+\.\d\d) s", label)
+    assert shown is not None, label
+    assert 0.0 <= float(shown.group(2)) <= 4.0 + 0.01, label
 
 
 @requires_chromium
