@@ -115,7 +115,8 @@ def test_sigkill_never_leaves_a_truncated_file_or_a_mixed_set(tmp_path: Path) ->
     assert first.wait(timeout=120) == 0, (tmp_path / "first.log").read_text()
     old = _visible(out)
     assert sorted(old) == sorted([*FIGURES, "results.json", "table.txt"])
-    assert sorted(p.name for p in out.iterdir()) == sorted(old)  # the stray temporary is gone
+    # the stray temporary is gone; the lock file stays (an flock needs no cleaning)
+    assert sorted(p.name for p in out.iterdir()) == sorted([*old, ".paper.lock"])
 
     for k, point in enumerate(["computing", "figure 0", "figure 3"]):
         proc = _start(out, tmp_path / f"kill{k}.log")
@@ -150,7 +151,8 @@ def test_sigkill_never_leaves_a_truncated_file_or_a_mixed_set(tmp_path: Path) ->
     assert last.wait(timeout=120) == 0, (tmp_path / "last.log").read_text()
     new = _visible(out)
     assert sorted(new) == ["results.json", "table.txt"]
-    assert sorted(p.name for p in out.iterdir()) == sorted(new)  # no staging, no temporaries
+    # no staging, no temporaries
+    assert sorted(p.name for p in out.iterdir()) == sorted([*new, ".paper.lock"])
     assert json.loads((out / "results.json").read_text())["figures"] == []
 
 

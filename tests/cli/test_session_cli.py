@@ -24,7 +24,7 @@ def _snapshot(directory: Path) -> dict[str, str]:
     return {
         str(p.relative_to(directory)): hashlib.sha256(p.read_bytes()).hexdigest()
         for p in sorted(directory.rglob("*"))
-        if p.is_file() and p.name != ".lock"
+        if p.is_file() and p.name not in (".lock", ".verified")  # the lock, a cache
     }
 
 
@@ -110,7 +110,10 @@ def _bad_log(tmp_path: Path, directory: Path) -> Path:
         (["record", "{dir}", "{u}"], r"u\.csv: unexpected column 'tau_ff:joint1'"),
         (["record", "{dir}", "{tmp}/none.csv"], r"cannot read .*none\.csv"),
         (["record", "{tmp}/nowhere", "{u}"], r"is not a session directory"),
-        (["new", "{dir}", "--horizon", "0.5"], r"already holds a session; open it instead"),
+        (
+            ["new", "{dir}", "--horizon", "0.5"],
+            r"already holds a session \(manifest\.json\): continue it with .twolink-ilc session",
+        ),
         (["next", "{dir}", "--out", "{tmp}"], r"--out: expected a file, got the directory"),
         (["status", "{dir}", "--plot", "{tmp}/p.txt"], r"--plot: expected a \.png, \.svg or"),
         (["simulate", "{dir}", "--noise", "loud=1"], r"--noise: expected items key=number"),

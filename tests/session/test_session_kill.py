@@ -31,7 +31,8 @@ def _files(directory: Path) -> dict[int, dict[str, bytes]]:
         out = {}
         for record in session.store.trials:
             out[record.index] = {n: session.store.read_bytes(record.index, n) for n in record.files}
-            assert sorted(p.name for p in record.path.iterdir()) == sorted(record.files)
+            held = sorted(p.name for p in record.path.iterdir())
+            assert held == sorted([".trial.json", *record.files])  # and the trial's own record
     return out
 
 
@@ -48,7 +49,8 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[list[Path], dic
 
 
 def _listing(directory: Path, last: int) -> list[str]:
-    return [".lock", "config.json", "manifest.json"] + [f"trial_{k:04d}" for k in range(last + 1)]
+    own = [".lock", ".verified", "config.json", "manifest.json"]  # .verified: checked hashes
+    return own + [f"trial_{k:04d}" for k in range(last + 1)]
 
 
 @pytest.mark.slow

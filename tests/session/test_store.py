@@ -107,7 +107,11 @@ def test_leftovers_are_ignored_by_readers_and_cleaned_by_writers(tmp_path: Path)
 
 def test_create_refuses_a_used_directory_and_open_a_foreign_one(tmp_path: Path) -> None:
     SessionStore.create(tmp_path / "s", CONFIG).close()
-    with pytest.raises(SessionStoreError, match=r"already holds a session; open it instead"):
+    with pytest.raises(
+        SessionStoreError,
+        match=r"already holds a session \(manifest\.json\): continue it with 'twolink-ilc "
+        r"session next .*', or choose a new or empty directory",
+    ):
         SessionStore.create(tmp_path / "s", CONFIG)
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "data.csv").write_text("x", encoding="utf-8")
@@ -122,7 +126,10 @@ def test_create_refuses_a_used_directory_and_open_a_foreign_one(tmp_path: Path) 
     half = tmp_path / "half"  # a create killed before its manifest
     half.mkdir()
     (half / "config.json").write_text("{}", encoding="utf-8")
-    with pytest.raises(SessionStoreError, match=r"holds an incomplete session .* create it again"):
+    with pytest.raises(
+        SessionStoreError,
+        match=r"holds an incomplete session .* start it again with 'twolink-ilc session new",
+    ):
         SessionStore.open(half)
     SessionStore.create(half, CONFIG).close()
     assert SessionStore.open(half, writable=False).config == CONFIG
@@ -134,7 +141,7 @@ def test_damaged_files_are_detected(tmp_path: Path) -> None:
         store.commit_trial({"a.bin": b"abc"})
     (d / "trial_0001" / "a.bin").write_bytes(b"abd")
     store = SessionStore.open(d, writable=False)
-    with pytest.raises(SessionStoreError, match=r"a\.bin: does not match its checksum"):
+    with pytest.raises(SessionStoreError, match=r"trial_0001/a\.bin does not match its checksum"):
         store.verify()
     manifest = json.loads((d / "manifest.json").read_text(encoding="utf-8"))
     (d / "manifest.json").write_text(json.dumps({**manifest, "trials": manifest["trials"][1:]}))

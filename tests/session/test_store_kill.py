@@ -107,8 +107,9 @@ def test_sigkill_at_random_instants_leaves_the_last_complete_trial(tmp_path: Pat
                 assert sorted(record.files) == sorted(names)
                 for name in names:
                     assert (record.path / name).read_bytes() == content(record.index, name)
-                assert sorted(p.name for p in record.path.iterdir()) == sorted(names)
-            expected = [".lock", "config.json", "manifest.json"]
+                held = sorted(p.name for p in record.path.iterdir())
+                assert held == sorted([".trial.json", *names])
+            expected = [".lock", ".verified", "config.json", "manifest.json"]
             expected += [f"trial_{k:04d}" for k in range(last + 1)]
             assert sorted(p.name for p in directory.iterdir()) == expected  # no stray temporaries
         seen_states.add(last)
@@ -160,7 +161,7 @@ def test_death_at_each_critical_point(tmp_path: Path, point: str, last: int) -> 
         env={**os.environ, "PYTHONPATH": str(REPO)},
     )
     assert proc.returncode == 9, proc.stderr
-    expected = [".lock", "config.json", "manifest.json"] + [
+    expected = [".lock", ".verified", "config.json", "manifest.json"] + [
         f"trial_{k:04d}" for k in range(last + 1)
     ]
     assert sorted(p.name for p in directory.iterdir()) != expected  # the death left leftovers

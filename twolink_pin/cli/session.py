@@ -10,13 +10,17 @@
     twolink-ilc session status DIR [--json] [--plot FILE]
     twolink-ilc session replay DIR --html FILE               # the measured trials in Meshcat
     twolink-ilc session simulate DIR [--true EDITS] [--noise K=V,...] [--seed S]
+    twolink-ilc session verify DIR            # read and check every committed file
+    twolink-ilc session rollback DIR K        # back to trial K (later trials deleted)
+    twolink-ilc session recover DIR           # rebuild a lost manifest from the trials
 
 ``new`` takes the experiment options of ``twolink-ilc run`` (robot, model edits, reference,
 horizon, dt, PD gains, law options); options left out take the robot's defaults. ``simulate``
 runs the next trial on a simulated true arm (the robot with ``--true`` edits, ``--noise``) and
 records its CSV log through the same path as ``record``. :class:`~twolink_pin.LearningSession`
 and docs/sessions.md describe the files. Bad input: a one-line reason on stderr, exit status 1,
-and the session is left as it was.
+and the session is left as it was; ``record``, ``next``, ``simulate``, ``status`` and
+``replay`` refuse a session whose history does not verify, naming the damaged file.
 """
 
 from __future__ import annotations
@@ -105,11 +109,81 @@ def add_parser(subparsers: Any) -> None:
     sim.add_argument("--no-torque", action="store_true", help="log no tau:<joint> columns")
     sim.set_defaults(func=run_simulate)
 
+    ver = sub.add_parser("verify", help="read every committed file and check its checksum")
+    ver.add_argument("dir", type=Path, metavar="DIR")
+    ver.set_defaults(func=run_verify)
+
+    rb = sub.add_parser("rollback", help="go back to trial K: later trials are deleted")
+    rb.add_argument("dir", type=Path, metavar="DIR")
+    rb.add_argument("trial", type=int, metavar="K", help="the trial to go back to (0: none)")
+    rb.set_defaults(func=run_rollback)
+
+    rc = sub.add_parser("recover", help="rebuild a lost manifest from the trials' own records")
+    rc.add_argument("dir", type=Path, metavar="DIR")
+    rc.set_defaults(func=run_recover)
+
 
 def _open(args: argparse.Namespace, writable: bool) -> Any:
+    """The session, its history checked (a writable open checks it itself)."""
     from twolink_pin.session.learning_session import LearningSession
 
-    return LearningSession.open(args.dir, writable=writable)
+    session = LearningSession.open(args.dir, writable=writable)
+    if not writable:
+        try:
+            session.store.check()
+        except BaseException:
+            session.close()
+            raise
+    return session
+
+
+def run_verify(args: argparse.Namespace) -> int:
+    """``session verify``: read and check every committed file."""
+    from twolink_pin.exceptions import SessionStoreError
+    from twolink_pin.session.learning_session import LearningSession
+
+    with LearningSession.open(args.dir, writable=False) as session:
+        store = session.store
+        found = store.damage(full=True)
+        for damage in found:
+            print(f"{damage.where(store.directory)} {damage.reason}")
+        if found:
+            from twolink_pin.session._verify import damage_message
+
+            raise SessionStoreError(damage_message(store.directory, found[0], store.last))
+        files = sum(len(r.files) for r in store.trials)
+        plural = "s" if files != 1 else ""
+        print(f"session {args.dir}: trials 0 to {store.last} verify ({files} file{plural} checked)")
+    return 0
+
+
+def run_rollback(args: argparse.Namespace) -> int:
+    """``session rollback``: drop the trials after K (those may be damaged; 0 to K must
+    verify)."""
+    from twolink_pin.session.learning_session import LearningSession
+
+    with LearningSession.open(args.dir, writable=True, check=False) as session:
+        last = session.n_trials
+        if not 0 <= args.trial <= last:
+            raise InputError(f"K: expected a trial number from 0 to {last}, got {args.trial}", "K")
+        session.store.check(upto=args.trial)
+        session.rollback(args.trial)
+        print(f"session {args.dir}: back at trial {args.trial} (deleted trials "
+              f"{args.trial + 1} to {last}); next: trial {args.trial + 1} (twolink-ilc "
+              f"session next {args.dir} --out u.csv)" if args.trial < last else
+              f"session {args.dir}: already at trial {last}; nothing deleted")  # fmt: skip
+    return 0
+
+
+def run_recover(args: argparse.Namespace) -> int:
+    """``session recover``: rebuild the manifest from the trials' own records."""
+    from twolink_pin.session.store import SessionStore
+
+    with SessionStore.recover(args.dir) as store:
+        last = store.last
+        print(f"session {args.dir}: manifest rebuilt from trials 0 to {last}; next: trial "
+              f"{last + 1} (twolink-ilc session next {args.dir} --out u.csv)")  # fmt: skip
+    return 0
 
 
 def run_new(args: argparse.Namespace) -> int:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -44,25 +45,48 @@ _LOCK = ".sweep.lock"
 
 
 @contextlib.contextmanager
-def sweep_lock(out: Path, option: str = "out") -> Iterator[None]:
-    """Hold an exclusive lock on the sweep directory ``out`` (POSIX ``flock``; a no-op where
-    there is none).
+def sweep_lock(
+    out: Path, option: str = "out", *, who: str = "another sweep", name: str = _LOCK
+) -> Iterator[None]:
+    """Hold an exclusive lock on the output directory ``out`` (POSIX ``flock`` on
+    ``out/name``, opened without following a link; a no-op where there is no ``flock``).
+
+    Args:
+        out: the directory.
+        option: the flag to name in the message.
+        who: the holder, as the message names it (``"another sweep"``).
+        name: the lock file's name in ``out``.
 
     Raises:
-        InputError: another sweep holds it (``argument`` is ``option``).
+        InputError: another process holds it, or the lock file is a link or a special file
+            (``argument`` is ``option``).
     """
     try:
         import fcntl
     except ImportError:  # pragma: no cover - Windows
         yield
         return
-    fd = os.open(out / _LOCK, os.O_RDWR | os.O_CREAT, 0o666)
+    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | os.O_NONBLOCK
     try:
+        fd = os.open(out / name, flags, 0o666)
+    except OSError as exc:
+        raise InputError(
+            f"{option}: the lock file {str(out / name)!r} cannot be opened without following a "
+            f"link ({exc.strerror or exc}); remove it and try again",
+            option,
+        ) from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise InputError(
+                f"{option}: the lock file {str(out / name)!r} is not a regular file; remove it "
+                "and try again",
+                option,
+            )
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             raise InputError(
-                f"{option}: another sweep is writing into {str(out)!r}; wait for it or use "
+                f"{option}: {who} is writing into {str(out)!r}; wait for it or use "
                 "another directory",
                 option,
             ) from None

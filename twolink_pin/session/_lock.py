@@ -9,11 +9,13 @@ gets.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
+import stat
 import sys
 from pathlib import Path
 
-from twolink_pin.exceptions import SessionLockedError
+from twolink_pin.exceptions import SessionLockedError, SessionStoreError
 
 __all__ = ["LOCK_NAME", "DirectoryLock"]
 
@@ -50,6 +52,34 @@ def _holder(fd: int) -> int | None:
     return int(text) if text.isdigit() else None
 
 
+def _open_lock_file(path: Path, what: str, directory: Path) -> int:
+    """The lock file, opened for writing without following a link (never written through
+    one): it must be a regular file.
+
+    Raises:
+        SessionStoreError: the lock file is a link, a FIFO, a directory or another special
+            file; the message says to remove it.
+    """
+    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+    reason = ""
+    try:
+        fd = os.open(path, flags | getattr(os, "O_CLOEXEC", 0), 0o666)
+    except OSError as exc:
+        if exc.errno not in (errno.ELOOP, errno.EISDIR, errno.ENXIO):
+            raise
+        reason = "a symbolic link" if exc.errno == errno.ELOOP else "not a regular file"
+    else:
+        if stat.S_ISREG(os.fstat(fd).st_mode):
+            return fd
+        os.close(fd)
+        reason = "not a regular file"
+    raise SessionStoreError(
+        f"{what} {str(directory)!r}: its lock file {str(path)!r} is {reason}, which the lock "
+        "is never written through; remove it (no process holds it) and try again",
+        str(directory),
+    )
+
+
 class DirectoryLock:
     """An exclusive lock on a directory, taken at construction.
 
@@ -60,13 +90,14 @@ class DirectoryLock:
     Raises:
         SessionLockedError: another process (or another open of it in this process) holds
             the lock; the message names the directory and the holder's process id.
+        SessionStoreError: the lock file is a link or a special file.
         OSError: the lock file cannot be created.
     """
 
     def __init__(self, directory: Path, what: str = "directory") -> None:
         self._fd: int | None = None
         self.path = directory / LOCK_NAME
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+        fd = _open_lock_file(self.path, what, directory)
         if not _try_lock(fd):
             pid = _holder(fd)
             os.close(fd)

@@ -20,6 +20,7 @@ from typing import Any
 
 from twolink_pin._io import atomic_write_bytes
 from twolink_pin.exceptions import InputError, SessionStoreError
+from twolink_pin.session._safe_files import MAX_JSON_BYTES, UnsafeFile, is_plain_name, read_regular
 
 __all__ = [
     "CONFIG",
@@ -29,6 +30,7 @@ __all__ = [
     "TrialRecord",
     "TrialWriter",
     "fsync_dir",
+    "how_to_recover",
     "is_leftover",
     "is_trial_dir",
     "load_manifest",
@@ -44,6 +46,17 @@ FORMAT, VERSION = "twolink-ilc-session", 1
 CONFIG, MANIFEST = "config.json", "manifest.json"
 _TRIAL = re.compile(r"trial_(\d{4,})")
 _LEFTOVER = re.compile(r"\.(staging|trash)-.*|\..*\.tmp")
+_SHA = re.compile(r"[0-9a-f]{64}")
+
+
+def how_to_recover(name: str, where: str) -> str:
+    """The way out of a missing or damaged manifest / configuration, for the messages."""
+    if name == MANIFEST:
+        return (
+            f"; if the manifest is lost or damaged, move it away and rebuild it from the trials "
+            f"with 'twolink-ilc session recover {where}'"
+        )
+    return "; the configuration cannot be rebuilt: restore it from a backup"
 
 
 def is_trial_dir(name: str) -> bool:
@@ -183,11 +196,18 @@ def load_manifest(directory: Path) -> tuple[dict[str, Any], dict[str, Any]]:
             or version, or the configuration does not match the manifest's checksum.
     """
     where = str(directory)
+    texts = []
+    for name in (MANIFEST, CONFIG):
+        try:
+            texts.append(read_regular(directory / name, limit=MAX_JSON_BYTES)[0])
+        except UnsafeFile as exc:
+            raise SessionStoreError(
+                f"{directory / name} {exc.reason}{how_to_recover(name, where)}", where
+            ) from None
+    config_bytes = texts[1]
     try:
-        manifest = json.loads((directory / MANIFEST).read_bytes())
-        config_bytes = (directory / CONFIG).read_bytes()
-        config = json.loads(config_bytes)
-    except (OSError, ValueError) as exc:
+        manifest, config = json.loads(texts[0]), json.loads(config_bytes)
+    except ValueError as exc:
         raise SessionStoreError(f"{where}: cannot read the session: {exc}", where) from None
     if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
         raise SessionStoreError(f"{where}: {MANIFEST} is not a {FORMAT} manifest", where)
@@ -208,6 +228,17 @@ def load_manifest(directory: Path) -> tuple[dict[str, Any], dict[str, Any]]:
         and isinstance(e.get("meta"), dict)
         for k, e in enumerate(trials)
     )
-    if not ok or not trials:
-        raise SessionStoreError(f"{where}: {MANIFEST} is damaged (its trial list)", where)
+    if not ok or not trials or not isinstance(config, dict):
+        raise SessionStoreError(
+            f"{where}: {MANIFEST} is damaged (its trial list){how_to_recover(MANIFEST, where)}",
+            where,
+        )
+    for entry in trials:
+        for name, sha in entry["files"].items():
+            if not is_plain_name(name) or not (isinstance(sha, str) and _SHA.fullmatch(sha)):
+                raise SessionStoreError(
+                    f"{where}: {MANIFEST} is damaged: trial {entry['index']} lists {name!r}, "
+                    f"not a plain file name with its SHA-256{how_to_recover(MANIFEST, where)}",
+                    where,
+                )
     return manifest, config

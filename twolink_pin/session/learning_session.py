@@ -137,19 +137,25 @@ class LearningSession:
         return cls(store, plan)
 
     @classmethod
-    def open(cls, directory: str | os.PathLike[str], *, writable: bool = True) -> LearningSession:
+    def open(
+        cls, directory: str | os.PathLike[str], *, writable: bool = True, check: bool = True
+    ) -> LearningSession:
         """Open a session at its last complete trial.
 
         Args:
             directory: the session directory.
             writable: take the write lock (needed by :meth:`record` and :meth:`rollback`);
                 ``False`` reads only and changes nothing.
+            check: when ``writable``, refuse a session whose history does not verify
+                (:meth:`SessionStore.check <twolink_pin.session.store.SessionStore.check>`);
+                ``False`` lets :meth:`rollback` drop damaged trials.
 
         Raises:
-            SessionStoreError: not a session, or written by an incompatible version.
+            SessionStoreError: not a session, written by an incompatible version, or (when
+                ``writable`` and ``check``) a committed file missing, replaced or changed.
             SessionLockedError: ``writable`` and another process is recording.
         """
-        store = SessionStore.open(directory, writable=writable)
+        store = SessionStore.open(directory, writable=writable, check=check)
         try:
             plan = SessionPlan(store.config, str(Path(directory) / "config.json"))
         except BaseException:

@@ -4,20 +4,22 @@ Layout (docs/sessions.md has the details)::
 
     DIR/
       .lock            the write lock (fcntl.flock; holds the holder's process id)
+      .verified        the hashes already checked (see _verify), a cache
       config.json      the configuration, written once by create()
       manifest.json    the journal: the config's checksum and, per complete trial, its
                        directory, its files' SHA-256 and a small JSON "meta"
       trial_0000/      the initial state (files given to create())
-      trial_0001/ ...  one directory per committed trial
+      trial_0001/ ...  one directory per committed trial, with its own record .trial.json
 
 **Commit.** A trial's files are written into a hidden staging directory, each fsynced with the
 directory, which is then renamed to ``trial_<k>``; the trial exists only once
 ``manifest.json`` is replaced (atomically, fsynced) by one that lists it. A process killed at
-any instant therefore leaves the store at the last complete trial: what it left half-done
-(staging directories, a ``trial_<k>`` that the manifest does not list, temporary files) is
+any instant therefore leaves the store at the last complete trial: what it left half-done is
 ignored by readers and removed by the next :meth:`SessionStore.open` for writing. Committed
 files are never rewritten; :meth:`SessionStore.rollback` commits a shorter manifest first and
-only then deletes the dropped directories.
+only then deletes the dropped directories. Committed files are read without following links
+and checked against their checksums; opening for writing checks the whole history
+(:meth:`SessionStore.check`), and a lost manifest is rebuilt by :meth:`SessionStore.recover`.
 
 **Lock.** Opening for writing takes an exclusive non-blocking lock; a second writer gets a
 :class:`~twolink_pin.exceptions.SessionLockedError` naming the directory and the holder's
@@ -38,6 +40,13 @@ from typing import Any
 from twolink_pin._io import atomic_write_bytes
 from twolink_pin.exceptions import InputError, SessionStoreError
 from twolink_pin.session._lock import LOCK_NAME, DirectoryLock
+from twolink_pin.session._recover import (
+    leftovers,
+    missing_manifest,
+    recover_trials,
+    recoverable,
+    refuse_to_create,
+)
 from twolink_pin.session._store_files import (
     CONFIG,
     FORMAT,
@@ -54,11 +63,13 @@ from twolink_pin.session._store_files import (
     to_json,
     trial_dirname,
 )
+from twolink_pin.session._verified_reads import VerifiedReads
+from twolink_pin.session._verify import VERIFIED, write_trial_record
 
 __all__ = ["SessionStore", "TrialRecord", "TrialWriter"]
 
 
-class SessionStore:
+class SessionStore(VerifiedReads):
     """A session directory: configuration, trials, manifest and lock (see the module doc).
 
     Create one with :meth:`create` or :meth:`open`, not the constructor. Use it as a context
@@ -88,8 +99,7 @@ class SessionStore:
     ) -> SessionStore:
         """Create a store in a new or empty directory, open for writing.
 
-        A directory left by a ``create`` that was killed before it finished (no
-        ``manifest.json``, only the store's own files) counts as empty.
+        A directory left by a killed ``create`` (no manifest, no measured trial) counts as empty.
 
         Args:
             directory: the session directory (created with its parents if missing).
@@ -111,10 +121,7 @@ class SessionStore:
         if path.exists() and not path.is_dir():
             raise SessionStoreError(f"directory: {str(path)!r} is a file", str(path))
         path.mkdir(parents=True, exist_ok=True)
-        if (path / MANIFEST).exists():
-            raise SessionStoreError(
-                f"directory: {str(path)!r} already holds a session; open it instead", str(path)
-            )
+        refuse_to_create(path)
         foreign = sorted(e.name for e in path.iterdir() if not cls._own(e.name))
         if foreign:
             raise SessionStoreError(
@@ -144,7 +151,9 @@ class SessionStore:
         return store
 
     @classmethod
-    def open(cls, directory: str | os.PathLike[str], *, writable: bool = True) -> SessionStore:
+    def open(
+        cls, directory: str | os.PathLike[str], *, writable: bool = True, check: bool = True
+    ) -> SessionStore:
         """Open an existing store.
 
         Opening for writing takes the lock and removes what an interrupted write left
@@ -155,32 +164,61 @@ class SessionStore:
             directory: the session directory.
             writable: take the write lock (needed by :meth:`begin_trial` and
                 :meth:`rollback`).
+            check: when ``writable``, refuse a session whose history does not verify
+                (:meth:`check`); ``False`` lets :meth:`rollback` drop the damaged trials.
 
         Returns:
             The store, at its last complete trial.
 
         Raises:
             SessionStoreError: not a session directory, an interrupted ``create``, a damaged
-                manifest, or a configuration that does not match its checksum.
+                manifest, a configuration that does not match its checksum, or (``writable``
+                and ``check``) a committed file missing, replaced or changed.
             SessionLockedError: ``writable`` and another process holds the directory.
         """
         path = Path(directory)
         where = str(path)
-        if not path.is_dir() or not ((path / MANIFEST).exists() or (path / CONFIG).exists()):
+        entries = (path / MANIFEST, path / CONFIG)
+        if not path.is_dir() or not any(os.path.lexists(p) for p in entries):
             raise SessionStoreError(
                 f"directory: {where!r} is not a session directory (no {MANIFEST})", where
             )
         store = cls(path, DirectoryLock(path, "session directory") if writable else None)
         try:
-            if not (path / MANIFEST).is_file():
-                raise SessionStoreError(
-                    f"directory: {where!r} holds an incomplete session (its creation was "
-                    "interrupted before the manifest was written); create it again",
-                    where,
-                )
+            if not os.path.lexists(path / MANIFEST):
+                raise SessionStoreError(missing_manifest(path), where)
             store._load()
             if writable:
                 store._clean()
+                if check:
+                    store.check()
+        except BaseException:
+            store.close()
+            raise
+        return store
+
+    @classmethod
+    def recover(cls, directory: str | os.PathLike[str]) -> SessionStore:
+        """Rebuild a lost or damaged manifest from the trials' own records (``.trial.json``)
+        and open the store for writing (``twolink-ilc session recover DIR``).
+
+        Raises:
+            SessionStoreError: the manifest is fine (nothing to recover), ``config.json`` is
+                unreadable, or a trial cannot be recovered (named, with why and what to do).
+            SessionLockedError: another process holds the directory.
+        """
+        path = Path(directory)
+        config_bytes = recoverable(path)
+        store = cls(path, DirectoryLock(path, "session directory"))
+        try:
+            trials = recover_trials(path, config_bytes)
+            sha = hashlib.sha256(config_bytes).hexdigest()
+            store._write_manifest(
+                {"format": FORMAT, "version": VERSION, "config_sha256": sha, "trials": trials}
+            )
+            store._load()
+            store._clean()
+            store.check()
         except BaseException:
             store.close()
             raise
@@ -189,17 +227,15 @@ class SessionStore:
     @staticmethod
     def _own(name: str) -> bool:
         """Whether ``name`` is an entry the store itself writes."""
-        return name in (LOCK_NAME, CONFIG, MANIFEST) or is_trial_dir(name) or is_leftover(name)
+        own = (LOCK_NAME, CONFIG, MANIFEST, VERIFIED)
+        return name in own or is_trial_dir(name) or is_leftover(name)
 
     def _load(self) -> None:
         self._manifest, self._config = load_manifest(self.directory)
 
     def _clean(self) -> None:
-        kept = {t["dir"] for t in self._manifest["trials"]}
-        for entry in self.directory.iterdir():
-            name = entry.name
-            if is_leftover(name) or (is_trial_dir(name) and name not in kept):
-                remove_entry(entry, self.directory)
+        for entry in leftovers(self.directory, self._manifest):
+            remove_entry(entry, self.directory)
         fsync_dir(self.directory)
 
     def close(self) -> None:
@@ -227,11 +263,6 @@ class SessionStore:
         return json.loads(json.dumps(self._config))
 
     @property
-    def last(self) -> int:
-        """The index of the last complete trial (0: only the initial state)."""
-        return len(self._manifest["trials"]) - 1
-
-    @property
     def trials(self) -> tuple[TrialRecord, ...]:
         """Every complete trial, 0 to :attr:`last`."""
         return tuple(self.trial(k) for k in range(self.last + 1))
@@ -246,32 +277,6 @@ class SessionStore:
             dict(entry["files"]),
             json.loads(json.dumps(entry["meta"])),
         )
-
-    def read_bytes(self, index: int, name: str) -> bytes:
-        """The content of file ``name`` of trial ``index``, checked against its checksum.
-
-        Raises:
-            SessionStoreError: the file is missing or does not match its checksum.
-        """
-        record = self.trial(index)
-        path = record.file(name)
-        try:
-            data = path.read_bytes()
-        except OSError as exc:
-            raise SessionStoreError(f"{path}: cannot read: {exc}", str(self.directory)) from None
-        if hashlib.sha256(data).hexdigest() != record.files[name]:
-            raise SessionStoreError(f"{path}: does not match its checksum", str(self.directory))
-        return data
-
-    def verify(self) -> None:
-        """Check every file of every complete trial against its checksum.
-
-        Raises:
-            SessionStoreError: naming the first file missing or changed.
-        """
-        for record in self.trials:
-            for name in record.files:
-                self.read_bytes(record.index, name)
 
     def _check_index(self, index: int) -> None:
         if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index <= self.last:
@@ -347,23 +352,23 @@ class SessionStore:
             yield writer
             meta_json = json.loads(to_json("meta", writer.meta))
             files = seal(staging)
+            entry = {"index": index, "dir": target.name, "files": files, "meta": meta_json}
+            write_trial_record(staging, entry, self._manifest["config_sha256"])
             if target.exists():  # left by an interrupted commit: never listed in the manifest
                 remove_entry(target, self.directory)
             os.rename(staging, target)
             fsync_dir(self.directory)
-            entry = {"index": index, "dir": target.name, "files": files, "meta": meta_json}
             manifest = dict(self._manifest, trials=[*self._manifest["trials"], entry])
+            manifest.pop("dropped", None)  # what a rollback dropped is gone (see _clean)
             self._write_manifest(manifest)  # the commit point
         except BaseException:
+            committed = {t["dir"] for t in self._manifest["trials"]}
             for leftover in (staging, target):
-                if leftover.exists() and leftover.name not in self._committed_dirs():
+                if leftover.exists() and leftover.name not in committed:
                     with contextlib.suppress(OSError):
                         remove_entry(leftover, self.directory)
             raise
         writer.record = self.trial(index)
-
-    def _committed_dirs(self) -> set[str]:
-        return {t["dir"] for t in self._manifest["trials"]}
 
     def _write_manifest(self, manifest: dict[str, Any]) -> None:
         atomic_write_bytes(self.directory / MANIFEST, to_json("manifest", manifest))
@@ -388,7 +393,8 @@ class SessionStore:
         if index == self.last:
             return
         dropped = [t["dir"] for t in self._manifest["trials"][index + 1 :]]
-        self._write_manifest(dict(self._manifest, trials=self._manifest["trials"][: index + 1]))
+        kept = self._manifest["trials"][: index + 1]
+        self._write_manifest(dict(self._manifest, trials=kept, dropped=dropped))
         for name in dropped:
             remove_entry(self.directory / name, self.directory)
         fsync_dir(self.directory)
