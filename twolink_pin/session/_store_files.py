@@ -34,6 +34,7 @@ __all__ = [
     "is_leftover",
     "is_trial_dir",
     "load_manifest",
+    "new_manifest",
     "remove_entry",
     "seal",
     "to_json",
@@ -180,6 +181,18 @@ def seal(staging: Path) -> dict[str, str]:
             os.fsync(fh.fileno())
     fsync_dir(staging)
     return files
+
+
+def new_manifest(config_bytes: bytes, trials: list[dict[str, Any]]) -> dict[str, Any]:
+    """A manifest of ``trials`` for the configuration ``config_bytes`` (every trial holding its
+    own record, ``.trial.json``)."""
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "config_sha256": hashlib.sha256(config_bytes).hexdigest(),
+        "trial_records": 1,
+        "trials": trials,
+    }
 
 
 def load_manifest(directory: Path) -> tuple[dict[str, Any], dict[str, Any]]:

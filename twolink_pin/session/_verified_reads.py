@@ -6,6 +6,7 @@ open (:meth:`VerifiedReads.check`) or fully (:meth:`VerifiedReads.verify`); see
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 from pathlib import Path
 from typing import Any
@@ -74,7 +75,8 @@ class VerifiedReads:
             upto: the last trial to check.
         """
         trials = self._manifest["trials"][: (self.last if upto is None else upto) + 1]
-        return find_damage(self.directory, trials, {}, full=full, first_only=False)
+        records = bool(self._manifest.get("trial_records"))
+        return find_damage(self.directory, trials, {}, full=full, first_only=False, records=records)
 
     def verify(self) -> None:
         """Check every file of every complete trial against its checksum (reads everything).
@@ -99,9 +101,11 @@ class VerifiedReads:
         trials = self._manifest["trials"][: (self.last if upto is None else upto) + 1]
         cache = load_cache(self.directory)
         before = dict(cache)
-        found = find_damage(self.directory, trials, cache)
+        records = bool(self._manifest.get("trial_records"))
+        found = find_damage(self.directory, trials, cache, records=records)
         if self.writable and cache != before:
-            atomic_write_bytes(self.directory / VERIFIED, to_json("cache", {"files": cache}))
+            with contextlib.suppress(OSError):  # a cache: without it the next open hashes more
+                atomic_write_bytes(self.directory / VERIFIED, to_json("cache", {"files": cache}))
         if found:
             message = damage_message(self.directory, found[0], self.last)
             raise SessionStoreError(message, str(self.directory))

@@ -138,6 +138,7 @@ def find_damage(
     *,
     full: bool = False,
     first_only: bool = True,
+    records: bool = True,
 ) -> list[Damage]:
     """What is wrong with the committed trials (``[]``: the history verifies).
 
@@ -148,6 +149,8 @@ def find_damage(
         full: hash every file, ignoring the cache (each trial's record, a few hundred
             bytes, is always read and compared with its manifest entry).
         first_only: stop at the first damaged file.
+        records: every trial must hold its own record (sessions written before trials had
+            records have no ``"trial_records"`` in their manifest).
     """
     found: list[Damage] = []
     for entry in trials:
@@ -161,7 +164,7 @@ def find_damage(
                         found.append(Damage(index, name, reason))
                         if first_only:
                             return found
-                reason = _check_record(dir_fd, entry)  # a few hundred bytes: always read
+                reason = _check_record(dir_fd, entry, records)  # small: always read
                 if reason is not None:
                     found.append(Damage(index, TRIAL_RECORD, reason))
         except UnsafeFile as exc:
@@ -171,12 +174,13 @@ def find_damage(
     return found
 
 
-def _check_record(dir_fd: int, entry: Mapping[str, Any]) -> str | None:
-    """Why a trial's own record disagrees with its manifest entry (absent: older sessions)."""
+def _check_record(dir_fd: int, entry: Mapping[str, Any], required: bool) -> str | None:
+    """Why a trial's own record disagrees with its manifest entry (absent and not
+    ``required``: a session written before trials had records)."""
     try:
         data, _ = read_regular(TRIAL_RECORD, dir_fd=dir_fd, limit=MAX_JSON_BYTES)
     except UnsafeFile as exc:
-        return None if exc.reason == "is missing" else exc.reason
+        return None if exc.reason == "is missing" and not required else exc.reason
     try:
         record = json.loads(data)
     except ValueError:

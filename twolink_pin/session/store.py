@@ -29,7 +29,6 @@ process id. Opening read-only (``writable=False``) takes no lock and changes not
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 import os
 import secrets
@@ -49,15 +48,14 @@ from twolink_pin.session._recover import (
 )
 from twolink_pin.session._store_files import (
     CONFIG,
-    FORMAT,
     MANIFEST,
-    VERSION,
     TrialRecord,
     TrialWriter,
     fsync_dir,
     is_leftover,
     is_trial_dir,
     load_manifest,
+    new_manifest,
     remove_entry,
     seal,
     to_json,
@@ -136,12 +134,7 @@ class SessionStore(VerifiedReads):
                     remove_entry(entry, path)
             atomic_write_bytes(path / CONFIG, config_bytes)
             store._config = json.loads(config_bytes)
-            store._manifest = {
-                "format": FORMAT,
-                "version": VERSION,
-                "config_sha256": hashlib.sha256(config_bytes).hexdigest(),
-                "trials": [],
-            }
+            store._manifest = new_manifest(config_bytes, [])
             with store._stage(0, initial_meta) as writer:
                 for name, data in (initial_files or {}).items():
                     writer.write_bytes(name, data)
@@ -212,10 +205,7 @@ class SessionStore(VerifiedReads):
         store = cls(path, DirectoryLock(path, "session directory"))
         try:
             trials = recover_trials(path, config_bytes)
-            sha = hashlib.sha256(config_bytes).hexdigest()
-            store._write_manifest(
-                {"format": FORMAT, "version": VERSION, "config_sha256": sha, "trials": trials}
-            )
+            store._write_manifest(new_manifest(config_bytes, trials))
             store._load()
             store._clean()
             store.check()
