@@ -130,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     out = check_out_dir(Path(args.out))
     show = not args.quiet and sys.stderr.isatty()
     progress = _ProgressLine(sys.stderr) if show else None
-    from twolink_pin.learning.sweep_outputs import sweep_lock
+    from twolink_pin.experiments.sweep_outputs import sweep_lock
 
     with (
         sweep_lock(out, "--out", who="another paper run", name=".paper.lock"),
