@@ -108,7 +108,7 @@ def _bad_log(tmp_path: Path, directory: Path) -> Path:
     [
         (["record", "{dir}", "{nan}"], r"nan\.csv: q:joint2: non-finite value nan at sample 17"),
         (["record", "{dir}", "{u}"], r"u\.csv: unexpected column 'tau_ff:joint1'"),
-        (["record", "{dir}", "{tmp}/none.csv"], r"cannot read .*none\.csv"),
+        (["record", "{dir}", "{tmp}/none.csv"], r"path: .*none\.csv. is missing"),
         (["record", "{tmp}/nowhere", "{u}"], r"is not a session directory"),
         (
             ["new", "{dir}", "--horizon", "0.5"],

@@ -4,7 +4,7 @@ Each case damages one copy of a two-trial session (a file truncated, edited, del
 by a link, a FIFO, a directory or a 2 GB sparse file; a trial directory deleted, linked or
 renamed; the manifest edited to name ``../config.json``, an absolute path, a wrong checksum;
 the lock or the cache a link or a FIFO; stray entries). Then every command runs on it in turn:
-``verify``, ``status``, ``next``, ``simulate``, ``record``, ``rollback``. Each either works (a
+``verify``, ``status``, ``next``, ``record``, ``simulate``, ``rollback``. Each either works (a
 session that verifies) or refuses with one line on stderr and exit status 1, never blocks
 (every call runs under an alarm) and never changes a committed byte: the tree is hashed before
 and after each command (a working ``record``/``simulate`` only adds a trial, a working
@@ -310,7 +310,7 @@ def test_every_command_works_or_refuses_in_one_line_and_changes_no_byte(
         outside_before = (root / "outside.txt").read_bytes()
         for argv in (["verify", str(d)], ["status", str(d)],
                      ["next", str(d), "--out", str(tmp_path / "u.csv")],
-                     ["simulate", str(d)], ["record", str(d), str(log)],
+                     ["record", str(d), str(log)], ["simulate", str(d)],
                      ["rollback", str(d), "1"]):  # fmt: skip
             before = _tree(d)
             rc, err = _run(argv)

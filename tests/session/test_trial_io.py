@@ -139,7 +139,7 @@ def test_bad_npz_files_are_refused(tmp_path: Path) -> None:
 def test_unknown_suffix_and_missing_file(tmp_path: Path) -> None:
     with pytest.raises(TrialLogError, match=r"path: expected a \.csv, \.npz or ROS 2 bag"):
         read_trial(tmp_path / "log.txt", NAMES)
-    with pytest.raises(TrialLogError, match=r"path: cannot read .*missing\.csv"):
+    with pytest.raises(TrialLogError, match=r"path: .*missing\.csv. is missing"):
         read_trial(tmp_path / "missing.csv", NAMES)
     with pytest.raises(InputError, match=r"topic: only a ROS 2 bag has topics"):
         read_trial(tmp_path / "log.csv", NAMES, topic="/joint_states")

@@ -82,6 +82,8 @@ def add_parser(subparsers: Any) -> None:
                      "v:<joint>, tau:<joint>)")  # fmt: skip
     rec.add_argument("--t0", type=float, default=None,
                      help="the trial's start in log time [s] (default: the first)")  # fmt: skip
+    rec.add_argument("--allow-repeat", action="store_true",
+                     help="record a log equal (SHA-256) to an earlier trial's")  # fmt: skip
     rec.set_defaults(func=run_record)
 
     st = sub.add_parser("status", help="the trials so far")
@@ -226,7 +228,7 @@ def run_record(args: argparse.Namespace) -> int:
     """``session record``: learn from a log."""
     with _open(args, writable=True) as session:
         try:
-            outcome = session.record(args.measured, t0=args.t0)
+            outcome = session.record(args.measured, t0=args.t0, allow_repeat=args.allow_repeat)
         except ImportError as exc:  # a bag without the rosbags library
             raise InputError(f"{args.measured}: {exc}", "measured") from None
         print(outcome.summary())

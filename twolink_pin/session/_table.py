@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from twolink_pin._io import atomic_write_bytes, atomic_write_text
 from twolink_pin.exceptions import InputError, TrialLogError
+from twolink_pin.session._safe_files import UnsafeFile, read_regular
 
 FloatArray = NDArray[np.float64]
 
@@ -35,6 +36,7 @@ __all__ = [
     "file_format",
     "joint_columns",
     "read_csv_table",
+    "read_log_bytes",
     "read_npz",
     "write_csv_table",
     "write_npz",
@@ -72,8 +74,8 @@ def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:
             the wrong number of fields, or a field that is not a number.
     """
     try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
+        text = read_log_bytes(path).decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
         raise TrialLogError(f"path: cannot read {str(path)!r}: {exc}", "path") from None
     lines = [
         (number, line)
@@ -82,8 +84,18 @@ def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:
     ]
     if not lines:
         raise TrialLogError(f"{path}: expected a header line of column names, got none", "path")
-    rows = list(csv.reader(line for _, line in lines))
+    _check_extent(path, lines)
+    try:
+        rows = list(csv.reader(line for _, line in lines))
+    except csv.Error as exc:  # a field over the csv module's limit (131,072 characters)
+        raise TrialLogError(f"{path}: not a CSV table: {exc}", "path") from None
     header = [name.strip() for name in rows[0]]
+    if header and all(_is_number(name) for name in header):
+        raise TrialLogError(
+            f"{path}: expected a header line of column names (t, q:<joint>, ...) first, got a "
+            f"line of numbers ({lines[0][1][:40]!r}): the log has no header",
+            "path",
+        )
     for i, name in enumerate(header):
         if not name:
             raise TrialLogError(f"{path}: column {i + 1} of the header has no name", "path")
@@ -115,6 +127,54 @@ def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:
                     ) from None
         raise  # pragma: no cover - numpy refused what float() accepts
     return header, data
+
+
+#: bounds checked before a log is parsed: file size [bytes], columns, samples, line length
+MAX_LOG_BYTES, MAX_COLUMNS, MAX_ROWS, MAX_LINE = 1 << 30, 4096, 10_000_000, 1 << 20
+
+
+def read_log_bytes(path: Path) -> bytes:
+    """The bytes of a log file: a regular file (a link to one is followed) of at most
+    :data:`MAX_LOG_BYTES`, checked before reading (a FIFO or a device is refused, not read).
+
+    Raises:
+        TrialLogError: missing, not a regular file, or too large.
+    """
+    try:
+        return read_regular(path, limit=MAX_LOG_BYTES, follow=True)[0]
+    except UnsafeFile as exc:
+        raise TrialLogError(f"path: {str(path)!r} {exc.reason}", "path") from None
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _check_extent(path: Path, lines: list[tuple[int, str]]) -> None:
+    """Refuse a table too wide, too long or with a line too long, before parsing it."""
+    columns = lines[0][1].count(",") + 1
+    if columns > MAX_COLUMNS:
+        raise TrialLogError(
+            f"{path}: the header has {columns} columns, more than the {MAX_COLUMNS} a log may "
+            "have (t and q, v, tau per joint)",
+            "path",
+        )
+    if len(lines) - 1 > MAX_ROWS:
+        raise TrialLogError(
+            f"{path}: {len(lines) - 1} samples, more than the {MAX_ROWS} a log may have", "path"
+        )
+    for number, line in lines:
+        if len(line) > MAX_LINE:
+            raise TrialLogError(
+                f"{path}: line {number} has {len(line)} characters, more than the {MAX_LINE} a "
+                "line of a log may have",
+                "path",
+                sample=max(number - 2, 0),
+            )
 
 
 def write_csv_table(path: str | os.PathLike[str], header: Sequence[str], data: FloatArray) -> Path:
@@ -149,8 +209,9 @@ def read_npz(path: Path, allowed: Sequence[str]) -> dict[str, NDArray[Any]]:
     Raises:
         TrialLogError: unreadable file, or a key outside ``allowed``.
     """
+    data = read_log_bytes(path)
     try:
-        with np.load(path, allow_pickle=False) as npz:
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
             arrays = {key: npz[key] for key in npz.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise TrialLogError(f"path: cannot read {str(path)!r} as .npz: {exc}", "path") from None

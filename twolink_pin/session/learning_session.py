@@ -40,6 +40,7 @@ leaves the last complete trial, one writer at a time) are in :mod:`twolink_pin.s
 
 from __future__ import annotations
 
+import hashlib
 import io
 import os
 import tempfile
@@ -50,8 +51,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from twolink_pin._validation import as_matrix
-from twolink_pin.exceptions import InputError, SessionStoreError
-from twolink_pin.session._table import as_path, write_npz
+from twolink_pin.exceptions import InputError, SessionStoreError, TrialLogError
+from twolink_pin.session._table import as_path, read_log_bytes, write_npz
 from twolink_pin.session.feedforward_io import Feedforward, read_feedforward, write_feedforward
 from twolink_pin.session.history import SessionHistory, TrialOutcome
 from twolink_pin.session.measured import MeasuredTrial
@@ -269,7 +270,11 @@ class LearningSession:
     # -- learning --------------------------------------------------------------------------
 
     def record(
-        self, measured: MeasuredTrial | str | os.PathLike[str], *, t0: float | None = None
+        self,
+        measured: MeasuredTrial | str | os.PathLike[str],
+        *,
+        t0: float | None = None,
+        allow_repeat: bool = False,
     ) -> TrialOutcome:
         """Learn from one measured trial: check and align it, compute the next input, commit.
 
@@ -280,6 +285,9 @@ class LearningSession:
                 read_trial`). Columns ``t``, ``q:<joint>``, optionally ``v:<joint>`` and
                 ``tau:<joint>`` (the total applied torque).
             t0: the log time of the trial's start [s]; default the log's first timestamp.
+            allow_repeat: record a log file equal (SHA-256) to an earlier trial's; refused by
+                default, as the same file given twice is a mistake far more often than a
+                robot that logged the same bytes twice.
 
         Returns:
             The trial's :class:`~twolink_pin.session.history.TrialOutcome`.
@@ -297,7 +305,13 @@ class LearningSession:
                 where,
             )
         plan = self.plan
+        if not isinstance(allow_repeat, bool):
+            raise InputError(
+                f"allow_repeat: expected True or False, got {allow_repeat!r}", "allow_repeat"
+            )
         trial, raw, name = self._load(measured)
+        if raw is not None and not allow_repeat:
+            self._refuse_repeat(raw, measured)
         aligned = align_trial(
             trial, plan.dt, plan.n_samples, plan.joint_names, t0=t0,
             method=plan.align["method"], max_gap=plan.align["max_gap"],
@@ -378,8 +392,21 @@ class LearningSession:
         trial = read_trial(path, self.joint_names)
         suffix = path.suffix.lower()
         if path.is_file() and suffix in (".csv", ".npz"):
-            return trial, path.read_bytes(), f"measured{suffix}"
+            return trial, read_log_bytes(path), f"measured{suffix}"
         return trial, None, "measured.npz"
+
+    def _refuse_repeat(self, raw: bytes, measured: object) -> None:
+        """Refuse a log file byte for byte equal to an earlier trial's (its checksum)."""
+        sha = hashlib.sha256(raw).hexdigest()
+        for record in self.store.trials[1:]:
+            if sha in (record.files.get("measured.csv"), record.files.get("measured.npz")):
+                raise TrialLogError(
+                    f"measured: {str(measured)!r} is byte for byte the log of trial "
+                    f"{record.index} (same SHA-256): the same file given twice? Record the "
+                    "log of the trial just run, or pass allow_repeat=True (--allow-repeat) "
+                    "to record it anyway; the session is unchanged",
+                    "measured",
+                )
 
     def rollback(self, index: int) -> None:
         """Go back to trial ``index`` (0: before the first trial); later trials are deleted.

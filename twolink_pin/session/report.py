@@ -12,6 +12,8 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.session.learning_session import LearningSession
 
@@ -24,7 +26,10 @@ def status(session: LearningSession) -> dict[str, Any]:
     Keys: ``directory``, ``robot``, ``law``, ``joint_names``, ``n_samples``, ``dt`` [s],
     ``horizon`` [s], ``feedback_mode``, ``trials_recorded``, ``next_trial``, ``trials`` (one
     dict per recorded trial: ``index``, ``rms_error`` and ``max_error`` [rad], ``source``,
-    ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``) and ``setup`` (the whole set-up).
+    ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``), ``tolerance`` (the set-up's
+    ``tol``: the RMS error [rad] at which the session has converged), ``converged`` (whether a
+    trial reached it), ``converged_at`` (the first trial that did, or ``None``) and ``setup``
+    (the whole set-up).
     """
     plan = session.plan
     trials = []
@@ -38,6 +43,8 @@ def status(session: LearningSession) -> dict[str, Any]:
                 "files": sorted(record.files),
             }
         )
+    tol = float(plan.setup.tol)
+    reached = [t["index"] for t in trials if float(t["rms_error"] or np.inf) < tol]
     return {
         "directory": str(session.directory),
         "robot": getattr(plan.setup, "robot", "paper"),
@@ -50,6 +57,9 @@ def status(session: LearningSession) -> dict[str, Any]:
         "trials_recorded": session.n_trials,
         "next_trial": session.n_trials + 1,
         "trials": trials,
+        "tolerance": tol,
+        "converged": bool(reached),
+        "converged_at": reached[0] if reached else None,
         "setup": plan.config["setup"],
     }
 
@@ -63,6 +73,12 @@ def status_lines(info: dict[str, Any]) -> list[str]:
         f"grid: N={info['n_samples']} samples at dt={info['dt']:g} s ({info['horizon']:g} s); "
         f"PD loop {info['feedback_mode']}",
         f"trials recorded: {info['trials_recorded']}; next: trial {info['next_trial']}",
+        f"tolerance: rms {info['tolerance']:.3e} rad; "
+        + (
+            f"converged at trial {info['converged_at']}"
+            if info["converged"]
+            else "not converged yet"
+        ),
     ]
     for trial in info["trials"]:
         how = "resampled" if trial["resampled"] else "on the grid"
@@ -91,6 +107,7 @@ def plot_errors(session: LearningSession, path: str | os.PathLike[str]) -> Path:
     if index:
         ax.semilogy(index, [t["rms_error"] for t in info["trials"]], "o-", label="RMS error")
         ax.semilogy(index, [t["max_error"] for t in info["trials"]], "s--", label="max error")
+        ax.axhline(info["tolerance"], color="0.4", linestyle=":", label="tolerance (RMS)")
         ax.legend()
     else:
         ax.text(0.5, 0.5, "no trial recorded yet", ha="center", va="center")

@@ -230,6 +230,26 @@ def _interpolate(t: FloatArray, y: FloatArray, te: FloatArray, method: Method) -
     return np.stack([np.interp(te, t, col) for col in y.T], axis=1)
 
 
+#: what a time column 1000x, 10^6x or 10^9x too large per second looks like
+_UNITS = ((1e9, "nanoseconds"), (1e6, "microseconds"), (1e3, "milliseconds"))
+
+
+def _check_time_unit(where: str, step: float, span: float, dt: float, need: float) -> None:
+    """Refuse a log whose median step and span are both ~1000x (or more) the session's: its
+    time column is in milliseconds (microseconds, nanoseconds), not seconds."""
+    ratio = step / dt
+    if ratio < 300.0 or span < 300.0 * need:
+        return
+    factor, unit = next((f, u) for f, u in _UNITS if ratio >= 0.3 * f)
+    raise TrialLogError(
+        f"{where}t: the log's time step is {step:.6g} (median), {ratio:.3g}x the session's "
+        f"dt={dt:g} s, and it spans {span:.6g}: the time column looks like {unit}, not seconds; "
+        f"divide it by {factor:g}",
+        "trial",
+        column="t",
+    )
+
+
 def align_trial(
     trial: MeasuredTrial,
     dt: float,
@@ -260,8 +280,9 @@ def align_trial(
 
     Raises:
         TrialLogError: as :func:`validate_trial`; also a log that starts after ``t0`` or ends
-            before ``t0 + (N-1) dt`` (the message gives both durations), or has fewer than 4
-            samples.
+            before ``t0 + (N-1) dt`` (the message gives both durations), has fewer than 4
+            samples, or whose time step and span are both 1000x or more the grid's (a time
+            column in milliseconds or microseconds: the message names the unit).
         InputError: ``dt``, ``N``, ``t0`` or ``method`` out of range.
     """
     dt = as_scalar("dt", dt, low=0.0, strict=True)
@@ -280,7 +301,9 @@ def align_trial(
             column="t",
             sample=max(n_samples - 1, 0),
         )
-    slack = 0.5 * float(np.median(np.diff(t)))
+    step = float(np.median(np.diff(t)))
+    _check_time_unit(where, step, float(t[-1] - t[0]), dt, need)
+    slack = 0.5 * step
     start = float(t[0]) if t0 is None else as_scalar("t0", t0)
     if t[0] > start + slack:
         raise TrialLogError(
