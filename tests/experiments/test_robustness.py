@@ -11,7 +11,12 @@ import ilc
 import twolink_pin as tp
 from twolink_pin.exceptions import InputError
 from twolink_pin.experiments.law_spec import LawSpec, default_r_weight
-from twolink_pin.experiments.robustness import check_effects, check_laws, robustness
+from twolink_pin.experiments.robustness import (
+    EffectLevels,
+    check_effects,
+    check_laws,
+    robustness,
+)
 from twolink_pin.learning.model_based import ModelBasedILC
 from twolink_pin.sim.effects import ActuatorLag, Effects, Friction
 
@@ -40,6 +45,23 @@ def test_small_study_runs_on_any_executor() -> None:
     assert cell["final_rms_worst"] < cell["first_rms"]
     assert "| model-based | friction |" in res.markdown()
     assert set(res.to_dict()["summary"]) == {"model-based", "pd"}
+
+
+def test_levels_are_checked_and_progress_is_shown(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(InputError, match=r"q_sigma: expected an angle from 0 to pi \[rad\]") as e:
+        EffectLevels(q_sigma=1e308)
+    assert e.value.argument == "q_sigma"
+    with pytest.raises(InputError, match=r"delay: expected an integer >= 0") as e:
+        EffectLevels(delay=-1)
+    assert e.value.argument == "delay"
+    with pytest.raises(InputError, match=r"coulomb: expected a real number, got 'x'"):
+        EffectLevels(coulomb="x")  # type: ignore[arg-type]
+    setup = tp.ILCSetup(horizon=0.3, trials=2, tol=1e-4)
+    with ThreadPoolExecutor(1) as pool:
+        res = robustness(setup, laws=["pd"], effects=["friction"], executor=pool, progress=True)
+    assert len(res.outcomes) == 3
+    err = capsys.readouterr().err
+    assert "robustness" in err and "3/3" in err  # the tqdm bar, as sweep's
 
 
 @pytest.mark.slow

@@ -66,6 +66,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--limit-fraction", type=float, default=0.8,
                    help="actuator limit / peak inverse-dynamics torque (default 0.8)")  # fmt: skip
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_out_argument(p, DEFAULT_OUT)
     add_setup_arguments(p)
     p.set_defaults(func=run, horizon=2.0, tol=1e-4)
@@ -112,17 +113,21 @@ def run(args: argparse.Namespace) -> int:
     with flag_errors():
         base.check_feedback(base.model_arm())
     check_out_dir(args.out)
-    levels = EffectLevels(
-        coulomb=args.coulomb, lag=args.lag, delay=args.delay, counts=args.counts,
-        noise=args.noise, q_sigma=args.q_sigma, limit_fraction=args.limit_fraction,
-    )  # fmt: skip
+    try:
+        levels = EffectLevels(
+            coulomb=args.coulomb, lag=args.lag, delay=args.delay, counts=args.counts,
+            noise=args.noise, q_sigma=args.q_sigma, limit_fraction=args.limit_fraction,
+        )  # fmt: skip
+    except InputError as exc:  # e.g. q_sigma: ... -> --q-sigma: ...
+        flag = "--" + str(exc.argument).replace("_", "-")
+        raise InputError(f"{flag}{str(exc)[len(str(exc.argument)) :]}", flag) from None
     executor = None
     if args.workers is not None:
         executor = ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context())
     try:
         result = robustness(
             base, laws=laws, effects=effects, samples=args.samples, seed=args.seed,
-            levels=levels, executor=executor,
+            levels=levels, executor=executor, progress=not args.no_progress,
         )  # fmt: skip
     finally:
         if executor is not None:

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from twolink_pin._validation import as_int
+from twolink_pin._validation import as_int, as_scalar
 from twolink_pin.exceptions import InputError
 from twolink_pin.experiments.law_spec import LAWS
 from twolink_pin.experiments.robustness_report import CaseOutcome
@@ -60,6 +60,21 @@ class EffectLevels:
     noise: float = 1e-4
     q_sigma: float = 1e-3
     limit_fraction: float = LIMIT_FRACTION
+
+    def __post_init__(self) -> None:
+        """Check the levels: finite, >= 0, angles within pi (a spread or noise of more than
+        pi rad is no physical variation: 1e308 gave trials with no sample at all)."""
+        for name in ("coulomb", "lag", "noise", "q_sigma"):
+            as_scalar(name, getattr(self, name), low=0.0)
+        as_int("delay", self.delay, minimum=0)
+        as_scalar("counts", self.counts, low=0.0, strict=True)
+        as_scalar("limit_fraction", self.limit_fraction, low=0.0, strict=True)
+        for name in ("noise", "q_sigma"):
+            if getattr(self, name) > math.pi:
+                raise InputError(
+                    f"{name}: expected an angle from 0 to pi [rad], got {getattr(self, name):g}",
+                    name,
+                )
 
 
 def check_effects(names: Iterable[str]) -> list[str]:
@@ -194,6 +209,7 @@ def robustness(
     seed: int | None = 0,
     levels: EffectLevels | None = None,
     executor: Executor | None = None,
+    progress: bool = False,
 ) -> Any:
     """Run every law under every case (none, each effect, all) on ``samples`` variations.
 
@@ -206,6 +222,7 @@ def robustness(
         levels: the nominal levels (default :class:`EffectLevels`).
         executor: any ``concurrent.futures.Executor``; default a local process pool
             (:func:`~twolink_pin.experiments.sweeps.sweep`'s), shut down afterwards.
+        progress: show a tqdm progress bar (one step per law, case and variation).
 
     Returns:
         The :class:`~twolink_pin.experiments.robustness_report.RobustnessResult`.
@@ -242,11 +259,17 @@ def robustness(
             s, case, i, scale, rseed = task
             args = (s, case, chosen, levels, i, scale, rseed, limit)
             futures.append((pool.submit(run_case, *args), task))
-        for future, (s, case, i, scale, _) in futures:
-            try:
-                outcomes.append(future.result())
-            except Exception as exc:  # a failed run is reported, the others go on
-                outcomes.append(CaseOutcome(s.law.name, case, i, scale, "failed", error=repr(exc)))
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(futures), desc="robustness", unit="run", disable=not progress)
+        with bar:
+            for future, (s, case, i, scale, _) in futures:
+                try:
+                    outcomes.append(future.result())
+                except Exception as exc:  # a failed run is reported, the others go on
+                    failed = CaseOutcome(s.law.name, case, i, scale, "failed", error=repr(exc))
+                    outcomes.append(failed)
+                bar.update(1)
     finally:
         if own:
             pool.shutdown(wait=True, cancel_futures=True)

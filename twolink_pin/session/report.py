@@ -12,8 +12,6 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.session.learning_session import LearningSession
 
@@ -44,7 +42,8 @@ def status(session: LearningSession) -> dict[str, Any]:
             }
         )
     tol = float(plan.setup.tol)
-    reached = [t["index"] for t in trials if float(t["rms_error"] or np.inf) < tol]
+    rms = [r.meta.get("rms_error") for r in session.store.trials[1:]]
+    reached = [k for k, e in enumerate(rms, start=1) if isinstance(e, float) and e < tol]
     return {
         "directory": str(session.directory),
         "robot": getattr(plan.setup, "robot", "paper"),
