@@ -150,3 +150,22 @@ def test_a_broken_pipe_ends_quietly(session: Path) -> None:
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 141, err
     assert err == ""
+
+
+def test_a_cold_kernel_cache_gets_one_line_on_a_terminal(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    from twolink_pin.sim._kernels import compile_notice
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "empty"))
+    assert not compile_notice.kernels_cached()
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main(["run", "--law", "p", "--horizon", "-1"]) == 1
+    first, *rest = capsys.readouterr().err.splitlines()
+    assert (
+        first == "twolink-ilc run: compiling the simulation kernels, once per machine (about 20 s)"
+    )
+    assert len(rest) == 1 and "--horizon" in rest[0]
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)  # not a terminal: nothing
+    assert main(["run", "--law", "p", "--horizon", "-1"]) == 1
+    assert "compiling" not in capsys.readouterr().err

@@ -44,6 +44,20 @@ def _quiet_stdout() -> None:
         os.dup2(devnull, sys.stdout.fileno())
 
 
+#: commands (and session actions) that simulate or learn, so compile the kernels
+_COMPILING = ("paper", "run", "sweep", "robustness", "record", "simulate")
+
+
+def _compile_notice(args: argparse.Namespace) -> None:
+    """One line on a terminal's stderr before the kernels' first compile on this machine."""
+    if getattr(args, "action", args.command) not in _COMPILING or not sys.stderr.isatty():
+        return
+    from twolink_pin.sim._kernels.compile_notice import NOTICE, kernels_cached
+
+    if not kernels_cached():
+        report(args.command, NOTICE)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``twolink-ilc`` console script.
 
@@ -55,6 +69,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help()
         return 2
+    _compile_notice(args)
     try:
         status = int(args.func(args))
         sys.stdout.flush()  # a closed pipe shows here, not at exit
