@@ -51,9 +51,38 @@ def _describe(x: Any) -> str:
     return f"an array of shape {arr.shape}"
 
 
+def holds_text_or_bool(x: Any) -> bool:
+    """Whether ``x`` is, or (in a list, tuple or array) holds, text or a boolean: NumPy would
+    turn ``"5"`` into 5.0 and ``True`` into 1.0, which an argument of numbers must refuse."""
+    if isinstance(x, (str, bytes, bool, np.bool_)):
+        return True
+    if isinstance(x, np.ndarray):
+        if x.dtype.kind == "O":
+            return any(holds_text_or_bool(v) for v in x.ravel())
+        return x.dtype.kind in "USb"
+    if isinstance(x, (list, tuple)):
+        return any(holds_text_or_bool(v) for v in x)
+    return False
+
+
+def plain_array(name: str, x: Any) -> Any:
+    """``x`` with a :class:`numpy.matrix` made a plain array; a masked array refused (its mask
+    would be dropped silently)."""
+    if isinstance(x, np.ma.MaskedArray):
+        raise InputError(
+            f"{name}: expected a plain array, got a masked array (fill it first, e.g. "
+            "x.filled(0.0), or drop the masked samples)",
+            name,
+        )
+    return np.asarray(x).view(np.ndarray) if isinstance(x, np.matrix) else x
+
+
 def _to_float_array(name: str, x: ArrayLike, expected: str) -> FloatArray:
-    if isinstance(x, np.ndarray) and x.dtype == np.float64:
+    if isinstance(x, np.ndarray) and x.dtype == np.float64 and type(x) is np.ndarray:
         return x
+    x = plain_array(name, x)
+    if holds_text_or_bool(x):
+        raise InputError(f"{name}: expected real numbers of {expected}, got {_short(x)}", name)
     try:
         arr = np.asarray(x)
     except (ValueError, TypeError) as exc:  # ragged nested lists

@@ -81,6 +81,20 @@ def default_r_weight(model_arm: Arm, q_start: ArrayLike) -> float:
     return R_WEIGHT * (R_INERTIA / mean) ** 2
 
 
+def _is_real(x: object) -> bool:
+    """A real number (not text, not a boolean: ``"5"`` and ``True`` are refused)."""
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(
+        x, (bool, np.bool_)
+    )
+
+
+def _items(x: object) -> tuple[object, ...]:
+    """The items of a list, tuple or 1-D array (``()`` for anything else, e.g. text)."""
+    if isinstance(x, (list, tuple)) or (isinstance(x, np.ndarray) and x.ndim == 1):
+        return tuple(x)
+    return ()
+
+
 @dataclass(frozen=True)
 class LawSpec:
     """A learning law by name, with its options.
@@ -138,20 +152,22 @@ class LawSpec:
                     f"adapt: only the model-based law adapts its model, got law {self.name!r}",
                     "adapt",
                 )
-        if not self.q_cutoff >= 0:
+        if not _is_real(self.q_cutoff) or not self.q_cutoff >= 0:
             raise InputError(f"q_cutoff: expected >= 0 [Hz], got {self.q_cutoff!r}", "q_cutoff")
         for name in ("gain", "kp", "kd", "r_weight"):
             value = getattr(self, name)
-            low_ok = value is None or (value > 0 if name == "r_weight" else value >= 0)
-            if value is not None and not (math.isfinite(value) and low_ok):
+            if value is None:
+                continue
+            low_ok = _is_real(value) and (value > 0 if name == "r_weight" else value >= 0)
+            if not (low_ok and math.isfinite(value)):
                 bound = "> 0" if name == "r_weight" else ">= 0"
                 raise InputError(f"{name}: expected a finite number {bound}, got {value!r}", name)
         for name in ("u_max", "du_max"):
             value = getattr(self, name)
             if value is None:
                 continue
-            values = (value,) if isinstance(value, (int, float)) else tuple(value)
-            if not values or not all(math.isfinite(x) and x > 0 for x in values):
+            values = (value,) if _is_real(value) else _items(value)
+            if not values or not all(_is_real(x) and math.isfinite(x) and x > 0 for x in values):
                 raise InputError(f"{name}: expected finite numbers > 0 [N m], got {value!r}", name)
             object.__setattr__(self, name, tuple(float(x) for x in values))
         for name, low in (("gamma_delay", 0), ("average", 1)):

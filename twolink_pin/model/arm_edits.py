@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import warnings
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
@@ -63,9 +64,22 @@ def rebuild(
     return new
 
 
-def _joint_values(arm: Arm, name: str, values: ArrayLike) -> FloatArray:
-    """``values`` as ``(nv,)`` (a scalar applies to every joint), each finite and >= 0."""
-    if np.ndim(values) == 0 and not isinstance(values, str):
+def _joint_values(arm: Arm, name: str, values: ArrayLike | Mapping[str, float]) -> FloatArray:
+    """``values`` as ``(nv,)`` (a scalar applies to every joint; a dict ``{joint: value}``
+    changes the joints it names, the others keep the arm's), each finite and >= 0."""
+    if isinstance(values, Mapping):
+        current = arm.damping if name == "damping" else arm.armature
+        index = {j: i for i, j in enumerate(arm.joint_names)}
+        for joint, value in values.items():
+            if joint not in index:
+                raise ModelError(
+                    f"{name}: expected joint names from {', '.join(arm.joint_names)}, got "
+                    f"{joint!r}",
+                    argument=name,
+                )
+            current[index[joint]] = float(edits.as_array(f"{name}[{joint!r}]", value, name, ()))
+        values = current
+    elif np.ndim(values) == 0 and not isinstance(values, str):
         values = np.full(arm.nv, values, dtype=float) if np.isrealobj(values) else values
     arr = edits.as_array(name, values, name, (arm.nv,))
     bad = [f"{j!r} {v:g}" for j, v in zip(arm.joint_names, arr, strict=True) if v < 0]
@@ -200,9 +214,10 @@ class ArmEdits:
         """
         return with_link(cast("Arm", self), link, mass=mass, com=com, inertia=inertia, scale=scale)
 
-    def with_damping(self, values: ArrayLike) -> Arm:
-        """A new arm with joint viscous damping ``values`` [N m s/rad], a scalar for every joint
-        or shape ``(nv,)``, >= 0 (written into the URDF's ``<dynamics damping=...>`` too).
+    def with_damping(self, values: ArrayLike | Mapping[str, float]) -> Arm:
+        """A new arm with joint viscous damping ``values`` [N m s/rad], a scalar for every joint,
+        shape ``(nv,)``, or ``{joint: value}`` (the other joints keep theirs), >= 0 (written
+        into the URDF's ``<dynamics damping=...>`` too).
 
         Raises:
             ModelError: wrong shape, non-finite or negative values (naming the joints).
@@ -211,9 +226,10 @@ class ArmEdits:
         damping = _joint_values(arm, "damping", values)
         return rebuild(arm, edits.parse(arm.urdf_text), damping=damping)
 
-    def with_armature(self, values: ArrayLike) -> Arm:
-        """A new arm with rotor inertia ``values`` [kg m^2], a scalar for every joint or shape
-        ``(nv,)``, >= 0 (``model.armature``: ``M(q) + diag(values)``; not part of the URDF text).
+    def with_armature(self, values: ArrayLike | Mapping[str, float]) -> Arm:
+        """A new arm with rotor inertia ``values`` [kg m^2], a scalar for every joint, shape
+        ``(nv,)`` or ``{joint: value}`` (the other joints keep theirs), >= 0
+        (``model.armature``: ``M(q) + diag(values)``; not part of the URDF text).
 
         Raises:
             ModelError: wrong shape, non-finite or negative values (naming the joints).

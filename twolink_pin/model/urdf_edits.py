@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from twolink_pin._validation import FloatArray
+from twolink_pin._validation import FloatArray, holds_text_or_bool
 from twolink_pin.exceptions import ModelError
 
 #: Density [kg/m^3] that sizes a payload's sphere (aluminium), and the smallest radius [m].
@@ -199,7 +199,10 @@ def as_inertia(name: str, value: ArrayLike, element: str) -> FloatArray:
 def as_array(
     name: str, value: ArrayLike, element: str, shape: tuple[int, ...] | None = None
 ) -> FloatArray:
-    """``value`` as a finite float array (of ``shape`` if given), else a :class:`ModelError`."""
+    """``value`` as a finite float array (of ``shape`` if given), else a :class:`ModelError`
+    (text and booleans are not numbers, even where NumPy would convert them)."""
+    if holds_text_or_bool(value):
+        raise ModelError(f"{name}: expected real numbers, got {value!r}", element)
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):

@@ -14,7 +14,13 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from twolink_pin._validation import FloatArray, as_scalar, check_finite
+from twolink_pin._validation import (
+    FloatArray,
+    as_scalar,
+    check_finite,
+    holds_text_or_bool,
+    plain_array,
+)
 from twolink_pin.exceptions import InputError
 from twolink_pin.model.arm_like import arm_parts
 from twolink_pin.sim import effect_inputs as fx
@@ -66,15 +72,21 @@ def _kernel_array(x: Any) -> FloatArray:
 
 def _float_array(name: str, x: Any) -> FloatArray:
     """``x`` as a float array, or an :class:`InputError` naming ``name``."""
-    if isinstance(x, np.ndarray) and x.dtype == np.float64:
+    if isinstance(x, np.ndarray) and x.dtype == np.float64 and type(x) is np.ndarray:
         return x
-    if np.iscomplexobj(x):  # before the cast, which would drop the imaginary part
-        raise InputError(
-            f"{name}: expected real numbers, got dtype {np.asarray(x).dtype} (complex)", name
-        )
+    x = plain_array(name, x)
+    if holds_text_or_bool(x):
+        raise InputError(f"{name}: expected real numbers, got text or booleans", name)
     try:
-        return np.asarray(x, dtype=float)
+        arr = np.asarray(x)
+        if arr.dtype.kind == "c":  # before the cast, which would drop the imaginary part
+            raise InputError(
+                f"{name}: expected real numbers, got dtype {arr.dtype} (complex)", name
+            )
+        return np.asarray(arr, dtype=float)
     except (TypeError, ValueError) as exc:
+        if isinstance(exc, InputError):
+            raise
         raise InputError(
             f"{name}: expected real numbers, got {type(x).__name__} ({exc})", name
         ) from None
