@@ -257,7 +257,7 @@ def test_the_library_refuses_what_cannot_fit(monkeypatch: pytest.MonkeyPatch) ->
         InputError, match=r"dt: horizon / dt = 1e\+300 s / 1e-300 s is not a finite"
     ):
         ILCSetup(horizon=1e300, dt=1e-300)
-    with pytest.raises(InputError, match="horizon, dt: expected finite numbers"):
+    with pytest.raises(InputError, match=r"horizon: expected a finite number \[s\], got inf"):
         ILCSetup(horizon=float("inf"))
 
 
@@ -267,8 +267,8 @@ ARMS_AND_GAINS = [
     (["run", "--law", "pd", "--model", "m1=0"],
      "twolink-ilc run: error: --model: m1: expected a value > 0, got 0"),
     (["run", "--law", "pd", "--fb-wn", "1e308"],
-     "twolink-ilc run: error: --fb-wn: the values given overflow (Numerical result out of "
-     "range); expected smaller ones"),
+     "twolink-ilc run: error: --fb-wn: wn: expected a natural frequency up to 1e+06 rad/s, "
+     "got 1e+308"),
     (["run", "--law", "pd", "--fb-zeta", "1e308"],
      "twolink-ilc run: error: --fb-zeta: the PD gains designed with --fb-wn 10 rad/s and "
      "--fb-zeta 1e+308 are not finite (kp [23.999999999999996, 3.0], kd [inf, inf]); expected "

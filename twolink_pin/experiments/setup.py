@@ -66,6 +66,11 @@ U0S = ("zero", "model")
 ARM_KEYS = TEMPLATE_KEYS
 
 
+#: the highest PD natural frequency accepted [rad/s] (no physical loop is faster; kp = wn^2
+#: overflows past ~1e154)
+MAX_WN = 1e6
+
+
 @dataclass(frozen=True)
 class ILCSetup:
     """One ILC experiment on a (true) arm learning with a model arm.
@@ -121,6 +126,12 @@ class ILCSetup:
     effects: str = ""
 
     def __post_init__(self) -> None:
+        if isinstance(self.law, str):  # a law name: its defaults
+            object.__setattr__(self, "law", LawSpec(self.law))
+        if not isinstance(self.law, LawSpec):
+            raise InputError(f"law: expected a LawSpec or a law name, got {self.law!r}", "law")
+        if not isinstance(self.feedback, (bool, np.bool_)):
+            raise InputError(f"feedback: expected True or False, got {self.feedback!r}", "feedback")
         as_choice("plant", self.plant, PLANTS)
         as_choice("reference", self.reference, REFERENCES)
         object.__setattr__(self, "true_params", check_edits(self.true_params, "true_params"))
@@ -160,6 +171,10 @@ class ILCSetup:
         for name in ("wn", "zeta"):
             if getattr(self, name) is not None:
                 as_scalar(name, getattr(self, name), low=0.0, strict=True)
+        if self.wn is not None and self.wn > MAX_WN:
+            raise InputError(
+                f"wn: expected a natural frequency up to {MAX_WN:g} rad/s, got {self.wn:g}", "wn"
+            )
         if (self.wn is not None or self.zeta is not None) and None not in (self.kp, self.kd):
             raise InputError("wn, zeta: give the PD design (wn, zeta) or kp and kd, not both", "wn")
         if self.reference_file is not None:
@@ -248,6 +263,7 @@ class ILCSetup:
         from twolink_pin.sim.references import quintic_reference, step_reference
 
         arm = self.model_arm() if model is None else model
+        self.check_size(arm.nv)  # before anything of N samples is allocated
         n = self.n_samples
         if self.reference_file is not None:
             ref = read_reference(self.reference_file, arm.joint_names, n, self.dt)

@@ -60,15 +60,19 @@ def check_grid(horizon: float, dt: float) -> None:
     Raises:
         InputError: naming ``dt`` (and ``horizon``).
     """
-    ok = all(isinstance(x, (int, float)) and math.isfinite(x) for x in (horizon, dt))
-    if ok and dt > 0 and not math.isfinite(horizon / dt):
+    for name, x in (("horizon", horizon), ("dt", dt)):
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            raise InputError(
+                f"{name}: expected a finite number [s], got {x!r} (horizon, dt = {horizon!r}, "
+                f"{dt!r})",
+                name,
+            )
+    if dt > 0 and not math.isfinite(horizon / dt):
         raise InputError(
             f"dt: horizon / dt = {horizon:g} s / {dt:g} s is not a finite number of samples; "
             "raise dt or shorten horizon",
             "dt",
         )
-    if not ok:
-        raise InputError(f"horizon, dt: expected finite numbers [s], got {horizon!r}, {dt!r}", "dt")
 
 
 def _over(need: float, budget: int, source: str) -> str:
