@@ -115,14 +115,14 @@ def input_limits(u_min: Any, u_max: Any, du_max: Any, m: int) -> InputLimits:
     Args:
         u_min: lower amplitude limit, scalar or ``(m,)`` [input units]; None or ``-inf``: none.
         u_max: upper amplitude limit, scalar or ``(m,)``; None or ``+inf``: none.
-        du_max: largest ``|u_{j+1} - u_j|``, scalar or ``(m,)`` [input units per sample], >= 0;
+        du_max: largest ``|u_{j+1} - u_j|``, scalar or ``(m,)`` [input units per sample], > 0;
             None or ``inf``: none.
         m: input count.
 
     Raises:
         ShapeError: a limit neither scalar nor ``(m,)``.
         NonFiniteError: a NaN limit.
-        ILCValueError: ``u_min > u_max`` somewhere, a negative ``du_max``, or ``u_min = +inf``
+        ILCValueError: ``u_min > u_max`` somewhere, a ``du_max`` <= 0, or ``u_min = +inf``
             / ``u_max = -inf``.
     """
     lo = _per_input("u_min", u_min, m, -np.inf)
@@ -140,6 +140,6 @@ def input_limits(u_min: Any, u_max: Any, du_max: Any, m: int) -> InputLimits:
             f"u_max[{i}] = {hi[i]:g}",
             "u_min",
         )
-    if np.any(rate < 0.0):
-        raise ILCValueError(f"du_max: expected values >= 0, got {rate.tolist()}", "du_max")
+    if np.any(rate <= 0.0):  # 0 would freeze the input: LawSpec(du_max=0.0) refuses it too
+        raise ILCValueError(f"du_max: expected values > 0, got {rate.tolist()}", "du_max")
     return InputLimits(lo, hi, rate)

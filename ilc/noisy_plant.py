@@ -28,10 +28,21 @@ class NoisyPlant:
     Args:
         plant: any :class:`ilc.Plant`.
         sigma: noise standard deviation, scalar or ``(p,)`` >= 0 [output units].
-        seed: seed of the noise (an int, or a ``numpy.random.Generator``).
+        seed: seed of the noise (an int >= 0, ``None`` for fresh entropy, or a
+            ``numpy.random.Generator``).
+
+    Raises:
+        ILCValueError: ``plant`` is not a plant, a bad ``sigma`` or ``seed``.
     """
 
     def __init__(self, plant: Any, sigma: Any, seed: Any = 0) -> None:
+        if not callable(getattr(plant, "simulate", None)) or not hasattr(plant, "n_outputs"):
+            raise ILCValueError(
+                f"plant: expected an ilc.Plant (simulate(u), n_outputs), got {v.short(plant)}",
+                "plant",
+            )
+        if not isinstance(seed, np.random.Generator):
+            v.as_seed("seed", seed)
         self.plant = plant
         p = int(plant.n_outputs)
         s = v.finite_array("sigma", sigma)

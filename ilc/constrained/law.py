@@ -26,6 +26,7 @@ from ilc.constrained.problem import StepProblem
 from ilc.constrained.qp import qp_model
 from ilc.constrained.solve import QPSolveError, QPSolver, WarmStart
 from ilc.constrained.step import StepInfo, limit_tolerance, limits_arguments, solve_step
+from ilc.exceptions import ILCValueError
 from ilc.law import LearningLaw, Trial
 from ilc.limits import input_limits
 from ilc.model import check_finite_model, lifted_norm, model_argument, quiet, resolve_model
@@ -77,6 +78,12 @@ class ConstrainedNormOptimal(LearningLaw):
         limits_arguments(u_min, u_max, du_max)
         self._limits_raw = (u_min, u_max, du_max)
         self.model_arg = model_argument(model)
+        if solver is not None and not callable(getattr(solver, "solve", None)):
+            raise ILCValueError(
+                f"solver: expected a QP solver object (e.g. ilc.ClarabelSolver(), with "
+                f"solve(qp, warm_start)) or None, got {v.short(solver)}",
+                "solver",
+            )
         self.solver: QPSolver = ClarabelSolver() if solver is None else solver
         self.use_warm_start = bool(warm_start)
         self.on_failure = v.as_choice("on_failure", on_failure, ON_FAILURE)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import tracemalloc
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -349,3 +350,34 @@ def test_seeded_hostile_options_are_refused_in_one_named_line_or_accepted(
     assert not caught, [str(w.message) for w in caught]
     assert rc == 1 and len(err) == 1, err
     assert err[0].startswith("twolink-ilc run: error: --"), err[0]
+
+
+# -- issue 19: the set-up's and the law's arguments, typed, each naming itself ----------------
+
+SETUP_CALLS = [
+    (lambda: ILCSetup(horizon=float("nan")), "horizon", r"^horizon: expected a finite number"),
+    (lambda: ILCSetup(wn=1e308), "wn", r"^wn: expected a natural frequency up to 1e\+06 rad/s"),
+    (lambda: ILCSetup(feedback="no"), "feedback", r"^feedback: expected True or False, got 'no'"),
+    (lambda: ILCSetup(law=3), "law", r"^law: expected a LawSpec or a law name, got 3"),
+    (lambda: ILCSetup(dt=1e-9, horizon=100).make_reference(), "dt",
+     r"^dt: a run of N = horizon / dt = 100 s / 1e-09 s = 1e\+11 samples"),
+    (lambda: ILCSetup(horizon=1e300).make_reference(), "horizon",
+     r"^horizon: a run of N = horizon / dt = 1e\+300 s"),
+    (lambda: LawSpec("p", gain="x"), "gain", r"^gain: expected a finite number >= 0, got 'x'"),
+    (lambda: LawSpec("p", q_cutoff="x"), "q_cutoff", r"^q_cutoff: expected >= 0 \[Hz\], got 'x'"),
+    (lambda: LawSpec("model-based", r_weight="x"), "r_weight",
+     r"^r_weight: expected a finite number > 0, got 'x'"),
+    (lambda: LawSpec("pd", kd=[1.0]), "kd", r"^kd: expected a finite number >= 0, got \[1\.0\]"),
+    (lambda: LawSpec("pd", gain=True), "gain", r"^gain: expected a finite number >= 0, got True"),
+    (lambda: LawSpec("model-based-constrained", u_max="5"), "u_max",
+     r"^u_max: expected finite numbers > 0 \[N m\], got '5'"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("call", "argument", "message"), SETUP_CALLS)
+def test_setup_and_law_arguments_are_typed_and_named(
+    call: Any, argument: str, message: str
+) -> None:
+    with pytest.raises(InputError, match=message) as info:
+        call()
+    assert info.value.argument == argument

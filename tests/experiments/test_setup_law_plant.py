@@ -43,3 +43,11 @@ def test_cli_exits_1_with_one_line_before_any_run(
     assert len(err) == 1
     assert err[0].startswith(f"twolink-ilc {argv[0]}: error: law: 'model-based' needs plant")
     assert not out.exists()  # nothing created: the pair is refused before any output
+
+
+def test_a_law_name_is_its_lawspec_and_u_max_names_itself() -> None:
+    assert ILCSetup(law="p").law == LawSpec("p")
+    setup = ILCSetup(law=LawSpec("model-based-constrained", u_max=(1.0, 2.0, 3.0)), horizon=0.2)
+    with pytest.raises(InputError, match=r"^u_max: expected a scalar or \(2,\)") as info:
+        setup.run()
+    assert info.value.argument == "u_max"

@@ -457,3 +457,23 @@ def test_every_value_error_raised_by_ilc_names_its_argument() -> None:
             if called in names and len(node.args) < 2 and not node.keywords:
                 missing.append(f"{path.name}:{node.lineno} {called}")
     assert not missing, missing
+
+
+# -- issue 19: wrappers and solvers that were taken on trust ----------------------------------
+
+ILC_CALLS = [
+    (lambda: ilc.NoisyPlant(None, 0.1), "plant", r"^plant: expected an ilc\.Plant"),
+    (lambda: ilc.NoisyPlant(siso(), 0.1, seed=-1), "seed", r"^seed: expected an integer >= 0"),
+    (lambda: ilc.NoisyPlant(siso(), 0.1, seed="x"), "seed", r"^seed: expected an integer"),
+    (lambda: ilc.ConstrainedNormOptimal(solver="clarabel"), "solver",
+     r"^solver: expected a QP solver object \(e\.g\. ilc\.ClarabelSolver\(\)"),
+    (lambda: ilc.ConstrainedNormOptimal(du_max=0), "du_max",
+     r"^du_max: expected values > 0, got \[0\.0\]"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("call", "argument", "message"), ILC_CALLS)
+def test_wrappers_and_solvers_are_checked(call: Any, argument: str, message: str) -> None:
+    with pytest.raises(ilc.ILCError, match=message) as info:
+        call()
+    assert info.value.argument == argument

@@ -16,7 +16,7 @@ import pytest
 
 from twolink_pin import Arm, Noise, RolloutOptions, simulate
 from twolink_pin._validation import as_matrix, as_vector
-from twolink_pin.exceptions import InputError, SimulationError
+from twolink_pin.exceptions import InputError, ModelError, SimulationError
 
 ARM = Arm.paper()
 U = np.zeros((20, 2))
@@ -55,3 +55,69 @@ def test_huge_process_noise_leaks_no_overflow_warning() -> None:
         with pytest.raises((InputError, SimulationError), match=r"process"):
             options = RolloutOptions(noise=Noise(process=1e308))
             simulate(ARM, U, DT, options=options, seed=1, on_divergence="flag")
+
+
+# -- issue 19: text, booleans, masked arrays, ragged lists; dicts of joints; sizes first ---------
+
+BAD_U = {
+    "ragged": lambda n: [[0.0, 0.0]] * (n - 1) + [[0.0]],
+    "text": lambda n: np.full((n, 2), "1"),
+    "text list": lambda n: [["0.5", "0.5"]] * n,
+    "booleans": lambda n: np.ones((n, 2), dtype=bool),
+    "masked": lambda n: np.ma.masked_array(np.zeros((n, 2)), mask=np.zeros((n, 2))),
+}
+MESSAGES = {
+    "ragged": r"^U: expected real numbers, got list",
+    "text": r"^U: expected real numbers, got text or booleans",
+    "text list": r"^U: expected real numbers, got text or booleans",
+    "booleans": r"^U: expected real numbers, got text or booleans",
+    "masked": r"^U: expected a plain array, got a masked array \(fill it first",
+}
+
+
+def test_seeded_bad_torques_are_refused_naming_u() -> None:
+    rng = np.random.default_rng(19)  # issue 19's seed: which kinds, which lengths
+    for _ in range(12):
+        kind = str(rng.choice(sorted(BAD_U)))
+        n = int(rng.integers(2, 40))
+        with pytest.raises(InputError, match=MESSAGES[kind]) as info:
+            simulate(ARM, BAD_U[kind](n), DT)
+        assert info.value.argument == "U", kind
+
+
+@pytest.mark.filterwarnings("ignore:the matrix subclass:PendingDeprecationWarning")
+def test_a_matrix_is_an_array_and_text_is_not_a_reference() -> None:
+    a = simulate(ARM, np.matrix(U), DT)
+    b = simulate(ARM, U, DT)
+    np.testing.assert_allclose(a.q, b.q, rtol=0.0, atol=0.0)
+    with pytest.raises(InputError, match=r"^q0: expected real numbers, got text or booleans"):
+        simulate(ARM, U, DT, q0=["0.1", "0.2"])
+
+
+def test_damping_and_armature_take_a_dict_of_joints() -> None:
+    arm = ARM.with_damping({"joint1": 1.5})
+    assert arm.damping[0] == 1.5 and arm.damping[1] == ARM.damping[1]
+    assert ARM.with_armature({"joint2": 0.1}).armature.tolist() == [0.0, 0.1]
+    with pytest.raises(ModelError, match=r"damping: expected joint names from joint1, joint2, "
+                       r"got 'elbow'") as info:  # fmt: skip
+        ARM.with_damping({"elbow": 1.0})
+    assert info.value.argument == "damping"
+    with pytest.raises(ModelError, match=r"armature\['joint1'\]: expected real numbers, got '1'"):
+        ARM.with_armature({"joint1": "1"})
+
+
+def test_rollout_options_refuse_truthy_strict_and_huge_substeps() -> None:
+    with pytest.raises(InputError, match=r"^strict: expected True or False, got 'yes'") as info:
+        RolloutOptions(strict="yes")  # type: ignore[arg-type]
+    assert info.value.argument == "strict"
+    with pytest.raises(InputError, match=r"^substeps: expected an integer from 1 to 1000, got"):
+        RolloutOptions(substeps=10**7)
+
+
+def test_from_urdf_package_dirs_none_or_one_path() -> None:
+    text = ARM.urdf_text
+    assert Arm.from_urdf(text, package_dirs=None).nv == 2
+    assert Arm.from_urdf(text, package_dirs="urdf").nv == 2
+    with pytest.raises(InputError, match=r"^package_dirs: expected directory paths, got") as e:
+        Arm.from_urdf(text, package_dirs=[1])  # type: ignore[list-item]
+    assert e.value.argument == "package_dirs"

@@ -88,7 +88,7 @@ def _is_real(x: object) -> bool:
     )
 
 
-def _items(x: object) -> tuple[object, ...]:
+def _items(x: object) -> tuple[Any, ...]:
     """The items of a list, tuple or 1-D array (``()`` for anything else, e.g. text)."""
     if isinstance(x, (list, tuple)) or (isinstance(x, np.ndarray) and x.ndim == 1):
         return tuple(x)

@@ -154,7 +154,7 @@ class ConstrainedModelBasedILC(ModelBasedILC):
         """Bind to an arm plant (as :class:`ModelBasedILC`); check the limits' joint count."""
         super().setup(plant, reference, mask)
         nv = int(plant.n_inputs)
-        for name in ("u_min", "u_max", "du_max"):
+        for name in ("u_max", "u_min", "du_max"):  # u_max first: u_min may be -u_max
             value = getattr(self, name)
             if value is not None and value.ndim == 1 and value.shape != (nv,):
                 raise InputError(

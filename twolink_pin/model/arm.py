@@ -28,7 +28,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from twolink_pin._validation import FloatArray, as_vector, check_finite
-from twolink_pin.exceptions import FrameNotFound
+from twolink_pin.exceptions import FrameNotFound, InputError
 from twolink_pin.model.arm_edits import ArmEdits
 from twolink_pin.model.arm_params import params_urdf
 from twolink_pin.model.closed_form import Params
@@ -131,7 +131,7 @@ class Arm(ArmEdits):
         *,
         damping: ArrayLike | None = None,
         locked_joints: LockedJoints = None,
-        package_dirs: Sequence[str | PathLike[str]] = (),
+        package_dirs: Sequence[str | PathLike[str]] | str | PathLike[str] | None = (),
     ) -> Arm:
         """Any fixed-base URDF of revolute (or continuous) joints.
 
@@ -150,7 +150,8 @@ class Arm(ArmEdits):
             locked_joints: joints to lock (remove), e.g. a gripper's prismatic fingers: a list
                 of names (locked at 0, or the nearest limit; a single string is one name) or a
                 ``{name: position}`` mapping.
-            package_dirs: extra directories to resolve ``package://`` mesh URIs.
+            package_dirs: extra directories to resolve ``package://`` mesh URIs (one path, a
+                sequence of paths, or ``None`` for none).
 
         Raises:
             ModelError: ``source`` is empty, a directory, a missing or unreadable file, or a
@@ -166,6 +167,14 @@ class Arm(ArmEdits):
         """
         text, path = read_urdf_source(source)
         built = build_model(text, g, locked_joints, damping)
+        if package_dirs is None:  # as "no extra directories"
+            package_dirs = ()
+        if isinstance(package_dirs, (str, PathLike)):
+            package_dirs = (package_dirs,)
+        if not all(isinstance(p, (str, PathLike)) for p in package_dirs):
+            raise InputError(
+                f"package_dirs: expected directory paths, got {package_dirs!r}", "package_dirs"
+            )
         dirs = [str(p) for p in package_dirs]
         if path is not None:
             dirs += [str(parent) for parent in list(path.parents)[:4]]

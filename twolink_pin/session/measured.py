@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from twolink_pin._validation import holds_text_or_bool, plain_array
 from twolink_pin.exceptions import InputError, TrialLogError
 from twolink_pin.session._table import check_joints
 
@@ -22,9 +23,26 @@ FloatArray = NDArray[np.float64]
 __all__ = ["MeasuredTrial"]
 
 
+def _times(x: ArrayLike) -> FloatArray:
+    """The time stamps as floats; text (``"0.1"``), booleans and complex numbers refused."""
+    x = plain_array("t", x)
+    if x is None or holds_text_or_bool(x) or np.iscomplexobj(x):
+        raise TrialLogError(f"t: expected real numbers [s], got {str(x)[:40]}", "t", column="t")
+    try:
+        return np.array(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TrialLogError(f"t: expected real numbers [s], got {exc}", "t", column="t") from None
+
+
 def _signal(name: str, x: ArrayLike | None, shape: tuple[int, int]) -> FloatArray | None:
     if x is None:
         return None
+    x = plain_array(name, x)
+    if holds_text_or_bool(x) or np.iscomplexobj(x):
+        raise TrialLogError(
+            f"{name}: expected real numbers, got text, booleans or complex numbers", name,
+            column=name,
+        )  # fmt: skip
     try:
         arr = np.array(x, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -77,7 +95,7 @@ class MeasuredTrial:
             raise InputError(
                 f"joint_names: expected distinct names, got {list(names)}", "joint_names"
             )
-        t = np.array(self.t, dtype=np.float64)
+        t = _times(self.t)
         if t.ndim != 1:
             raise TrialLogError(f"t: expected shape (K,), got shape {t.shape}", "t", column="t")
         t.flags.writeable = False

@@ -85,6 +85,10 @@ def _check_part(name: str, value: Any, kind: type) -> None:
         )  # fmt: skip
 
 
+#: the most RK4 steps per sample (a step of dt / 1000 is far below any arm's time scale)
+MAX_SUBSTEPS = 1000
+
+
 @dataclass(frozen=True)
 class RolloutOptions:
     """How a rollout runs, besides its arm, input, initial state, feedback and reference.
@@ -93,7 +97,7 @@ class RolloutOptions:
         torque_limit: the actuator's torque limit, or ``None`` for none.
         noise: process and measurement noise deviations, or ``None`` for none; drawn from the
             entry point's ``seed``.
-        substeps: RK4 steps per sample, an integer >= 1.
+        substeps: RK4 steps per sample, an integer from 1 to :data:`MAX_SUBSTEPS`.
         max_speed: joint speed [rad/s] (or [m/s]) past which a rollout has diverged, > 0
             (``inf`` keeps only the finiteness check).
         method: ``"auto"`` (compiled when the model allows, else Pinocchio), ``"numba"`` (the
@@ -124,7 +128,13 @@ class RolloutOptions:
         steps = self.substeps
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
             raise InputError(f"substeps: expected an integer >= 1, got {steps!r}", "substeps")
+        if steps > MAX_SUBSTEPS:  # 10^7 ran for a minute on a 2-sample input
+            raise InputError(
+                f"substeps: expected an integer from 1 to {MAX_SUBSTEPS}, got {steps!r}", "substeps"
+            )
         object.__setattr__(self, "substeps", int(steps))
+        if not isinstance(self.strict, (bool, np.bool_)):
+            raise InputError(f"strict: expected True or False, got {self.strict!r}", "strict")
         speed_is_inf = isinstance(self.max_speed, (float, np.floating)) and self.max_speed == np.inf
         if not speed_is_inf:
             try:
