@@ -82,7 +82,13 @@ def _to_float_array(name: str, x: ArrayLike, expected: str) -> FloatArray:
         return x
     x = plain_array(name, x)
     if holds_text_or_bool(x):
-        raise InputError(f"{name}: expected real numbers of {expected}, got {_short(x)}", name)
+        try:
+            dtype = f"dtype {np.asarray(x).dtype}"
+        except ValueError:  # ragged
+            dtype = "text or booleans"
+        raise InputError(
+            f"{name}: expected real numbers of {expected}, got {dtype} ({_short(x)})", name
+        )
     try:
         arr = np.asarray(x)
     except (ValueError, TypeError) as exc:  # ragged nested lists

@@ -68,9 +68,9 @@ BAD_U = {
 }
 MESSAGES = {
     "ragged": r"^U: expected real numbers, got list",
-    "text": r"^U: expected real numbers, got text or booleans",
-    "text list": r"^U: expected real numbers, got text or booleans",
-    "booleans": r"^U: expected real numbers, got text or booleans",
+    "text": r"^U: expected real numbers, got ndarray of text or booleans",
+    "text list": r"^U: expected real numbers, got list of text or booleans",
+    "booleans": r"^U: expected real numbers, got ndarray of text or booleans",
     "masked": r"^U: expected a plain array, got a masked array \(fill it first",
 }
 
@@ -90,7 +90,9 @@ def test_a_matrix_is_an_array_and_text_is_not_a_reference() -> None:
     a = simulate(ARM, np.matrix(U), DT)
     b = simulate(ARM, U, DT)
     np.testing.assert_allclose(a.q, b.q, rtol=0.0, atol=0.0)
-    with pytest.raises(InputError, match=r"^q0: expected real numbers, got text or booleans"):
+    with pytest.raises(
+        InputError, match=r"^q0: expected real numbers, got list of text or booleans"
+    ):
         simulate(ARM, U, DT, q0=["0.1", "0.2"])
 
 

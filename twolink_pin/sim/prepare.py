@@ -76,7 +76,9 @@ def _float_array(name: str, x: Any) -> FloatArray:
         return x
     x = plain_array(name, x)
     if holds_text_or_bool(x):
-        raise InputError(f"{name}: expected real numbers, got text or booleans", name)
+        raise InputError(
+            f"{name}: expected real numbers, got {type(x).__name__} of text or booleans", name
+        )
     try:
         arr = np.asarray(x)
         if arr.dtype.kind == "c":  # before the cast, which would drop the imaginary part
