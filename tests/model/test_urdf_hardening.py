@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from twolink_pin import Arm
-from twolink_pin.exceptions import ModelError, ModelWarning
+from twolink_pin.exceptions import ModelError, ModelWarning, VisualGeometryWarning
 from twolink_pin.model import model_bounds
 from twolink_pin.model.resources import bundled_urdf_path
 
@@ -248,3 +248,25 @@ def test_a_joint_locked_twice_is_a_model_error() -> None:
                        r"'joint2' twice$") as info:  # fmt: skip
         Arm.from_urdf(GOOD, locked_joints=["joint2", "joint2"])
     assert info.value.argument == "locked_joints"
+
+
+# -- issue 19: counts bounded before the tree is built; the viewer's geometry within a budget ---
+
+
+def test_too_many_attributes_or_elements_are_refused_before_parsing() -> None:
+    text = Arm.paper().urdf_text
+    attrs = " ".join(f'a{i}="1"' for i in range(100_000))
+    with pytest.raises(ModelError, match=r"^URDF element <link> has 100001 attributes, more than"):
+        Arm.from_urdf(text.replace('<link name="link1"', f'<link {attrs} name="link1"', 1))
+    many = "<!-- -->" + "<x/>" * 200_001
+    with pytest.raises(ModelError, match=r"^URDF has more than 200000 XML elements"):
+        Arm.from_urdf(text.replace("</robot>", many + "</robot>", 1))
+
+
+def test_too_many_visuals_get_no_visual_model_and_a_warning() -> None:
+    text = Arm.paper().urdf_text
+    box = '<visual><geometry><box size="0.1 0.1 0.1"/></geometry></visual>' * 600
+    arm = Arm.from_urdf(text.replace('<link name="link2">', '<link name="link2">' + box, 1))
+    with pytest.warns(VisualGeometryWarning, match=r"more than the 500 whose geometry is built"):
+        assert arm.visual_model is None
+    assert arm.nv == 2  # the dynamics are fine

@@ -39,6 +39,12 @@ MAX_JOINTS = 100
 MAX_LINKS = 1000
 #: Deepest nesting of XML elements (``<robot>`` is level 1).
 MAX_XML_DEPTH = 100
+#: Most XML elements in one URDF, and most attributes on one element (counted while the text
+#: is scanned, before the tree is built: 100,000 attributes on one link took 78 s to load).
+MAX_XML_ELEMENTS, MAX_XML_ATTRIBUTES = 200_000, 100
+#: Most ``<visual>`` and ``<collision>`` elements whose geometry is built for the viewer
+#: (2,000 took 10 s, 20,000 over 300 s): more gets no visual model and a warning.
+MAX_VISUALS = 500
 #: Longest link or joint name [characters].
 MAX_NAME = 256
 #: Largest magnitude of an ``<origin xyz>`` coordinate of a joint or an inertial [m].
@@ -124,3 +130,35 @@ def check_origin(parent: ET.Element, what: str, element: str) -> list[float]:
     for x in xyz:
         at_most(f"{what} origin xyz", x, MAX_OFFSET, "m", element)
     return xyz
+
+
+def count_problem(text: str) -> str | None:
+    """Why URDF ``text`` has too many XML elements, or attributes on one element, or
+    ``None``: a scan with the C parser that stops at the first excess, before any tree is built
+    (malformed XML is left to the parser proper)."""
+    from xml.parsers import expat
+
+    scanner = expat.ParserCreate()
+    seen = [0]
+
+    class _TooMany(Exception):
+        pass
+
+    def start(name: str, attrs: dict[str, str]) -> None:
+        seen[0] += 1
+        if len(attrs) > MAX_XML_ATTRIBUTES:
+            raise _TooMany(
+                f"URDF element <{shown(name, 30)[1:-1]}> has {len(attrs)} attributes, more than "
+                f"the {MAX_XML_ATTRIBUTES} an element may have"
+            )
+        if seen[0] > MAX_XML_ELEMENTS:
+            raise _TooMany(f"URDF has more than {MAX_XML_ELEMENTS} XML elements")
+
+    scanner.StartElementHandler = start
+    try:
+        scanner.Parse(text, True)
+    except _TooMany as exc:
+        return str(exc)
+    except (expat.ExpatError, ValueError, UnicodeError):
+        return None
+    return None

@@ -56,6 +56,7 @@ from twolink_pin.model.model_bounds import (
     MAX_NAME,
     MAX_XML_DEPTH,
     check_origin,
+    count_problem,
     floats,
     shown,
     shown_list,
@@ -142,6 +143,9 @@ def _depth_problem(root: ET.Element) -> str | None:
 def _parse(text: str) -> ET.Element:
     if not isinstance(text, str):
         raise ModelError(f"URDF text: expected a str, got {type(text).__name__}", argument="text")
+    too_many = count_problem(text)
+    if too_many:
+        raise ModelError(too_many)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:

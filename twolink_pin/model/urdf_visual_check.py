@@ -14,7 +14,7 @@ import math
 import xml.etree.ElementTree as ET
 
 from twolink_pin.exceptions import ModelError
-from twolink_pin.model.model_bounds import shown
+from twolink_pin.model.model_bounds import MAX_VISUALS, shown
 
 #: Geometry shapes a visual model loads: name -> {attribute: count of numbers}.
 _SHAPES: dict[str, dict[str, int]] = {
@@ -105,6 +105,14 @@ def visual_problem(text: str) -> str | None:
     finite dimensions, meshes have a file name, materials a name and 4 rgba numbers.
     """
     root = ET.fromstring(text)
+    shapes = sum(
+        len(link.findall(t)) for link in root.findall("link") for t in ("visual", "collision")
+    )
+    if shapes > MAX_VISUALS:
+        return (
+            f"the URDF has {shapes} <visual> and <collision> elements, more than the "
+            f"{MAX_VISUALS} whose geometry is built for the viewer"
+        )
     for material in root.findall("material"):
         problem = _material_problem(material, "robot")
         if problem:
