@@ -270,3 +270,18 @@ def test_too_many_visuals_get_no_visual_model_and_a_warning() -> None:
     with pytest.warns(VisualGeometryWarning, match=r"more than the 500 whose geometry is built"):
         assert arm.visual_model is None
     assert arm.nv == 2  # the dynamics are fine
+
+
+def test_an_edit_that_breaks_the_arm_names_the_edit() -> None:
+    arm = Arm.paper()
+    with pytest.raises(ModelError, match=r"mass matrix is ill-conditioned") as info:
+        arm.with_payload(1e30, "link2")
+    assert info.value.argument == "mass"
+    with pytest.raises(ModelError, match=r"gravity torque \[N m\] is not finite") as info:
+        arm.with_link("link2", scale=1e308)
+    assert info.value.argument == "scale"
+    from twolink_pin import ILCSetup
+
+    with pytest.raises(ModelError, match=r"^true_params: m1=1e\+308: mass matrix") as info:
+        ILCSetup(true_params={"m1": 1e308}).arms()
+    assert info.value.argument == "true_params"

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import warnings
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
@@ -99,6 +99,15 @@ def _frame_link(arm: Arm, root: ET.Element, frame: object) -> str:
     raise FrameNotFound(str(frame), valid)
 
 
+def _blamed(build: Callable[[], Arm], argument: str) -> Arm:
+    """``build()``, its :class:`ModelError` (e.g. an ill-conditioned mass matrix) naming the
+    edit's ``argument`` that caused it."""
+    try:
+        return build()
+    except ModelError as exc:
+        raise ModelError(str(exc), exc.element, argument=argument) from None
+
+
 def with_payload(
     arm: Arm, mass: float, frame: str, offset: ArrayLike = (0.0, 0.0, 0.0),
     inertia: ArrayLike | None = None,
@@ -114,7 +123,7 @@ def with_payload(
     value = edits.Inertial(mass_, np.zeros(3), tensor)
     edits.check_physical("payload", value)
     edits.add_payload(root, parent, offset_, value)
-    return rebuild(arm, root)
+    return _blamed(lambda: rebuild(arm, root), "mass")
 
 
 def with_link(
@@ -142,7 +151,9 @@ def with_link(
     value = edits.Inertial(new_mass, new_com, tensor)
     edits.check_physical(link, value)
     edits.write_inertial(links[link], value)
-    return rebuild(arm, root)
+    given = [n for n, v in (("scale", scale), ("mass", mass), ("inertia", inertia), ("com", com))
+             if v is not None]  # fmt: skip
+    return _blamed(lambda: rebuild(arm, root), given[0])
 
 
 def with_dynamic_parameters(arm: Arm, pi: ArrayLike) -> Arm:

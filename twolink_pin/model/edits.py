@@ -288,11 +288,17 @@ def _edited(
     template = {e.field: (e, v) for e, v in parsed if e.kind == "template"}
     defaults = {"m1": 1.0, "m2": 1.0, "l1": 0.3, "l2": 0.3, "g": 9.8, "payload": 0.0}
     values = {f: defaults[f] * v if e.scales else v for f, (e, v) in template.items()}
-    if robot == PAPER:
-        kwargs: dict[str, Any] = values
-        arm = Arm.from_params(**kwargs) if values else load_robot(PAPER, locked_joints)
-    else:
-        arm = load_robot(robot, locked_joints, values.get("g"))
+    try:
+        if robot == PAPER:
+            kwargs: dict[str, Any] = values
+            arm = Arm.from_params(**kwargs) if values else load_robot(PAPER, locked_joints)
+        else:
+            arm = load_robot(robot, locked_joints, values.get("g"))
+    except ModelError as exc:  # the edited template is not a valid arm: the edits are to blame
+        if not template:
+            raise
+        shown = ", ".join(e.text(v) for e, v in template.values())
+        raise ModelError(f"{argument}: {shown}: {exc}", exc.element, argument=argument) from None
     for edit, value in parsed:
         _check_name(arm, edit, edit.text(value), argument)
     damping, armature = arm.damping, arm.armature
