@@ -9,7 +9,9 @@ one-line reports on stderr) is in :mod:`twolink_pin.cli._common`.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -34,6 +36,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _quiet_stdout() -> None:
+    """Point stdout at the null device, so that the interpreter's last flush of a closed pipe
+    prints nothing."""
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+
+
+#: commands (and session actions) that simulate or learn, so compile the kernels
+_COMPILING = ("paper", "run", "sweep", "robustness", "record", "simulate")
+
+
+def _compile_notice(args: argparse.Namespace) -> None:
+    """One line on a terminal's stderr before the kernels' first compile on this machine."""
+    if getattr(args, "action", args.command) not in _COMPILING or not sys.stderr.isatty():
+        return
+    from twolink_pin.sim._kernels.compile_notice import NOTICE, kernels_cached
+
+    if not kernels_cached():
+        report(args.command, NOTICE)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``twolink-ilc`` console script.
 
@@ -45,8 +69,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help()
         return 2
+    _compile_notice(args)
     try:
-        return int(args.func(args))
+        status = int(args.func(args))
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return status
+    except BrokenPipeError:  # `twolink-ilc ... | head`: the reader has all it wants
+        _quiet_stdout()
+        return 141
     except KeyboardInterrupt:
         report(None, "interrupted")
         return 130
