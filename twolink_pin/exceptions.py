@@ -93,6 +93,11 @@ class SimulationError(TwoLinkError, RuntimeError):
         self.argument = argument
 
 
+class ExecutorLost(TwoLinkError, RuntimeError):
+    """The executor of a sweep can run nothing more (a Dask scheduler that went away): the sweep
+    ends, its journal keeps the finished runs (resume it to run the others)."""
+
+
 class ViewerError(TwoLinkError, RuntimeError):
     """The live meshcat server did not start, or stopped answering."""
 

@@ -9,7 +9,9 @@ Example::
 runs every law under the rigid arm (``none``), each effect alone and all together, on
 ``--samples`` seeded variations (:mod:`twolink_pin.learning.robustness`), and writes into
 ``--out``: ``robustness.md`` (the markdown table, also printed), ``robustness.json`` (the
-summary and every run) and ``robustness.png`` (a heat map of the final true RMS). The default
+summary and every run) and ``robustness.png`` (a heat map of the final true RMS). Runs go to
+``--workers`` local processes or, with ``--dask ADDRESS``, to a Dask cluster
+(:mod:`twolink_pin.cli._cluster`). The default
 horizon is 2 s (``--horizon``) and the tolerance 1e-4 rad. Every option is checked before any
 run; exit status 0, 1 on a bad option, 2 if any run failed.
 """
@@ -17,11 +19,13 @@ run; exit status 0, 1 on a bad option, 2 if any run failed.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 from typing import Any
 
 from twolink_pin._validation import as_seed
+from twolink_pin.cli._cluster import add_dask_argument, check_dask_argument, cluster_executor
 from twolink_pin.cli._common import (
     add_out_argument,
     add_setup_arguments,
@@ -34,7 +38,7 @@ from twolink_pin.cli._common import (
     parse_list,
     setup_from_args,
 )
-from twolink_pin.exceptions import InputError
+from twolink_pin.exceptions import ExecutorLost, InputError
 
 DEFAULT_OUT = Path("results") / "robustness"
 DEFAULT_LAWS = "model-based,model-based-constrained,pd"
@@ -66,6 +70,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--limit-fraction", type=float, default=0.8,
                    help="actuator limit / peak inverse-dynamics torque (default 0.8)")  # fmt: skip
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    add_dask_argument(p)
     add_out_argument(p, DEFAULT_OUT)
     add_setup_arguments(p)
     p.set_defaults(func=run, horizon=2.0, tol=1e-4)
@@ -87,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
     except InputError as exc:
         raise InputError(f"--effects: {exc}", "--effects") from None
     check_count("--workers", args.workers)
+    check_dask_argument(args)
     check_count("--samples", args.samples)
     check_count("--trials", args.trials)
     check_count("--delay", args.delay, low=0)
@@ -111,17 +117,19 @@ def run(args: argparse.Namespace) -> int:
         coulomb=args.coulomb, lag=args.lag, delay=args.delay, counts=args.counts,
         noise=args.noise, q_sigma=args.q_sigma, limit_fraction=args.limit_fraction,
     )  # fmt: skip
-    executor = None
-    if args.workers is not None:
-        executor = ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context())
-    try:
-        result = robustness(
-            base, laws=laws, effects=effects, samples=args.samples, seed=args.seed,
-            levels=levels, executor=executor,
-        )  # fmt: skip
-    finally:
-        if executor is not None:
-            executor.shutdown()
+    with contextlib.ExitStack() as stack:
+        executor = stack.enter_context(cluster_executor(args, "robustness"))
+        if executor is None and args.workers is not None:
+            executor = ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context())
+            stack.callback(executor.shutdown)
+        try:
+            result = robustness(
+                base, laws=laws, effects=effects, samples=args.samples, seed=args.seed,
+                levels=levels, executor=executor,
+            )  # fmt: skip
+        except ExecutorLost as exc:
+            again = "run the command again (on a cluster that is up, or locally without --dask)"
+            raise ExecutorLost(f"--dask: {exc}; no run was written: {again}") from None
     from twolink_pin._io import atomic_write_text
 
     text = result.markdown()

@@ -17,7 +17,10 @@ run). ``--vary KEY=MIN:MAX`` (repeatable) takes any edit key of ``--true``
 (``payload=MIN:MAX@FRAME``, ``LINK.mass*=MIN:MAX``, ...); on the paper arm ``--m1 MIN:MAX`` etc.
 work too, and without any range the sweep uses ``--m1 1.0:1.5 --m2 1.0:1.5 --payload 0:0.3``;
 other robots need a ``--vary``. Runs use ``--workers`` local processes (default: all cores),
-which exit if the sweep dies.
+which exit if the sweep dies, or with ``--dask ADDRESS`` the workers of a Dask cluster
+(:mod:`twolink_pin.cli._cluster`): the journal, ``--resume`` and the outputs are the same; a
+worker lost costs only its runs, a scheduler lost ends the sweep with one line, and
+``--resume`` (here, on another cluster or locally) finishes it.
 
 Before any run, every option is checked: the robot, the names the ranges edit, the true arm at
 both ends of every range (a negative payload would fail every run drawn there), the law options
@@ -47,6 +50,12 @@ from pathlib import Path
 from typing import Any
 
 from twolink_pin._validation import as_seed
+from twolink_pin.cli._cluster import (
+    add_dask_argument,
+    check_dask_argument,
+    cluster_executor,
+    lost_message,
+)
 from twolink_pin.cli._common import (
     FLAGS,
     add_out_argument,
@@ -60,7 +69,7 @@ from twolink_pin.cli._common import (
     report,
     setup_from_args,
 )
-from twolink_pin.exceptions import InputError
+from twolink_pin.exceptions import ExecutorLost, InputError
 
 DEFAULT_OUT = Path("results") / "sweep"
 #: ranges used when none is given
@@ -90,6 +99,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the draw (default 0)")
     p.add_argument("--trials", type=int, default=10, help="maximum trials per run (default 10)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    add_dask_argument(p)
     add_out_argument(p, DEFAULT_OUT)
     p.add_argument("--resume", action="store_true",
                    help="keep the runs already in DIR/runs.jsonl (the same sweep: refused "
@@ -148,6 +158,7 @@ def run(args: argparse.Namespace) -> int:
         key, bounds = parse_vary(text)
         ranges[key], flags[key] = bounds, f"--vary {key}"
     check_count("--workers", args.workers)
+    check_dask_argument(args)
     check_count("--samples", args.samples)
     as_seed("--seed", args.seed)
     check_setup_arguments(args, names)
@@ -187,16 +198,21 @@ def run(args: argparse.Namespace) -> int:
             Journal.check(out / JOURNAL, journal_key)  # refused before anything in DIR changes
         clean_temporaries(out)
         clear_outputs(out)  # never the new journal beside an older sweep's outputs
-        executor = None if args.workers is None else process_pool(args.workers)
-        try:
-            result = sweep(
-                base, ranges, laws=laws, samples=args.samples, seed=args.seed,
-                executor=executor, progress=not args.no_progress, journal=out / JOURNAL,
-                resume=args.resume,
-            )  # fmt: skip
-        finally:
-            if executor is not None:
-                executor.shutdown(cancel_futures=True)
+        with contextlib.ExitStack() as stack:
+            executor = stack.enter_context(cluster_executor(args, "sweep"))
+            if executor is None and args.workers is not None:
+                executor = process_pool(args.workers)
+                stack.callback(executor.shutdown, cancel_futures=True)
+            try:
+                result = sweep(
+                    base, ranges, laws=laws, samples=args.samples, seed=args.seed,
+                    executor=executor, progress=not args.no_progress, journal=out / JOURNAL,
+                    resume=args.resume,
+                )  # fmt: skip
+            except ExecutorLost as exc:
+                done = len((out / JOURNAL).read_text(encoding="utf-8").splitlines()) - 1
+                total = args.samples * len(laws)
+                raise lost_message(exc, done, total, out / JOURNAL) from None
         text = write_outputs(result, out)
     print(text)
     if args.resume:

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from twolink_pin._validation import as_int
-from twolink_pin.exceptions import InputError
+from twolink_pin.exceptions import ExecutorLost, InputError
 from twolink_pin.learning.law_spec import LAWS
 from twolink_pin.learning.robustness_report import CaseOutcome
 from twolink_pin.learning.setup import ILCSetup
@@ -131,22 +131,24 @@ def torque_limit(setup: ILCSetup, fraction: float) -> np.ndarray:
 
 
 def run_case(setup: ILCSetup, case: str, effects: Sequence[str], levels: EffectLevels,
-             sample: int, scale: float, seed: int, limit: np.ndarray) -> CaseOutcome:  # fmt: skip
+             sample: int, scale: float, seed: int,
+             limit: Sequence[float]) -> CaseOutcome:  # fmt: skip
     """Run ``setup``'s law on its true arm under ``case``; the task :func:`robustness`
-    distributes."""
+    distributes (plain values only: ``limit`` is the actuator limit per joint [N m])."""
     import ilc
     from twolink_pin.learning.arm_plant import ArmPlant
 
     start = time.perf_counter()
+    u_limit = np.asarray(limit, dtype=float)
     spec = setup.law
     limited = case == "limits" or (case == "all" and "limits" in effects)
     if limited and spec.name in ("model-based-constrained", "model-based-clipped"):
-        spec = replace(spec, u_max=tuple(limit.tolist()))  # the actuator's limit, known
+        spec = replace(spec, u_max=tuple(u_limit.tolist()))  # the actuator's limit, known
     built, ref, model = setup.build()
     base: Any = built  # an ArmPlant: the study runs the nonlinear plant
     plant: Any = ArmPlant(
         base.arm, base.dt, base.n_samples, q0=base.q0, feedback=base.feedback,
-        reference=base.reference, options=rollout_options(case, effects, levels, scale, limit),
+        reference=base.reference, options=rollout_options(case, effects, levels, scale, u_limit),
         seed=seed,
     )  # fmt: skip
     law = spec.build(setup, model)
@@ -162,7 +164,7 @@ def run_case(setup: ILCSetup, case: str, effects: Sequence[str], levels: EffectL
         e = ref[1:] - res.q[1:n]  # the samples the input can influence
         rms.append(float(np.sqrt(np.mean(e * e))))
         demand = trial.u + kp * (r_q - res.q_meas[:n]) + kd * (r_v - res.v_meas[:n])
-        peaks.append(float(np.max(np.abs(demand) / limit)))
+        peaks.append(float(np.max(np.abs(demand) / u_limit)))
 
     u0 = setup.inverse_dynamics(model) if setup.u0 == "model" else None
     result = ilc.run(
@@ -240,11 +242,13 @@ def robustness(
     try:
         for task in tasks:
             s, case, i, scale, rseed = task
-            args = (s, case, chosen, levels, i, scale, rseed, limit)
+            args = (s, case, chosen, levels, i, scale, rseed, tuple(limit.tolist()))
             futures.append((pool.submit(run_case, *args), task))
         for future, (s, case, i, scale, _) in futures:
             try:
                 outcomes.append(future.result())
+            except ExecutorLost:
+                raise
             except Exception as exc:  # a failed run is reported, the others go on
                 outcomes.append(CaseOutcome(s.law.name, case, i, scale, "failed", error=repr(exc)))
     finally:

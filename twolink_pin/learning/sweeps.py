@@ -31,7 +31,7 @@ import numpy as np
 
 from twolink_pin._io import atomic_write_text
 from twolink_pin._validation import as_int, as_seed
-from twolink_pin.exceptions import InputError
+from twolink_pin.exceptions import ExecutorLost, InputError
 from twolink_pin.learning.edit_spec import check_names, parse_key
 from twolink_pin.learning.setup import ILCSetup, LawSpec
 from twolink_pin.learning.sweep_journal import Journal, sweep_key
@@ -272,6 +272,8 @@ def sweep(
             journal, or with the journal of another sweep (``argument="resume"``).
         RuntimeError: the default pool's workers could not start (a script without a
             ``__main__`` guard on a platform where the pool cannot fork).
+        ExecutorLost: the executor can run nothing more (a Dask scheduler gone: the journal
+            has every run finished until then).
     """
     from tqdm.auto import tqdm
 
@@ -325,6 +327,8 @@ def sweep(
                 for spec, i, params in tasks:
                     try:
                         future = pool.submit(run_one, replace(setup, law=spec).with_true(params), i)
+                    except ExecutorLost:
+                        raise
                     except Exception as exc:  # e.g. a broken pool: report the run, go on
                         record(Outcome(spec.name, i, dict(params), "failed", error=repr(exc)))
                         continue
@@ -339,6 +343,8 @@ def sweep(
                     spec, i, params = pending.pop(future)
                     try:
                         outcome = future.result()
+                    except ExecutorLost:  # nothing more can run: the journal keeps the others
+                        raise
                     except Exception as exc:  # a failed run is reported, the others go on
                         outcome = Outcome(spec.name, i, dict(params), "failed", error=repr(exc))
                     record(outcome)

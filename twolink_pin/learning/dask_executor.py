@@ -1,0 +1,260 @@
+"""Sweeps on a Dask cluster: :class:`DaskExecutor`, a :class:`concurrent.futures.Executor` over a
+``distributed`` client, and :func:`dask_executor`, the one the CLI's ``--dask ADDRESS`` opens.
+
+Imported only when a cluster is asked for: ``distributed`` is the optional extra
+``twolink-ilc[dask]`` (:func:`dask_executor` says so when it is missing).
+
+- Every call is a task of its own (``pure=False`` and a unique key: Dask would otherwise merge
+  identical calls into one task).
+- A task carries its arguments as plain values: an :class:`~twolink_pin.learning.setup.ILCSetup`
+  names its robot, so a worker finds an example-robot-data arm by name; a URDF or reference file
+  given by path travels with the task (its bytes, :func:`shipped_files`) and is written once
+  per content into the worker's temporary directory when the path does not hold the same file
+  there (:func:`call_with_files`).
+- A worker that dies costs only its runs: the scheduler gives them to the other workers (it
+  gives up on a run after ``distributed.scheduler.allowed-failures`` deaths, 3 by default, which
+  the run then reports as failed: :data:`KILLED_HINT`).
+- A scheduler that goes away cancels every task: each future then raises
+  :class:`~twolink_pin.exceptions.ExecutorLost`, which ends the sweep (the journal keeps the
+  finished runs, ``--resume`` runs the others).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+import tempfile
+import uuid
+from collections.abc import Callable, Iterator, Mapping
+from concurrent.futures import Executor, Future
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from twolink_pin.exceptions import ExecutorLost, InputError
+
+__all__ = [
+    "CONNECT_TIMEOUT_S",
+    "KILLED_HINT",
+    "DaskExecutor",
+    "call_with_files",
+    "dask_executor",
+    "shipped_files",
+]
+
+#: how long :func:`dask_executor` waits for a scheduler to answer [s]
+CONNECT_TIMEOUT_S = 10.0
+#: the error of a run whose workers kept dying (Dask's ``KilledWorker``)
+KILLED_HINT = (
+    "the worker running it died {n} times (distributed.scheduler.allowed-failures); the run "
+    "may crash its worker or exhaust its memory"
+)
+_INSTALL = "pip install 'twolink-ilc[dask]'"
+
+
+def _fields(setup: Any) -> list[str]:
+    """The fields of ``setup`` that name a file of this machine by path (a URDF robot, a
+    reference file; an example-robot-data name is not a path: a worker finds it by name)."""
+    from twolink_pin.learning.setup import ILCSetup
+
+    if not isinstance(setup, ILCSetup):
+        return []
+    names = ["reference_file"] if setup.reference_file is not None else []
+    robot = setup.robot
+    if "/" in robot or "\\" in robot or Path(robot).is_file():
+        names.append("robot")
+    return names
+
+
+def shipped_files(args: tuple[Any, ...]) -> dict[str, bytes]:
+    """``{path: bytes}`` of the local files the set-ups among ``args`` name by path (a URDF
+    robot, a reference file): what a task carries so that a worker elsewhere can run it."""
+    files: dict[str, bytes] = {}
+    for arg in args:
+        for name in _fields(arg):
+            path = str(getattr(arg, name))
+            files[path] = Path(path).read_bytes()
+    return files
+
+
+def _local_copy(path: str, data: bytes) -> str:
+    """A path on this machine holding ``data``: ``path`` itself if it does, else a copy under
+    the temporary directory, written once per content (atomically: a rename)."""
+    digest = hashlib.sha256(data).hexdigest()
+    with contextlib.suppress(OSError):
+        if hashlib.sha256(Path(path).read_bytes()).hexdigest() == digest:
+            return path
+    dest = Path(tempfile.gettempdir()) / "twolink-ilc-files" / digest[:32] / Path(path).name
+    if not dest.is_file():
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        tmp = dest.with_name(f".{dest.name}.{uuid.uuid4().hex}.tmp")
+        tmp.write_bytes(data)
+        os.replace(tmp, dest)
+    return str(dest)
+
+
+def call_with_files(
+    fn: Callable[..., Any], files: Mapping[str, bytes], args: tuple[Any, ...],
+    kwargs: Mapping[str, Any],
+) -> Any:  # fmt: skip
+    """The task a worker runs: ``fn(*args, **kwargs)`` with the set-ups' file paths pointing at
+    local copies of ``files`` (:func:`shipped_files`) where the paths do not hold them."""
+    if files:
+        local = {path: _local_copy(path, data) for path, data in files.items()}
+        args = tuple(_relocated(a, local) for a in args)
+    return fn(*args, **kwargs)
+
+
+def _relocated(arg: Any, local: Mapping[str, str]) -> Any:
+    """``arg`` with its file fields that ``local`` maps moved to their local copies."""
+    from twolink_pin.learning.setup import ILCSetup
+
+    if not isinstance(arg, ILCSetup):
+        return arg
+    moved = {n: local[v] for n in ("robot", "reference_file") if (v := getattr(arg, n)) in local}
+    return replace(arg, **moved) if moved else arg
+
+
+class DaskExecutor(Executor):
+    """A :class:`concurrent.futures.Executor` running each call as its own task of a
+    ``distributed.Client`` (module docstring: keys, files, faults).
+
+    Args:
+        client: a connected ``distributed.Client``; not closed by :meth:`shutdown`.
+
+    Attributes:
+        address: the scheduler's address.
+    """
+
+    def __init__(self, client: Any) -> None:
+        self._client = client
+        self.address = str(client.scheduler.address)
+        self._pending: set[Any] = set()
+
+    @property
+    def _max_workers(self) -> int:
+        """Threads of the cluster's workers now (a sweep keeps about twice that in flight)."""
+        workers = self._client.scheduler_info().get("workers", {})
+        return max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
+
+    def _lost(self) -> ExecutorLost:
+        return ExecutorLost(f"lost the Dask scheduler at {self.address}")
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        """Run ``fn(*args, **kwargs)`` as a new task; its future settles as the task does.
+
+        Raises:
+            ExecutorLost: the client is no longer connected to the scheduler.
+        """
+        if self._client.status != "running":
+            raise self._lost()
+        key = f"{getattr(fn, '__name__', 'task')}-{uuid.uuid4().hex}"
+        task = self._client.submit(
+            call_with_files, fn, shipped_files(args), args, kwargs, key=key, pure=False
+        )
+        done: Future[Any] = Future()
+        done.set_running_or_notify_cancel()
+        self._pending.add(task)
+        task.add_done_callback(lambda t: self._settle(t, done))
+        return done
+
+    def _settle(self, task: Any, done: Future[Any]) -> None:
+        """Settle ``done`` as ``task`` ended (on the client's callback thread; never raises:
+        a future left unsettled would stall the sweep)."""
+        from distributed.client import FutureCancelledError
+        from distributed.scheduler import KilledWorker
+
+        self._pending.discard(task)
+        try:
+            done.set_result(task.result())
+        except FutureCancelledError as exc:
+            lost = exc.reason == "scheduler-connection-lost" or self._client.status != "running"
+            done.set_exception(self._lost() if lost else exc)
+        except KilledWorker as exc:
+            done.set_exception(RuntimeError(KILLED_HINT.format(n=exc.args[2])))
+        except BaseException as exc:  # the run's own error, as a local pool gives it
+            if not done.done():
+                done.set_exception(exc)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        """Cancel the tasks not finished if ``cancel_futures``; the client stays open."""
+        if cancel_futures and self._pending and self._client.status == "running":
+            self._client.cancel(list(self._pending))
+
+
+def _address(spec: str) -> tuple[str | None, int]:
+    """``(scheduler address or file, 0)`` or ``(None, workers)`` of a ``--dask`` value."""
+    text = spec.strip()
+    if text.startswith("local:"):
+        count = text.removeprefix("local:")
+        if not count.isdigit() or int(count) < 1:
+            raise InputError(
+                f"--dask: expected local:N with N >= 1 workers, got {spec!r}", "--dask"
+            )
+        return None, int(count)
+    if not text:
+        raise InputError("--dask: expected a scheduler address (tcp://HOST:PORT), a "
+                         "scheduler file or local:N, got ''", "--dask")  # fmt: skip
+    return text, 0
+
+
+@contextlib.contextmanager
+def dask_executor(spec: str, say: Callable[[str], None] = print) -> Iterator[DaskExecutor]:
+    """A :class:`DaskExecutor` on the cluster ``spec`` names, closed afterwards.
+
+    Args:
+        spec: a scheduler address (``tcp://127.0.0.1:8786``), the path of a scheduler file
+            (``dask scheduler --scheduler-file``), or ``local:N``: an in-process cluster of
+            ``N`` single-thread worker processes bound to 127.0.0.1, shut down afterwards.
+        say: where the cluster's one line (address, workers, dashboard) goes.
+
+    Raises:
+        InputError: ``argument="--dask"``: ``distributed`` is not installed (naming the
+            extra), a malformed ``local:N``, or no scheduler answered within
+            :data:`CONNECT_TIMEOUT_S`.
+    """
+    try:
+        import distributed
+    except ImportError:
+        raise InputError(
+            f"--dask: running on a Dask cluster needs the 'distributed' package: {_INSTALL}",
+            "--dask",
+        ) from None
+    address, workers = _address(spec)
+    with contextlib.ExitStack() as stack:
+        if address is None:
+            local = distributed.LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                dashboard_address="127.0.0.1:0",
+            )  # fmt: skip
+            cluster = stack.enter_context(local)
+            target: Any = cluster
+        else:
+            target = address
+        kwargs: dict[str, Any] = {"timeout": f"{CONNECT_TIMEOUT_S}s"}
+        if address is not None and Path(address).is_file():
+            kwargs, target = {**kwargs, "scheduler_file": address}, None
+        try:
+            client = stack.enter_context(distributed.Client(target, **kwargs))
+        except (OSError, TimeoutError) as exc:
+            raise InputError(
+                f"--dask: no Dask scheduler answered at {spec!r} within "
+                f"{CONNECT_TIMEOUT_S:g} s ({exc})",
+                "--dask",
+            ) from None
+        executor = DaskExecutor(client)
+        link = client.dashboard_link
+        if not _has_dashboard():
+            link += " (needs bokeh: pip install 'dask[diagnostics]')"
+        say(f"dask: scheduler {executor.address}, {executor._max_workers} worker threads, "
+            f"dashboard {link}")  # fmt: skip
+        yield executor
+        executor.shutdown(cancel_futures=True)
+
+
+def _has_dashboard() -> bool:
+    """Whether Dask's dashboard can be served here (it needs ``bokeh``)."""
+    import importlib.util
+
+    return importlib.util.find_spec("bokeh") is not None
