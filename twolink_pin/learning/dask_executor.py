@@ -47,8 +47,8 @@ __all__ = [
 CONNECT_TIMEOUT_S = 10.0
 #: the error of a run whose workers kept dying (Dask's ``KilledWorker``)
 KILLED_HINT = (
-    "the worker running it died {n} times (distributed.scheduler.allowed-failures); the run "
-    "may crash its worker or exhaust its memory"
+    "the worker running it died {n} times (more than distributed.scheduler.allowed-failures); "
+    "the run may crash its worker or exhaust its memory"
 )
 _INSTALL = "pip install 'twolink-ilc[dask]'"
 
@@ -172,7 +172,7 @@ class DaskExecutor(Executor):
             lost = exc.reason == "scheduler-connection-lost" or self._client.status != "running"
             done.set_exception(self._lost() if lost else exc)
         except KilledWorker as exc:
-            done.set_exception(RuntimeError(KILLED_HINT.format(n=exc.args[2])))
+            done.set_exception(RuntimeError(KILLED_HINT.format(n=int(exc.args[2]) + 1)))
         except BaseException as exc:  # the run's own error, as a local pool gives it
             if not done.done():
                 done.set_exception(exc)
