@@ -9,9 +9,9 @@ group that the fixture kills in a ``finally``. Against them:
 - a scheduler killed in mid-sweep ends the sweep with one line, and ``--resume`` on another
   cluster completes the journal to the local ``sweep.json``;
 - a run that raises on a worker is failed with its message, as locally; a run that kills its
-  worker every time is failed with :data:`~twolink_pin.learning.dask_executor.KILLED_HINT`
+  worker every time is failed with :data:`~twolink_pin.experiments.dask_executor.KILLED_HINT`
   (the scheduler here gives up after a second death);
-- ``robustness --dask`` writes the local ``robustness.json``.
+- :func:`~twolink_pin.experiments.robustness.robustness` on the cluster gives the local result.
 """
 
 from __future__ import annotations
@@ -163,7 +163,7 @@ def _cluster(where: Path, workers: int) -> Iterator[tuple[Path, Any]]:
         )
         client = distributed.Client(scheduler_file=str(file), timeout="60s")
         client.wait_for_workers(workers, timeout=180)
-        client.run(importlib.import_module, "twolink_pin.learning.sweeps")  # warm workers
+        client.run(importlib.import_module, "twolink_pin.experiments.sweeps")  # warm workers
         yield file, client
     finally:
         if client is not None:
@@ -182,28 +182,11 @@ def _comparable(path: Path) -> dict[str, Any]:
     return data  # type: ignore[no-any-return]
 
 
-#: a small robustness study: one law, the rigid arm, friction, all
-STUDY = [
-    "robustness",
-    "--laws",
-    "pd",
-    "--effects",
-    "friction",
-    "--trials",
-    "2",
-    "--horizon",
-    "0.2",
-    "--dt",
-    "0.004",
-]
-
-
 @pytest.fixture(scope="module")
 def local(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The local pool's sweep and study (run before any cluster or client exists)."""
+    """The local pool's sweep (run before any cluster or client exists)."""
     out = tmp_path_factory.mktemp("local")
     assert main([*SWEEP, "--workers", "2", "--out", str(out / "sweep")]) == 0
-    assert main([*STUDY, "--workers", "2", "--out", str(out / "robustness")]) == 0
     return out
 
 
@@ -303,9 +286,9 @@ def test_a_scheduler_killed_mid_sweep_ends_it_and_resume_completes(
 
 
 def test_a_run_that_raises_on_a_worker_fails_with_its_message_as_locally(cluster: Any) -> None:
-    from twolink_pin.learning.dask_executor import DaskExecutor
-    from twolink_pin.learning.setup import ILCSetup
-    from twolink_pin.learning.sweeps import sweep
+    from twolink_pin.experiments.dask_executor import DaskExecutor
+    from twolink_pin.experiments.setup import ILCSetup
+    from twolink_pin.experiments.sweeps import sweep
 
     _, client = cluster
     setup = ILCSetup(horizon=0.2, dt=4e-3, trials=1, tol=1e-4)
@@ -320,7 +303,7 @@ def test_a_run_that_raises_on_a_worker_fails_with_its_message_as_locally(cluster
 
 
 def test_a_run_that_kills_its_worker_every_time_is_failed(cluster: Any) -> None:
-    from twolink_pin.learning.dask_executor import DaskExecutor
+    from twolink_pin.experiments.dask_executor import DaskExecutor
 
     _, client = cluster
     future = DaskExecutor(client).submit(os._exit, 1)  # ends its worker process, every time
@@ -329,14 +312,17 @@ def test_a_run_that_kills_its_worker_every_time_is_failed(cluster: Any) -> None:
     client.wait_for_workers(2, timeout=120)
 
 
-def test_robustness_on_the_cluster_equals_the_local_pool(
-    cluster: Any, local: Path, tmp_path: Path
-) -> None:
-    file, _ = cluster
-    assert main([*STUDY, "--dask", str(file), "--out", str(tmp_path)]) == 0
-    remote, here = (
-        json.loads((d / "robustness.json").read_text()) for d in (tmp_path, local / "robustness")
-    )
+def test_robustness_on_the_cluster_equals_a_local_run(cluster: Any) -> None:
+    from twolink_pin.experiments.dask_executor import DaskExecutor
+    from twolink_pin.experiments.robustness import robustness
+    from twolink_pin.experiments.setup import ILCSetup
+
+    _, client = cluster
+    setup = ILCSetup(horizon=0.2, dt=4e-3, trials=2, tol=1e-4)
+    kwargs: Any = {"laws": ["pd"], "effects": ["friction"], "seed": 0}
+    remote = robustness(setup, executor=DaskExecutor(client), **kwargs).to_dict()
+    with ThreadPoolExecutor(1) as pool:
+        here = robustness(setup, executor=pool, **kwargs).to_dict()
     for data in (remote, here):
         for outcome in data["outcomes"]:
             outcome.pop("wall_time_s")

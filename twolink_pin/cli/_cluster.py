@@ -3,7 +3,7 @@
 ``--dask tcp://HOST:PORT`` (or the path of a scheduler file) sends every run to that cluster's
 scheduler; ``--dask local:N`` starts a cluster of ``N`` worker processes on this machine, bound
 to 127.0.0.1, for Dask's dashboard (its link is printed). ``distributed`` is imported only then
-(:mod:`~twolink_pin.learning.dask_executor`).
+(:mod:`~twolink_pin.experiments.dask_executor`).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def cluster_executor(args: argparse.Namespace, command: str) -> Iterator[Executo
     if args.dask is None:
         yield None
         return
-    from twolink_pin.learning.dask_executor import dask_executor
+    from twolink_pin.experiments.dask_executor import dask_executor
 
     def say(line: str) -> None:
         print(f"twolink-ilc {command}: {line}", file=sys.stderr)
