@@ -256,6 +256,37 @@ def test_a_worker_killed_mid_sweep_costs_only_its_runs(
     client.wait_for_workers(2, timeout=120)  # the nanny restarts it, for the tests after
 
 
+#: the acceptance sweep: 32 UR5 arms (payload, forearm mass), model-based and PD
+UR5 = ["sweep", "--robot", "ur5_robot", "--vary", "payload=0:2@tool0", "--vary",
+       "forearm_link.mass*=0.8:1.2", "--samples", "32", "--trials", "3", "--horizon", "0.5",
+       "--dt", "0.004", "--no-progress"]  # fmt: skip
+
+
+@pytest.mark.slow
+def test_a_32_arm_ur5_sweep_with_a_worker_killed_equals_the_local_pool(
+    cluster: Any, tmp_path: Path
+) -> None:
+    file, client = cluster
+    assert main([*UR5, "--workers", "2", "--out", str(tmp_path / "local")]) == 0
+    killed: list[str] = []
+
+    def kill_a_busy_worker() -> None:
+        pids = client.run(os.getpid)
+        for worker, keys in client.processing().items():
+            if keys and worker in pids:
+                os.kill(pids[worker], signal.SIGKILL)
+                killed.append(worker)
+                return
+
+    out = tmp_path / "cluster"
+    watcher = _when_journal_has(out / "runs.jsonl", 20, kill_a_busy_worker)
+    assert main([*UR5, "--dask", str(file), "--out", str(out)]) == 0
+    watcher.join(timeout=10)
+    assert killed
+    assert _comparable(out / "sweep.json") == _comparable(tmp_path / "local" / "sweep.json")
+    client.wait_for_workers(2, timeout=120)
+
+
 def test_a_scheduler_killed_mid_sweep_ends_it_and_resume_completes(
     cluster: Any, reference: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
