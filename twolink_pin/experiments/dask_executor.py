@@ -11,6 +11,7 @@ Imported only when a cluster is asked for: ``distributed`` is the optional extra
   given by path travels with the task (its bytes, :func:`shipped_files`) and is written once
   per content into the worker's temporary directory when the path does not hold the same file
   there (:func:`call_with_files`).
+- A sweep keeps :attr:`DaskExecutor.window` runs in flight, a few per worker thread.
 - A worker that dies costs only its runs: the scheduler gives them to the other workers (it
   gives up on a run after ``distributed.scheduler.allowed-failures`` deaths, 3 by default, which
   the run then reports as failed: :data:`KILLED_HINT`).
@@ -37,6 +38,8 @@ from twolink_pin.exceptions import ExecutorLost, InputError
 __all__ = [
     "CONNECT_TIMEOUT_S",
     "KILLED_HINT",
+    "NO_PROFILER",
+    "PER_THREAD",
     "DaskExecutor",
     "call_with_files",
     "dask_executor",
@@ -45,11 +48,16 @@ __all__ = [
 
 #: how long :func:`dask_executor` waits for a scheduler to answer [s]
 CONNECT_TIMEOUT_S = 10.0
+#: runs in flight per worker thread (:attr:`DaskExecutor.window`)
+PER_THREAD = 4
 #: the error of a run whose workers kept dying (Dask's ``KilledWorker``)
 KILLED_HINT = (
     "the worker running it died {n} times (more than distributed.scheduler.allowed-failures); "
     "the run may crash its worker or exhaust its memory"
 )
+#: the Dask config of the workers ``local:N`` starts: no statistical profiler (sampling every
+#: thread's stack every 10 ms, it slowed runs of the paper arm ~1.3-1.5x: docs/sweeps.md)
+NO_PROFILER = {"distributed.worker.profile.enabled": False}
 _INSTALL = "pip install 'twolink-ilc[dask]'"
 
 
@@ -112,8 +120,12 @@ def _relocated(arg: Any, local: Mapping[str, str]) -> Any:
 
     if not isinstance(arg, ILCSetup):
         return arg
-    moved = {n: local[v] for n in ("robot", "reference_file") if (v := getattr(arg, n)) in local}
-    return replace(arg, **moved) if moved else arg
+    robot, reference = arg.robot, arg.reference_file
+    if robot in local:
+        arg = replace(arg, robot=local[robot])
+    if reference is not None and reference in local:
+        arg = replace(arg, reference_file=local[reference])
+    return arg
 
 
 class DaskExecutor(Executor):
@@ -133,10 +145,17 @@ class DaskExecutor(Executor):
         self._pending: set[Any] = set()
 
     @property
-    def _max_workers(self) -> int:
-        """Threads of the cluster's workers now (a sweep keeps about twice that in flight)."""
+    def threads(self) -> int:
+        """Threads of the cluster's workers now (at least 1)."""
         workers = self._client.scheduler_info().get("workers", {})
         return max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
+
+    @property
+    def window(self) -> int:
+        """Runs a sweep keeps in flight: :data:`PER_THREAD` per worker thread, so a worker
+        always has the next run queued while a result travels back (the scheduler holds
+        those its workers cannot take yet, and gives them to any worker that frees up)."""
+        return PER_THREAD * self.threads
 
     def _lost(self) -> ExecutorLost:
         return ExecutorLost(f"lost the Dask scheduler at {self.address}")
@@ -224,10 +243,13 @@ def dask_executor(spec: str, say: Callable[[str], None] = print) -> Iterator[Das
     address, workers = _address(spec)
     with contextlib.ExitStack() as stack:
         if address is None:
-            local = distributed.LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address="127.0.0.1:0",
-            )  # fmt: skip
+            import dask
+
+            with dask.config.set(NO_PROFILER):  # its workers copy the config as they start
+                local = distributed.LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                    dashboard_address="127.0.0.1:0",
+                )  # fmt: skip
             cluster = stack.enter_context(local)
             target: Any = cluster
         else:
@@ -247,7 +269,7 @@ def dask_executor(spec: str, say: Callable[[str], None] = print) -> Iterator[Das
         link = client.dashboard_link
         if not _has_dashboard():
             link += " (needs bokeh: pip install 'dask[diagnostics]')"
-        say(f"dask: scheduler {executor.address}, {executor._max_workers} worker threads, "
+        say(f"dask: scheduler {executor.address}, {executor.threads} worker threads, "
             f"dashboard {link}")  # fmt: skip
         yield executor
         executor.shutdown(cancel_futures=True)

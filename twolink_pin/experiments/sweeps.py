@@ -223,7 +223,12 @@ def _specs(laws: Iterable[str | LawSpec]) -> dict[str, LawSpec]:
 
 
 def _window(pool: Executor) -> int:
-    """Runs in flight at a time: a few per worker (Dask and other executors: 64)."""
+    """Runs in flight at a time: the executor's ``window`` if it has one (a cluster's:
+    :class:`~twolink_pin.experiments.dask_executor.DaskExecutor`), else two per worker of a
+    process pool, else 64."""
+    window = getattr(pool, "window", None)
+    if isinstance(window, int) and window > 0:
+        return window
     workers = getattr(pool, "_max_workers", None)
     return 2 * workers if isinstance(workers, int) and workers > 0 else 64
 
