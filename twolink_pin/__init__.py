@@ -24,6 +24,7 @@ _LAZY: dict[str, str] = {
     "InputError": "twolink_pin.exceptions",
     "FrameNotFound": "twolink_pin.exceptions",
     "SimulationError": "twolink_pin.exceptions",
+    "ExecutorLost": "twolink_pin.exceptions",
     "ViewerError": "twolink_pin.exceptions",
     "TwoLinkWarning": "twolink_pin.exceptions",
     "ModelWarning": "twolink_pin.exceptions",
@@ -88,6 +89,7 @@ __all__ = [
     "Arm",
     "ArmPlant",
     "Effects",
+    "ExecutorLost",
     "FrameNotFound",
     "Friction",
     "ILCSetup",
@@ -144,6 +146,7 @@ __all__ = [
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin import exceptions, paper
     from twolink_pin.exceptions import (
+        ExecutorLost,
         FrameNotFound,
         IdentificationWarning,
         InputError,
