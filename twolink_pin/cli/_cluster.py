@@ -48,25 +48,30 @@ def cluster_executor(args: argparse.Namespace, command: str) -> Iterator[Executo
     def say(line: str) -> None:
         print(f"twolink-ilc {command}: {line}", file=sys.stderr)
 
-    with _quiet_client(), dask_executor(args.dask, say) as executor:
+    with _quiet_dask(), dask_executor(args.dask, say) as executor:
         yield executor
 
 
 @contextlib.contextmanager
-def _quiet_client() -> Iterator[None]:
+def _quiet_dask() -> Iterator[None]:
     """Keep the client's reconnection chatter off stderr once the scheduler is gone (the
-    command says it in one line: :func:`lost_message`)."""
+    command says it in one line: :func:`lost_message`), and ``local:N``'s nannies' warnings
+    as they stop their workers."""
     import logging
 
     with contextlib.suppress(ImportError):  # importing it sets its loggers' levels
         import distributed  # noqa: F401
-    logger = logging.getLogger("distributed.client")
-    level = logger.level
-    logger.setLevel(logging.CRITICAL)
+    loggers = {
+        name: logging.getLogger(name) for name in ("distributed.client", "distributed.nanny")
+    }
+    levels = {name: logger.level for name, logger in loggers.items()}
+    for logger in loggers.values():
+        logger.setLevel(logging.CRITICAL)
     try:
         yield
     finally:
-        logger.setLevel(level)
+        for name, logger in loggers.items():
+            logger.setLevel(levels[name])
 
 
 def lost_message(exc: ExecutorLost, done: int, total: int, where: Any) -> ExecutorLost:
