@@ -63,6 +63,7 @@ _LAZY: dict[str, str] = {
     "ModelBasedILC": "twolink_pin.learning.model_based",
     "ltv_norm_optimal_step": "twolink_pin.learning.model_based",
     "ILCSetup": "twolink_pin.experiments.setup",
+    "Experiment": "twolink_pin.experiments.experiment",
     "LawSpec": "twolink_pin.experiments.setup",
     "SweepResult": "twolink_pin.experiments.sweeps",
     "sweep": "twolink_pin.experiments.sweeps",
@@ -90,6 +91,7 @@ __all__ = [
     "ArmPlant",
     "Effects",
     "ExecutorLost",
+    "Experiment",
     "FrameNotFound",
     "Friction",
     "ILCSetup",
@@ -162,6 +164,7 @@ if TYPE_CHECKING:  # pragma: no cover
         ViewerError,
         VisualGeometryWarning,
     )
+    from twolink_pin.experiments.experiment import Experiment
     from twolink_pin.experiments.setup import ILCSetup, LawSpec
     from twolink_pin.experiments.sweeps import SweepResult, sweep
     from twolink_pin.identification.identify import identify

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from twolink_pin._validation import as_int
+from twolink_pin._validation import as_int, as_scalar
 from twolink_pin.exceptions import ExecutorLost, InputError
 from twolink_pin.experiments.law_spec import LAWS
 from twolink_pin.experiments.robustness_report import CaseOutcome
@@ -60,6 +60,21 @@ class EffectLevels:
     noise: float = 1e-4
     q_sigma: float = 1e-3
     limit_fraction: float = LIMIT_FRACTION
+
+    def __post_init__(self) -> None:
+        """Check the levels: finite, >= 0, angles within pi (a spread or noise of more than
+        pi rad is no physical variation: 1e308 gave trials with no sample at all)."""
+        for name in ("coulomb", "lag", "noise", "q_sigma"):
+            as_scalar(name, getattr(self, name), low=0.0)
+        as_int("delay", self.delay, minimum=0)
+        as_scalar("counts", self.counts, low=0.0, strict=True)
+        as_scalar("limit_fraction", self.limit_fraction, low=0.0, strict=True)
+        for name in ("noise", "q_sigma"):
+            if getattr(self, name) > math.pi:
+                raise InputError(
+                    f"{name}: expected an angle from 0 to pi [rad], got {getattr(self, name):g}",
+                    name,
+                )
 
 
 def check_effects(names: Iterable[str]) -> list[str]:
@@ -144,14 +159,14 @@ def run_case(setup: ILCSetup, case: str, effects: Sequence[str], levels: EffectL
     limited = case == "limits" or (case == "all" and "limits" in effects)
     if limited and spec.name in ("model-based-constrained", "model-based-clipped"):
         spec = replace(spec, u_max=tuple(u_limit.tolist()))  # the actuator's limit, known
-    built, ref, model = setup.build()
-    base: Any = built  # an ArmPlant: the study runs the nonlinear plant
+    experiment = replace(setup, law=spec).resolve()
+    base: Any = experiment.plant  # an ArmPlant: the study runs the nonlinear plant
+    ref, law = experiment.target, experiment.law
     plant: Any = ArmPlant(
         base.arm, base.dt, base.n_samples, q0=base.q0, feedback=base.feedback,
         reference=base.reference, options=rollout_options(case, effects, levels, scale, u_limit),
         seed=seed,
     )  # fmt: skip
-    law = spec.build(setup, model)
     n = plant.n_samples
     rms: list[float] = []
     peaks: list[float] = []
@@ -166,10 +181,9 @@ def run_case(setup: ILCSetup, case: str, effects: Sequence[str], levels: EffectL
         demand = trial.u + kp * (r_q - res.q_meas[:n]) + kd * (r_v - res.v_meas[:n])
         peaks.append(float(np.max(np.abs(demand) / u_limit)))
 
-    u0 = setup.inverse_dynamics(model) if setup.u0 == "model" else None
     result = ilc.run(
-        plant, ref, law, u0, max_trials=setup.trials, tol=np.finfo(float).tiny, stop="rms",
-        callback=record,
+        plant, ref, law, experiment.u0, max_trials=setup.trials, tol=np.finfo(float).tiny,
+        stop="rms", callback=record,
     )  # fmt: skip
     below = [k for k, r in enumerate(rms) if r < setup.tol]
     return CaseOutcome(
@@ -196,6 +210,7 @@ def robustness(
     seed: int | None = 0,
     levels: EffectLevels | None = None,
     executor: Executor | None = None,
+    progress: bool = False,
 ) -> Any:
     """Run every law under every case (none, each effect, all) on ``samples`` variations.
 
@@ -208,6 +223,7 @@ def robustness(
         levels: the nominal levels (default :class:`EffectLevels`).
         executor: any ``concurrent.futures.Executor``; default a local process pool
             (:func:`~twolink_pin.experiments.sweeps.sweep`'s), shut down afterwards.
+        progress: show a tqdm progress bar (one step per law, case and variation).
 
     Returns:
         The :class:`~twolink_pin.experiments.robustness_report.RobustnessResult`.
@@ -244,13 +260,19 @@ def robustness(
             s, case, i, scale, rseed = task
             args = (s, case, chosen, levels, i, scale, rseed, tuple(limit.tolist()))
             futures.append((pool.submit(run_case, *args), task))
-        for future, (s, case, i, scale, _) in futures:
-            try:
-                outcomes.append(future.result())
-            except ExecutorLost:
-                raise
-            except Exception as exc:  # a failed run is reported, the others go on
-                outcomes.append(CaseOutcome(s.law.name, case, i, scale, "failed", error=repr(exc)))
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(futures), desc="robustness", unit="run", disable=not progress)
+        with bar:
+            for future, (s, case, i, scale, _) in futures:
+                try:
+                    outcomes.append(future.result())
+                except ExecutorLost:
+                    raise
+                except Exception as exc:  # a failed run is reported, the others go on
+                    failed = CaseOutcome(s.law.name, case, i, scale, "failed", error=repr(exc))
+                    outcomes.append(failed)
+                bar.update(1)
     finally:
         if own:
             pool.shutdown(wait=True, cancel_futures=True)

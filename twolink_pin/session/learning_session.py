@@ -40,6 +40,7 @@ leaves the last complete trial, one writer at a time) are in :mod:`twolink_pin.s
 
 from __future__ import annotations
 
+import hashlib
 import io
 import os
 import tempfile
@@ -50,8 +51,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from twolink_pin._validation import as_matrix
-from twolink_pin.exceptions import InputError, SessionStoreError
-from twolink_pin.session._table import as_path, write_npz
+from twolink_pin.exceptions import InputError, SessionStoreError, TrialLogError
+from twolink_pin.session._table import as_path, read_log_bytes, write_npz
 from twolink_pin.session.feedforward_io import Feedforward, read_feedforward, write_feedforward
 from twolink_pin.session.history import SessionHistory, TrialOutcome
 from twolink_pin.session.measured import MeasuredTrial
@@ -123,10 +124,13 @@ class LearningSession:
             SessionStoreError: the directory holds a session or other files.
             SessionLockedError: another process holds the directory.
         """
-        config = SessionPlan.config_for(setup, feedback_mode, align)
-        plan = SessionPlan(config)
+        config, resolved = SessionPlan.configure(setup, feedback_mode, align)
+        plan = SessionPlan(config, resolved=resolved)
         if plan.feedback is not None and plan.feedback_mode == "sampled":
-            setup.check_feedback(plan.model_arm)  # an unstable sampled loop: refuse it now
+            # an unstable sampled loop: refuse it now
+            setup.check_feedback(
+                plan.model_arm, model=plan.model_arm, reference=plan.reference, gains=plan.gains
+            )
         check_adapt = getattr(setup.law, "check_adapt", None)
         if callable(check_adapt):  # an adaptive law: unknowns of the model, trials long enough
             check_adapt(setup, plan.model_arm)
@@ -137,19 +141,25 @@ class LearningSession:
         return cls(store, plan)
 
     @classmethod
-    def open(cls, directory: str | os.PathLike[str], *, writable: bool = True) -> LearningSession:
+    def open(
+        cls, directory: str | os.PathLike[str], *, writable: bool = True, check: bool = True
+    ) -> LearningSession:
         """Open a session at its last complete trial.
 
         Args:
             directory: the session directory.
             writable: take the write lock (needed by :meth:`record` and :meth:`rollback`);
                 ``False`` reads only and changes nothing.
+            check: when ``writable``, refuse a session whose history does not verify
+                (:meth:`SessionStore.check <twolink_pin.session.store.SessionStore.check>`);
+                ``False`` lets :meth:`rollback` drop damaged trials.
 
         Raises:
-            SessionStoreError: not a session, or written by an incompatible version.
+            SessionStoreError: not a session, written by an incompatible version, or (when
+                ``writable`` and ``check``) a committed file missing, replaced or changed.
             SessionLockedError: ``writable`` and another process is recording.
         """
-        store = SessionStore.open(directory, writable=writable)
+        store = SessionStore.open(directory, writable=writable, check=check)
         try:
             plan = SessionPlan(store.config, str(Path(directory) / "config.json"))
         except BaseException:
@@ -263,7 +273,11 @@ class LearningSession:
     # -- learning --------------------------------------------------------------------------
 
     def record(
-        self, measured: MeasuredTrial | str | os.PathLike[str], *, t0: float | None = None
+        self,
+        measured: MeasuredTrial | str | os.PathLike[str],
+        *,
+        t0: float | None = None,
+        allow_repeat: bool = False,
     ) -> TrialOutcome:
         """Learn from one measured trial: check and align it, compute the next input, commit.
 
@@ -274,6 +288,9 @@ class LearningSession:
                 read_trial`). Columns ``t``, ``q:<joint>``, optionally ``v:<joint>`` and
                 ``tau:<joint>`` (the total applied torque).
             t0: the log time of the trial's start [s]; default the log's first timestamp.
+            allow_repeat: record a log file equal (SHA-256) to an earlier trial's; refused by
+                default, as the same file given twice is a mistake far more often than a
+                robot that logged the same bytes twice.
 
         Returns:
             The trial's :class:`~twolink_pin.session.history.TrialOutcome`.
@@ -291,7 +308,13 @@ class LearningSession:
                 where,
             )
         plan = self.plan
+        if not isinstance(allow_repeat, bool):
+            raise InputError(
+                f"allow_repeat: expected True or False, got {allow_repeat!r}", "allow_repeat"
+            )
         trial, raw, name = self._load(measured)
+        if raw is not None and not allow_repeat:
+            self._refuse_repeat(raw, measured)
         aligned = align_trial(
             trial, plan.dt, plan.n_samples, plan.joint_names, t0=t0,
             method=plan.align["method"], max_gap=plan.align["max_gap"],
@@ -372,8 +395,21 @@ class LearningSession:
         trial = read_trial(path, self.joint_names)
         suffix = path.suffix.lower()
         if path.is_file() and suffix in (".csv", ".npz"):
-            return trial, path.read_bytes(), f"measured{suffix}"
+            return trial, read_log_bytes(path), f"measured{suffix}"
         return trial, None, "measured.npz"
+
+    def _refuse_repeat(self, raw: bytes, measured: object) -> None:
+        """Refuse a log file byte for byte equal to an earlier trial's (its checksum)."""
+        sha = hashlib.sha256(raw).hexdigest()
+        for record in self.store.trials[1:]:
+            if sha in (record.files.get("measured.csv"), record.files.get("measured.npz")):
+                raise TrialLogError(
+                    f"measured: {str(measured)!r} is byte for byte the log of trial "
+                    f"{record.index} (same SHA-256): the same file given twice? Record the "
+                    "log of the trial just run, or pass allow_repeat=True (--allow-repeat) "
+                    "to record it anyway; the session is unchanged",
+                    "measured",
+                )
 
     def rollback(self, index: int) -> None:
         """Go back to trial ``index`` (0: before the first trial); later trials are deleted.
