@@ -18,11 +18,15 @@ from twolink_pin._validation import FloatArray
 from twolink_pin.exceptions import InputError, TwoLinkWarning
 from twolink_pin.sim._kernels.inputs import (
     DTAU_MAX,
+    E_DAMPING,
+    E_INV_INERTIA,
+    E_STIFFNESS,
     F_COULOMB,
     F_INV_VEPS,
     F_INV_VS,
     F_STRIBECK,
     F_VISCOUS,
+    FX_ELASTIC,
     FX_FRICTION,
     FX_LAG,
     FX_QUANTIZE,
@@ -94,9 +98,45 @@ def fill_joint_table(
         counts[counts == np.inf] = 0.0  # not quantized
         per_rev = np.where(_prismatic(model) > 0, 1.0, 2.0 * np.pi)
         joints[:, :, Q_STEP] = np.where(counts > 0, per_rev / np.where(counts > 0, counts, 1), 0)
+    if effects.elasticity is not None:
+        _fill_elasticity(joints, effects, model)
     if effects.torque_rate is not None:
         rate = per_joint("torque_rate.rate", effects.torque_rate.rate, nv, positive=True, inf=True)
         joints[:, :, DTAU_MAX] = rate * dt
+
+
+def _fill_elasticity(joints: FloatArray, effects: Effects, model: Any) -> None:
+    el = effects.elasticity
+    assert el is not None
+    nv = int(model.nv)
+    if model.nq != nv:
+        raise InputError(
+            f"elasticity: needs a model with nq == nv (1-DoF joints), got nq = {model.nq}, "
+            f"nv = {nv}",
+            "elasticity",
+        )
+    joints[:, :, E_STIFFNESS] = per_joint("elasticity.stiffness", el.stiffness, nv, positive=True)
+    joints[:, :, E_DAMPING] = per_joint("elasticity.damping", el.damping, nv)
+    inertia = per_joint("elasticity.motor_inertia", el.motor_inertia, nv, positive=True)
+    joints[:, :, E_INV_INERTIA] = 1.0 / inertia
+
+
+def motor_start(
+    effects: Effects | None, models: list[Any], q0: FloatArray, joints: FloatArray
+) -> FloatArray:
+    """The motors' initial positions ``(B, nv)`` [rad]: the spring holds the arm at rest,
+    :math:`\theta_0 = q_0 + K^{-1} G(q_0)`; ``(0, 0)`` without elastic joints."""
+    if effects is None or effects.elasticity is None:
+        return np.empty((0, 0))
+    import pinocchio as pin
+
+    out = np.empty((q0.shape[0], joints.shape[1]))
+    datas = [m.createData() for m in models]
+    for i in range(q0.shape[0]):
+        j = i if len(models) > 1 else 0
+        gravity = pin.computeGeneralizedGravity(models[j], datas[j], q0[i])
+        out[i] = q0[i] + gravity / joints[i, :, E_STIFFNESS]
+    return out
 
 
 def flags(effects: Effects | None) -> int:
@@ -106,6 +146,7 @@ def flags(effects: Effects | None) -> int:
     out = FX_FRICTION if effects.friction is not None else 0
     out |= FX_LAG if effects.lag is not None else 0
     out |= FX_QUANTIZE if effects.quantization is not None else 0
+    out |= FX_ELASTIC if effects.elasticity is not None else 0
     return out | (FX_RATE if effects.torque_rate is not None else 0)
 
 

@@ -273,6 +273,47 @@ class LoadDisturbance:
         _values("load.correlation_time", self.correlation_time)
 
 
+#: default motor-side (reflected rotor) inertia of an elastic joint [kg m^2]
+MOTOR_INERTIA = 0.05
+
+
+@dataclass(frozen=True)
+class JointElasticity:
+    r"""An elastic gear between motor and link (Spong's model): motor and link are separate
+    states, the encoders and the PD loop sit on the motor side.
+
+    .. math::
+        M(q)\ddot q + b(q, \dot q) + D\dot q &= K (\theta - q) + D_e (\dot\theta - \dot q)
+            + w + \ell, \\
+        B \ddot\theta + K (\theta - q) + D_e (\dot\theta - \dot q) &= \tau_a
+            + \tau_f(\dot\theta),
+
+    with the link position :math:`q`, the motor position :math:`\theta` (on the link's scale,
+    after the gear), the applied torque :math:`\tau_a` and the friction :math:`\tau_f` on the
+    motor's velocity. A trial starts with the spring holding the arm at rest,
+    :math:`\theta_0 = q_0 + K^{-1} G(q_0)`, :math:`\dot\theta_0 = \dot q_0`. The measured
+    positions (``SimResult.q_meas``, what the PD loop sees) are the motor's; ``SimResult.q``
+    is the link's, ``SimResult.q_motor`` the motor's. RK4 needs :math:`h \sqrt{K / B}` and
+    :math:`h \sqrt{K / m}` below about 2.8 (:math:`m` the smallest link-side inertia); needs
+    ``nq == nv``.
+
+    Attributes:
+        stiffness: :math:`K` [N m/rad] (or [N/m] on a prismatic joint), > 0, a scalar or one
+            per joint.
+        damping: :math:`D_e` [N m s/rad], >= 0, the gear's own damping.
+        motor_inertia: :math:`B` [kg m^2] (or [kg]), > 0, the rotor inertia seen at the link.
+    """
+
+    stiffness: ArrayLike
+    damping: ArrayLike = 0.0
+    motor_inertia: ArrayLike = MOTOR_INERTIA
+
+    def __post_init__(self) -> None:
+        _values("elasticity.stiffness", self.stiffness, positive=True)
+        _values("elasticity.damping", self.damping)
+        _values("elasticity.motor_inertia", self.motor_inertia, positive=True)
+
+
 def _check_part(name: str, value: Any, kind: type) -> None:
     if value is not None and not isinstance(value, kind):
         raise InputError(f"{name}: expected a {kind.__name__}, got {type(value).__name__}", name)
@@ -293,6 +334,8 @@ class Effects:
         torque_rate: slew-rate limit of the commanded torque, or ``None``.
         initial_state: trial-to-trial spread of the initial state, or ``None``.
         load: load-torque disturbance (repeating and random parts), or ``None``.
+        elasticity: elastic joints (:class:`JointElasticity`: motor and link states, the
+            encoders on the motor side), or ``None`` (rigid gears).
 
     Random parts draw from the entry point's ``seed``, after the noise, in the order
     ``initial_state`` (``nv`` positions, then ``nv`` velocities), ``load`` (``N x nv``).
@@ -305,8 +348,10 @@ class Effects:
     torque_rate: TorqueRateLimit | None = None
     initial_state: InitialStateVariation | None = None
     load: LoadDisturbance | None = None
+    elasticity: JointElasticity | None = None
 
     def __post_init__(self) -> None:
+        _check_part("elasticity", self.elasticity, JointElasticity)
         _check_part("friction", self.friction, Friction)
         _check_part("lag", self.lag, ActuatorLag)
         _check_part("quantization", self.quantization, Quantization)

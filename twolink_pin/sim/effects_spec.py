@@ -22,12 +22,16 @@ key                field                                           unit
 ``load``           ``LoadDisturbance.profile`` (constant)          [N m]
 ``load_sigma``     ``LoadDisturbance.sigma``                       [N m]
 ``load_time``      ``LoadDisturbance.correlation_time``            [s]
+``elasticity``     ``JointElasticity.stiffness``                   [N m/rad]
+``gear_damping``   ``JointElasticity.damping``                     [N m s/rad]
+``motor_inertia``  ``JointElasticity.motor_inertia``               [kg m^2]
 =================  ==============================================  ==================
 
 A friction detail (``static``, ``viscous``, ...) alone switches the friction on with
-``coulomb = 0``; ``load_sigma`` or ``load_time`` alone a random load. The empty text is no
-effect (``None``). Every error is an :class:`~twolink_pin.exceptions.InputError` whose
-``argument`` is the option's name and whose message names the item.
+``coulomb = 0``; ``load_sigma`` or ``load_time`` alone a random load; ``gear_damping`` and
+``motor_inertia`` need ``elasticity``. The empty text is no effect (``None``). Every error
+is an :class:`~twolink_pin.exceptions.InputError` whose ``argument`` is the option's name and
+whose message names the item.
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ from twolink_pin.sim.effects import (
     Effects,
     Friction,
     InitialStateVariation,
+    JointElasticity,
     LoadDisturbance,
     Quantization,
     TorqueRateLimit,
@@ -63,6 +68,9 @@ KEYS: dict[str, tuple[str, str]] = {
     "load": ("load", "profile"),
     "load_sigma": ("load", "sigma"),
     "load_time": ("load", "correlation_time"),
+    "elasticity": ("elasticity", "stiffness"),
+    "gear_damping": ("elasticity", "damping"),
+    "motor_inertia": ("elasticity", "motor_inertia"),
 }
 #: the keys that take one number, not one per joint
 _SCALAR_KEYS = ("delay", "load_time")
@@ -73,6 +81,7 @@ _PARTS: dict[str, Callable[..., Any]] = {
     "torque_rate": TorqueRateLimit,
     "initial_state": InitialStateVariation,
     "load": LoadDisturbance,
+    "elasticity": JointElasticity,
 }
 
 
@@ -129,6 +138,10 @@ def parse_effects(text: str, option: str = "--effects") -> Effects | None:
         fields.setdefault(part, {})[name] = _value(option, key, value)
     if not fields:
         return None
+    if "elasticity" in fields and "stiffness" not in fields["elasticity"]:
+        raise InputError(
+            f"{option}: gear_damping and motor_inertia need elasticity=K (the stiffness)", option
+        )
     kwargs: dict[str, Any] = {}
     try:
         for part, values in fields.items():

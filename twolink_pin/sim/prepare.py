@@ -22,6 +22,7 @@ from twolink_pin.sim._kernels.inputs import (
     FB_CONTINUOUS,
     FB_NONE,
     FB_SAMPLED,
+    FX_ELASTIC,
     FX_QUANTIZE,
     JOINT_FIELDS,
     KD,
@@ -257,6 +258,7 @@ def prepare(
         noise_q=noise_q,
         noise_v=noise_v,
         tau0=tau0,
+        theta0=fx.motor_start(effects, models, q_start, joints),
     )
     settings = KernelSettings(
         dt=dt_, substeps=opts.substeps, feedback=mode, max_speed=float(opts.max_speed),
@@ -315,6 +317,13 @@ def _run_compiled(p: Problem, threads: int, outputs: KernelOutputs) -> None:
         list(pool.map(chunk, edges[:-1], edges[1:]))
 
 
+def _motor_outputs(settings: KernelSettings, b: int, n: int, nv: int) -> dict[str, FloatArray]:
+    """The motor-side outputs of a rollout with elastic joints (none without)."""
+    if not settings.effects & FX_ELASTIC:
+        return {}
+    return {"q_motor": np.empty((b, n + 1, nv)), "v_motor": np.empty((b, n + 1, nv))}
+
+
 def run(problem: Problem, threads: int) -> SimResult:
     """Roll every trial of ``problem`` (``threads`` for the compiled path) into a batch result."""
     p, x = problem, problem.inputs
@@ -326,6 +335,7 @@ def run(problem: Problem, threads: int) -> SimResult:
         tau=np.empty((b, n, nv)),
         status=np.full(b, -1, dtype=np.int64),
         tau_cmd=np.empty((b, n, nv)),
+        **_motor_outputs(p.settings, b, n, nv),
     )
     if p.packed is not None:
         _run_compiled(p, threads, out)
@@ -334,6 +344,9 @@ def run(problem: Problem, threads: int) -> SimResult:
 
         rk4_pinocchio.rollout_trials(p.models, p.dampings, x, p.settings, out)
     q, v = out.q, out.v
+    elastic = bool(p.settings.effects & FX_ELASTIC)
+    if elastic:  # the encoders sit on the motors
+        q, v = out.q_motor, out.v_motor
     if nq == nv and p.settings.effects & FX_QUANTIZE:
         q_meas = np.stack(
             [fx.measured_positions(q[i], x.noise_q[i], x.joints[i, :, Q_STEP]) for i in range(b)]
@@ -350,8 +363,9 @@ def run(problem: Problem, threads: int) -> SimResult:
         ).reshape(q.shape)
     at = tuple(None if s < 0 else int(s) for s in out.status)
     return SimResult(
-        t=np.arange(n + 1) * p.settings.dt, q=q, v=v, tau=out.tau, tau_cmd=out.tau_cmd,
-        q_meas=q_meas,
+        t=np.arange(n + 1) * p.settings.dt, q=out.q, v=out.v, tau=out.tau, tau_cmd=out.tau_cmd,
+        q_meas=q_meas, q_motor=out.q_motor if elastic else None,
+        v_motor=out.v_motor if elastic else None,
         v_meas=v + x.noise_v, status=tuple("ok" if a is None else "diverged" for a in at),
         diverged_at=at, method="pinocchio" if p.packed is None else "numba", dt=p.settings.dt,
     )  # fmt: skip

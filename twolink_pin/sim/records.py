@@ -164,6 +164,10 @@ class SimResult:
         tau_cmd: commanded torque of each sample ``(N, nv)`` [N m], after the amplitude and
             rate limits and before the delay and the lag (equal to ``tau`` without them), or
             ``None`` (a result made by hand).
+        q_motor: motor-side positions ``(N+1, nv)`` [rad] with elastic joints
+            (:class:`~twolink_pin.sim.effects.JointElasticity`; ``q`` is then the link side
+            and ``q_meas`` the motor encoders'), else ``None``.
+        v_motor: motor-side velocities ``(N+1, nv)`` [rad/s], as ``q_motor``.
     """
 
     t: FloatArray
@@ -177,6 +181,8 @@ class SimResult:
     method: str
     dt: float
     tau_cmd: FloatArray | None = None
+    q_motor: FloatArray | None = None
+    v_motor: FloatArray | None = None
 
     @property
     def n_samples(self) -> int:
@@ -212,4 +218,6 @@ class SimResult:
             v_meas=self.v_meas[b], status=self.status[b], diverged_at=self.diverged_at[b],
             method=self.method, dt=self.dt,
             tau_cmd=None if self.tau_cmd is None else self.tau_cmd[b],
+            q_motor=None if self.q_motor is None else self.q_motor[b],
+            v_motor=None if self.v_motor is None else self.v_motor[b],
         )  # fmt: skip

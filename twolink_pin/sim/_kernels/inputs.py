@@ -30,11 +30,15 @@ F_COULOMB, F_STRIBECK, F_INV_VS, F_INV_VEPS, F_VISCOUS = 4, 5, 6, 7, 8
 #: 1 / T_a of the actuator lag [1/s] (0: no lag on the joint); encoder step [rad] (0: exact);
 #: largest change of the command per sample, r dt [N m] (inf: no rate limit)
 LAG_RATE, Q_STEP, DTAU_MAX = 9, 10, 11
+#: elastic joint (:class:`~twolink_pin.sim.effects.JointElasticity`): stiffness K [N m/rad],
+#: gear damping D_e [N m s/rad], 1 / motor inertia [1/(kg m^2)]
+E_STIFFNESS, E_DAMPING, E_INV_INERTIA = 12, 13, 14
 #: number of columns of :attr:`KernelInputs.joints`
-JOINT_FIELDS = 12
+JOINT_FIELDS = 15
 
-#: bits of :attr:`KernelSettings.effects`: friction, actuator lag, quantization, rate limit
-FX_FRICTION, FX_LAG, FX_QUANTIZE, FX_RATE = 1, 2, 4, 8
+#: bits of :attr:`KernelSettings.effects`: friction, actuator lag, quantization, rate limit,
+#: elastic joints
+FX_FRICTION, FX_LAG, FX_QUANTIZE, FX_RATE, FX_ELASTIC = 1, 2, 4, 8, 16
 
 #: :attr:`KernelSettings.feedback` values: no feedback, sampled PD, PD at every RK4 stage
 FB_NONE, FB_SAMPLED, FB_CONTINUOUS = 0, 1, 2
@@ -58,6 +62,8 @@ class KernelInputs(NamedTuple):
         tau0: the actuator's torque before the trial ``(B, nv)`` [N m]: the delay buffer and
             the lag start there and the first rate-limited step counts from it (the gravity
             torque holding the arm at ``q0``, from :mod:`twolink_pin.sim.effect_inputs`).
+        theta0: the motors' initial positions ``(B, nv)`` [rad] with elastic joints (their
+            velocities start at ``v0``); ``(0, 0)`` without.
     """
 
     joints: Array
@@ -70,6 +76,7 @@ class KernelInputs(NamedTuple):
     noise_q: Array
     noise_v: Array
     tau0: Array
+    theta0: Array = np.empty((0, 0))
 
 
 class KernelSettings(NamedTuple):
@@ -103,6 +110,9 @@ class KernelOutputs(NamedTuple):
         status: int64 ``(B,)``: -1 for a valid rollout, else the first invalid sample.
         tau_cmd: commanded torque of each sample ``(B, N, nv)`` [N m] (after the amplitude
             and rate limits); a kernel given the empty default keeps it in a scratch array.
+        q_motor: motor positions ``(B, N+1, nv)`` [rad] with elastic joints (else not
+            written: the empty default).
+        v_motor: motor velocities ``(B, N+1, nv)`` [rad/s], as ``q_motor``.
     """
 
     q: Array
@@ -110,6 +120,8 @@ class KernelOutputs(NamedTuple):
     tau: Array
     status: NDArray[np.int64]
     tau_cmd: Array = np.empty((0, 0, 0))
+    q_motor: Array = np.empty((0, 0, 0))
+    v_motor: Array = np.empty((0, 0, 0))
 
 
 _Packed = TypeVar("_Packed", KernelInputs, KernelOutputs)

@@ -48,12 +48,16 @@ from numba import njit
 from twolink_pin.sim._kernels.dynamics_numba import forward_dynamics, make_work
 from twolink_pin.sim._kernels.inputs import (
     DTAU_MAX,
+    E_DAMPING,
+    E_INV_INERTIA,
+    E_STIFFNESS,
     F_COULOMB,
     F_INV_VEPS,
     F_INV_VS,
     F_STRIBECK,
     F_VISCOUS,
     FB_CONTINUOUS,
+    FX_ELASTIC,
     FX_FRICTION,
     FX_LAG,
     FX_QUANTIZE,
@@ -188,7 +192,13 @@ def rollout(ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b:
 def _rollout_effects(
     ints: Any, params: Any, inputs: Any, settings: Any, outputs: Any, b: int
 ) -> int:
-    """:func:`rollout` with effects (friction, lag, delay, quantization, rate limit) on."""
+    """:func:`rollout` with effects (friction, lag, delay, quantization, rate limit, elastic
+    joints) on.
+
+    With elastic joints the motor positions and velocities (``th``, ``om``) are RK4 states
+    beside the link's: the PD loop and the encoders see the motor, the applied torque and the
+    friction act on it, and the gear's spring torque drives the link.
+    """
     u, joints, q_ref, v_ref = inputs.u[b], inputs.joints[b], inputs.q_ref[b], inputs.v_ref[b]
     w, noise_q, noise_v = inputs.w[b], inputs.noise_q[b], inputs.noise_v[b]
     q_out, v_out, tau_out = outputs.q[b], outputs.v[b], outputs.tau[b]
@@ -202,24 +212,39 @@ def _rollout_effects(
     lag = (settings.effects & FX_LAG) != 0
     quantize = (settings.effects & FX_QUANTIZE) != 0
     rate = (settings.effects & FX_RATE) != 0
+    elastic = (settings.effects & FX_ELASTIC) != 0
     delay = settings.delay
-    per_stage = continuous or friction or lag
+    per_stage = continuous or friction or lag or elastic
     q = inputs.q0[b].copy()
     v = inputs.v0[b].copy()
+    th = inputs.theta0[b].copy() if elastic else np.zeros(nv)  # motor position
+    om = inputs.v0[b].copy() if elastic else np.zeros(nv)  # motor velocity
+    if elastic:
+        qm_out, vm_out = outputs.q_motor[b], outputs.v_motor[b]
+    else:
+        qm_out, vm_out = np.empty((n_samples + 1, nv)), np.empty((n_samples + 1, nv))
+    pq = th if elastic else q  # what the encoders and the PD loop see
+    pv = om if elastic else v
     qs = np.empty(nv)
     vs = np.empty(nv)
+    ths = np.empty(nv)
+    oms = np.empty(nv)
     tau = np.empty(nv)  # command
     src = np.empty(nv)  # the command the actuator gets (delayed)
-    tau_w = np.empty(nv)  # applied torque + process noise (+ friction)
+    tau_w = np.empty(nv)  # torque on the link: applied (or spring) + process noise (+ friction)
     tau0 = inputs.tau0[b]  # the actuator's torque before the trial
     ta = tau0.copy()  # the lag's state: applied torque
     ka = np.empty((4, nv))  # stage accelerations
     kv = np.empty((4, nv))  # stage velocities
     kt = np.zeros((4, nv))  # stage torque rates of the lag
+    kth = np.empty((4, nv))  # stage motor velocities
+    kom = np.empty((4, nv))  # stage motor accelerations
     q_out[0] = q
     v_out[0] = v
+    qm_out[0] = th
+    vm_out[0] = om
     for k in range(n_samples):
-        _command(u[k], joints, q_ref[k], v_ref[k], q, v, noise_q[k], noise_v[k], quantize, tau)
+        _command(u[k], joints, q_ref[k], v_ref[k], pq, pv, noise_q[k], noise_v[k], quantize, tau)
         for i in range(nv):  # explicit loops: no array slices in the time loop
             t = tau[i]
             if rate:
@@ -243,24 +268,46 @@ def _rollout_effects(
                     if s == 0:
                         qs[i] = q[i]
                         vs[i] = v[i]
+                        ths[i] = th[i]
+                        oms[i] = om[i]
                     else:
                         qs[i] = q[i] + c * kv[s - 1, i]
                         vs[i] = v[i] + c * ka[s - 1, i]
+                        if elastic:
+                            ths[i] = th[i] + c * kth[s - 1, i]
+                            oms[i] = om[i] + c * kom[s - 1, i]
                     kv[s, i] = vs[i]
+                    kth[s, i] = oms[i]
                 if per_stage:
                     if continuous:  # no delay or rate limit here: the command is applied
-                        _command(
-                            u[k], joints, q_ref[k], v_ref[k], qs, vs, noise_q[k], noise_v[k],
-                            quantize, src,
-                        )  # fmt: skip
+                        if elastic:
+                            _command(
+                                u[k], joints, q_ref[k], v_ref[k], ths, oms, noise_q[k],
+                                noise_v[k], quantize, src,
+                            )  # fmt: skip
+                        else:
+                            _command(
+                                u[k], joints, q_ref[k], v_ref[k], qs, vs, noise_q[k],
+                                noise_v[k], quantize, src,
+                            )  # fmt: skip
                     for i in range(nv):
                         applied = src[i]
                         if lag and joints[i, LAG_RATE] > 0.0:
                             applied = ta[i] if s == 0 else ta[i] + c * kt[s - 1, i]
                             kt[s, i] = (src[i] - applied) * joints[i, LAG_RATE]
-                        tau_w[i] = applied + w[k, i]
-                        if friction:
-                            tau_w[i] += _friction(vs[i], joints, i)
+                        if elastic:
+                            spring = joints[i, E_STIFFNESS] * (ths[i] - qs[i]) + joints[
+                                i, E_DAMPING
+                            ] * (oms[i] - vs[i])
+                            motor = applied - spring
+                            if friction:
+                                motor += _friction(oms[i], joints, i)
+                            kom[s, i] = motor * joints[i, E_INV_INERTIA]
+                            tau_w[i] = spring + w[k, i]
+                        else:
+                            tau_w[i] = applied + w[k, i]
+                            if friction:
+                                tau_w[i] += _friction(vs[i], joints, i)
                 forward_dynamics(ints, params, qs, vs, tau_w, work, ka[s])
             if lag:
                 for i in range(nv):
@@ -271,16 +318,25 @@ def _rollout_effects(
                 v[i] += h / 6.0 * (ka[0, i] + 2.0 * ka[1, i] + 2.0 * ka[2, i] + ka[3, i])
                 if not (math.isfinite(q[i]) and math.isfinite(v[i]) and abs(v[i]) <= max_speed):
                     valid = False
+                if elastic:
+                    th[i] += h / 6.0 * (kth[0, i] + 2.0 * kth[1, i] + 2.0 * kth[2, i] + kth[3, i])
+                    om[i] += h / 6.0 * (kom[0, i] + 2.0 * kom[1, i] + 2.0 * kom[2, i] + kom[3, i])
+                    if not (math.isfinite(th[i]) and abs(om[i]) <= max_speed):
+                        valid = False
             if not valid:
                 for j in range(k + 1, n_samples + 1):
                     q_out[j] = q_out[k]
                     v_out[j] = v_out[k]
+                    qm_out[j] = qm_out[k]
+                    vm_out[j] = vm_out[k]
                 for j in range(k + 1, n_samples):
                     tau_out[j] = 0.0
                     hist[j] = 0.0
                 return k + 1
         q_out[k + 1] = q
         v_out[k + 1] = v
+        qm_out[k + 1] = th
+        vm_out[k + 1] = om
     return -1
 
 

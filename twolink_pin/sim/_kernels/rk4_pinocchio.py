@@ -22,12 +22,16 @@ import pinocchio as pin
 from twolink_pin._validation import FloatArray
 from twolink_pin.sim._kernels.inputs import (
     DTAU_MAX,
+    E_DAMPING,
+    E_INV_INERTIA,
+    E_STIFFNESS,
     F_COULOMB,
     F_INV_VEPS,
     F_INV_VS,
     F_STRIBECK,
     F_VISCOUS,
     FB_CONTINUOUS,
+    FX_ELASTIC,
     FX_FRICTION,
     FX_LAG,
     FX_QUANTIZE,
@@ -67,6 +71,9 @@ def rollout(
         table[:, c].copy() for c in (F_COULOMB, F_STRIBECK, F_INV_VS, F_INV_VEPS, F_VISCOUS)
     )
     lag_rate, step, dtau = table[:, LAG_RATE].copy(), table[:, Q_STEP], table[:, DTAU_MAX]
+    stiff, gear_damping, inv_b = (
+        table[:, c].copy() for c in (E_STIFFNESS, E_DAMPING, E_INV_INERTIA)
+    )
     w, noise_q, noise_v = inputs.w[b], inputs.noise_q[b], inputs.noise_v[b]
     q_out, v_out, tau_out = outputs.q[b], outputs.v[b], outputs.tau[b]
     n_samples = u.shape[0]
@@ -82,7 +89,8 @@ def rollout(
     quantized = np.nonzero(step > 0.0)[0] if settings.effects & FX_QUANTIZE else None
     lagged = lag_rate > 0.0
     delay = settings.delay
-    per_stage = continuous or friction or lag
+    elastic = (settings.effects & FX_ELASTIC) != 0
+    per_stage = continuous or friction or lag or elastic
 
     def add(q: FloatArray, dq: FloatArray) -> FloatArray:
         return q + dq if euclidean else pin.integrate(model, q, dq)
@@ -107,9 +115,15 @@ def rollout(
         q, v = inputs.q0[b].copy(), inputs.v0[b].copy()
         tau0 = inputs.tau0[b]  # the actuator's torque before the trial
         ta = tau0.copy()  # the lag's state: applied torque
+        th = inputs.theta0[b].copy() if elastic else q  # the motor (the link when rigid)
+        om = inputs.v0[b].copy() if elastic else v
         q_out[0], v_out[0] = q, v
+        if elastic:
+            qm_out, vm_out = outputs.q_motor[b], outputs.v_motor[b]
+            qm_out[0], vm_out[0] = th, om
         for k in range(n_samples):
-            tau = _command(u[k], kp, kd, error(q, k), vref[k] - v - noise_v[k], lo, hi)
+            pq, pv = (th, om) if elastic else (q, v)  # what the encoders and PD loop see
+            tau = _command(u[k], kp, kd, error(pq, k), vref[k] - pv - noise_v[k], lo, hi)
             if rate:
                 prev = hist[k - 1] if k > 0 else tau0
                 tau = np.minimum(np.maximum(tau, prev - dtau), prev + dtau)
@@ -125,39 +139,63 @@ def rollout(
                 kv: list[FloatArray] = []
                 ka: list[FloatArray] = []
                 kt: list[FloatArray] = []
+                kth: list[FloatArray] = []  # motor velocities and accelerations (elastic)
+                kom: list[FloatArray] = []
                 for s in range(4):
                     c = 0.5 * h if s < 3 else h
                     qs = q if s == 0 else add(q, c * kv[-1])
                     vs = v if s == 0 else v + c * ka[-1]
+                    ths = th if s == 0 or not elastic else th + c * kth[-1]
+                    oms = om if s == 0 or not elastic else om + c * kom[-1]
                     if per_stage:
                         if continuous:
+                            ps, pw = (ths, oms) if elastic else (qs, vs)
                             src = _command(
-                                u[k], kp, kd, error(qs, k), vref[k] - vs - noise_v[k], lo, hi
+                                u[k], kp, kd, error(ps, k), vref[k] - pw - noise_v[k], lo, hi
                             )
                         applied = src
                         if lag:
                             applied = np.where(lagged, ta if s == 0 else ta + c * kt[-1], src)
                             kt.append(np.where(lagged, (src - applied) * lag_rate, 0.0))
-                        tau_w = applied + w[k]
-                        if friction:
-                            tau_w = tau_w + friction_torque(vs)
+                        if elastic:
+                            spring = stiff * (ths - qs) + gear_damping * (oms - vs)
+                            motor = applied - spring
+                            if friction:
+                                motor = motor + friction_torque(oms)
+                            kth.append(oms)
+                            kom.append(motor * inv_b)
+                            tau_w = spring + w[k]
+                        else:
+                            tau_w = applied + w[k]
+                            if friction:
+                                tau_w = tau_w + friction_torque(vs)
                     kv.append(vs)
                     ka.append(accel(qs, vs, tau_w))
                 q = add(q, h / 6.0 * (kv[0] + 2.0 * kv[1] + 2.0 * kv[2] + kv[3]))
                 v = v + h / 6.0 * (ka[0] + 2.0 * ka[1] + 2.0 * ka[2] + ka[3])
                 if lag:
                     ta = ta + h / 6.0 * (kt[0] + 2.0 * kt[1] + 2.0 * kt[2] + kt[3])
+                if elastic:
+                    th = th + h / 6.0 * (kth[0] + 2.0 * kth[1] + 2.0 * kth[2] + kth[3])
+                    om = om + h / 6.0 * (kom[0] + 2.0 * kom[1] + 2.0 * kom[2] + kom[3])
                 if not (
                     np.all(np.isfinite(q))
                     and np.all(np.isfinite(v))
                     and np.all(np.abs(v) <= max_speed)
+                    and np.all(np.isfinite(th))
+                    and np.all(np.abs(om) <= max_speed)
                 ):
                     q_out[k + 1 :] = q_out[k]
                     v_out[k + 1 :] = v_out[k]
+                    if elastic:
+                        qm_out[k + 1 :] = qm_out[k]
+                        vm_out[k + 1 :] = vm_out[k]
                     tau_out[k + 1 :] = 0.0
                     hist[k + 1 :] = 0.0
                     return k + 1
             q_out[k + 1], v_out[k + 1] = q, v
+            if elastic:
+                qm_out[k + 1], vm_out[k + 1] = th, om
         return -1
 
 
