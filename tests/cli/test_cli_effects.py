@@ -10,7 +10,7 @@ import pytest
 
 from twolink_pin import InputError
 from twolink_pin.cli import main
-from twolink_pin.learning.setup import ILCSetup
+from twolink_pin.experiments.setup import ILCSetup
 from twolink_pin.session.setup_config import setup_from_dict, setup_to_dict
 from twolink_pin.sim.effects_spec import effects_options, parse_effects
 
