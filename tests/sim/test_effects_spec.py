@@ -10,6 +10,7 @@ from twolink_pin.sim.effects import (
     Effects,
     Friction,
     InitialStateVariation,
+    JointElasticity,
     LoadDisturbance,
     Quantization,
     TorqueRateLimit,
@@ -25,7 +26,8 @@ def test_the_issue_example_is_the_record() -> None:
 def test_every_key_sets_its_field_and_per_joint_values_take_colons() -> None:
     text = ("friction=0.5:0.3, static=0.7, viscous=0.05, smoothing=0.1, stribeck=0.2, "
             "lag=0.004, delay=2, quantization=4096, torque_rate=300, q_sigma=1e-3, "
-            "v_sigma=0.01, load=0.1:0, load_sigma=0.02, load_time=0.05")  # fmt: skip
+            "v_sigma=0.01, load=0.1:0, load_sigma=0.02, load_time=0.05, elasticity=2e4, "
+            "gear_damping=3, motor_inertia=0.1")  # fmt: skip
     got = parse_effects(text)
     assert got == Effects(
         friction=Friction(coulomb=(0.5, 0.3), static=0.7, viscous=0.05, smoothing=0.1,
@@ -34,6 +36,7 @@ def test_every_key_sets_its_field_and_per_joint_values_take_colons() -> None:
         torque_rate=TorqueRateLimit(300.0),
         initial_state=InitialStateVariation(q_sigma=1e-3, v_sigma=0.01),
         load=LoadDisturbance(profile=(0.1, 0.0), sigma=0.02, correlation_time=0.05),
+        elasticity=JointElasticity(2e4, 3.0, 0.1),
     )  # fmt: skip
     assert {k for k in KEYS} == {item.split("=")[0].strip() for item in text.split(",")}
 

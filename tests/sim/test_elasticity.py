@@ -31,7 +31,7 @@ K, DE, B = np.array([2e3, 1e3]), np.array([0.5, 0.2]), np.array([0.02, 0.01])
 
 
 def _paper_model(damping: bool = True) -> Any:
-    from twolink_pin.learning.setup import ILCSetup
+    from twolink_pin.experiments.setup import ILCSetup
 
     arm = ILCSetup().model_arm()
     model = arm.model.copy()
