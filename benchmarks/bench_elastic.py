@@ -70,7 +70,8 @@ def main() -> None:
     for robot in args.robots.split(","):
         arm, u, fb, ref = _case(robot)
 
-        def run(opt: tp.RolloutOptions) -> Callable[[], Any]:
+        def run(opt: tp.RolloutOptions, arm: Any = arm, u: Any = u, fb: Any = fb,
+                ref: Any = ref) -> Callable[[], Any]:  # fmt: skip
             return lambda: tp.simulate(arm, u, DT, feedback=fb, reference=ref, options=opt)
 
         ms = median_ms({name: run(opt) for name, opt in options.items()}, rounds)

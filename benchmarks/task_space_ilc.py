@@ -110,7 +110,9 @@ def main() -> None:
     parser.add_argument("--robots", default="panda,ur5_robot")
     parser.add_argument("--speeds", default="0.1,0.25", help="tool speeds [m/s]")
     parser.add_argument("--trials", type=int, default=10)
-    parser.add_argument("--laws", default="model-based-task,inverse-jacobian,joint (motor encoders)")
+    parser.add_argument(
+        "--laws", default="model-based-task,inverse-jacobian,joint (motor encoders)"
+    )
     args = parser.parse_args()
     for robot in args.robots.split(","):
         for speed in (float(s) for s in args.speeds.split(",")):

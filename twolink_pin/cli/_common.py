@@ -55,7 +55,7 @@ FLAGS = {
     "reference_file": "--reference-file", "dt": "--dt", "horizon": "--horizon",
     "trials": "--trials", "tol": "--tol", "u0": "--u0", "plant": "--plant",
     "reference": "--reference", "samples": "--samples", "workers": "--workers",
-    "adapt": "--adapt", "effects": "--effects",
+    "adapt": "--adapt", "effects": "--effects", "tool": "--tool", "path": "--path",
 }  # fmt: skip
 
 
@@ -253,6 +253,16 @@ def add_effects_argument(p: argparse.ArgumentParser) -> None:
                    "friction=0.5,lag=0.005,delay=1 (default: none)")  # fmt: skip
 
 
+def add_tool_arguments(p: argparse.ArgumentParser) -> None:
+    """``--tool FRAME --path SPEC``: a tool path as the reference (IK of the model arm)."""
+    p.add_argument("--tool", default=None, metavar="FRAME",
+                   help="the tool frame whose path is the reference, e.g. tool0")  # fmt: skip
+    p.add_argument("--path", default=None, metavar="SPEC|FILE",
+                   help="the tool path: circle:radius=R,speed=V[,center=x,y,z] [m, m/s], "
+                   "line:end=x,y,z,speed=V, or a CSV t,x,y,z[,qx,qy,qz,qw]; it starts at the "
+                   "tool's position at --q-start")  # fmt: skip
+
+
 def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) -> Any:
     """The :class:`~twolink_pin.experiments.setup.ILCSetup` the options describe, for law ``law``.
 
@@ -282,7 +292,8 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
             feedback=not args.no_feedback, trials=args.trials, tol=args.tol, u0=args.u0,
             robot=args.robot, locked_joints=locked, q_start=args.q_start, q_goal=args.q_goal,
             reference_file=args.reference_file, wn=args.fb_wn, zeta=args.fb_zeta,
-            effects=getattr(args, "effects", ""),
+            effects=getattr(args, "effects", ""), tool=getattr(args, "tool", None),
+            path=getattr(args, "path", None),
         )  # fmt: skip
 
 

@@ -55,6 +55,7 @@ from twolink_pin.cli._common import (
     add_effects_argument,
     add_out_argument,
     add_setup_arguments,
+    add_tool_arguments,
     check_experiment,
     check_out_dir,
     check_out_file,
@@ -64,6 +65,8 @@ from twolink_pin.cli._common import (
     setup_from_args,
 )
 from twolink_pin.cli._law_options import check_law_options
+from twolink_pin.cli._trial_record import TrialRecorder
+from twolink_pin.experiments.task_setup import TASK_LAWS
 
 DEFAULT_OUT = Path("results") / "run"
 
@@ -90,6 +93,10 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--quiet", action="store_true", help="no per-trial lines on stderr")
     add_setup_arguments(p)
     add_effects_argument(p)
+    add_tool_arguments(p)
+    p.add_argument("--save-trials", action="store_true",
+                   help="also write DIR/trials.npz: per trial t, link-side q, motor-side q_motor "
+                   "(and the tool reference with --path)")  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -157,12 +164,15 @@ def run(args: argparse.Namespace) -> int:
         check_out_file(args.html)
     start = time.perf_counter()
     stamps: list[float] = []
+    record = TrialRecorder(setup, true, keep=args.save_trials)
+    unit = "m" if setup.law.name in TASK_LAWS else "rad"
 
     def progress(trial: Any, max_error: float, rms_error: float) -> None:
         stamps.append(time.perf_counter())
+        tool = record(trial.plant)
         if not args.quiet:
-            print(f"trial {trial.index + 1}: rms {rms_error:.3e} rad, max {max_error:.3e} rad",
-                  file=sys.stderr)  # fmt: skip
+            print(f"trial {trial.index + 1}: rms {rms_error:.3e} {unit}, max {max_error:.3e} "
+                  f"{unit}{tool}", file=sys.stderr)  # fmt: skip
 
     result = setup.run(callback=progress)
     end = time.perf_counter()
@@ -180,6 +190,9 @@ def run(args: argparse.Namespace) -> int:
         "joint_names": true.joint_names,
         "parameter_diff": [change.to_dict() for change in true.parameter_diff(model)],
     }
+    out.update(record.summary(len(rms)))
+    if args.save_trials:
+        out["trials_file"] = str(record.save(args.out / "trials.npz", len(rms)))
     if setup.law.adapt is not None:
         estimates = getattr(result.extra.get("law"), "estimates", [])
         out["adapt"] = {"parameters": list(setup.law.adapt), "estimates": estimates}
@@ -191,7 +204,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     best = f"best {out['best_rms_error']:.3e} at trial {out['best_trial']}"
     print(f"{name}: {result.status} after {len(rms)} trials; RMS error first -> last "
-          f"{rms[0]:.3e} -> {rms[-1]:.3e} rad (first/last x{out['reduction'] or 0:.3g}; "
+          f"{rms[0]:.3e} -> {rms[-1]:.3e} {unit} (first/last x{out['reduction'] or 0:.3g}; "
           f"{best}); {path}")  # fmt: skip
     if out.get("adapt", {}).get("estimates"):
         print(adapt_line(out["adapt"]["estimates"][-1]))

@@ -56,7 +56,7 @@ class Experiment(Protocol):
 LAWS = (
     "p", "d", "pd", "norm-optimal", "model-based", "model-based-constrained",
     "model-based-clipped", "model-based-decreasing", "model-based-averaging",
-    "norm-optimal-decreasing", "norm-optimal-averaging",
+    "norm-optimal-decreasing", "norm-optimal-averaging", "model-based-task", "inverse-jacobian",
 )  # fmt: skip
 #: laws that relinearise the model arm along each trial (nonlinear plant only)
 MODEL_BASED = tuple(name for name in LAWS if name.startswith("model-based"))
@@ -224,6 +224,10 @@ class LawSpec:
                 inner = ModelBasedILC(model_arm, r_weight=r)
                 return ClippedILC(inner, u_max=u_max, du_max=du_max)
             return ConstrainedModelBasedILC(model_arm, u_max=u_max, du_max=du_max, r_weight=r)
+        if self.name in ("model-based-task", "inverse-jacobian"):
+            from twolink_pin.experiments.task_setup import build_task_law
+
+            return build_task_law(setup, model_arm, self.name, self.r_weight)
         if self.name == "model-based":
             from twolink_pin.learning.model_based import ModelBasedILC
 

@@ -34,6 +34,7 @@ from twolink_pin._validation import FloatArray, as_choice, as_int, as_scalar
 from twolink_pin.exceptions import InputError
 from twolink_pin.experiments.law_spec import DEFAULT_GAINS, LAWS, LawSpec
 from twolink_pin.experiments.size_check import check_grid, check_run_size
+from twolink_pin.experiments.task_setup import TASK_LAWS, check_task_fields
 from twolink_pin.model.edits import TEMPLATE_KEYS, apply_edits, check_edits
 from twolink_pin.model.robots import (
     PAPER,
@@ -96,6 +97,10 @@ class ILCSetup:
         wn: natural frequency of the designed PD loop [rad/s]; ``None``: 10.
         zeta: damping ratio of the designed PD loop [-]; ``None``: 1.
         effects: the true arm's effects as text (:mod:`~twolink_pin.sim.effects_spec`); ``""``.
+        tool: the tool frame of a task-space experiment, or ``None``
+            (:mod:`~twolink_pin.experiments.task_setup`).
+        path: the tool path (``circle:radius=R,speed=V[,center=x,y,z]``, ``line:...`` or a CSV
+            file), the reference by IK of the model arm; ``None``: a joint reference.
     """
 
     law: LawSpec = field(default_factory=LawSpec)
@@ -119,6 +124,8 @@ class ILCSetup:
     wn: float | None = None
     zeta: float | None = None
     effects: str = ""
+    tool: str | None = None
+    path: str | None = None
 
     def __post_init__(self) -> None:
         as_choice("plant", self.plant, PLANTS)
@@ -142,6 +149,7 @@ class ILCSetup:
             raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
         self._check_robot_fields()
         check_effects_text(self.effects, self.plant == "linear")
+        check_task_fields(self)
 
     def _check_robot_fields(self) -> None:
         if not isinstance(self.robot, str) or not self.robot:
@@ -196,7 +204,7 @@ class ILCSetup:
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
             out["law"].pop("adapt", None)
-        out = {k: v for k, v in out.items() if k != "effects" or v}  # none: as before effects
+        out = {k: v for k, v in out.items() if k not in ("effects", "tool", "path") or v}
         out["n_samples"] = self.n_samples
         kp, kd = self.feedback_gains(self.model_arm())
         out["kp"], out["kd"] = kp.tolist(), kd.tolist()
@@ -249,6 +257,10 @@ class ILCSetup:
 
         arm = self.model_arm() if model is None else model
         n = self.n_samples
+        if self.path is not None:
+            from twolink_pin.experiments.task_setup import task_reference
+
+            return task_reference(self)
         if self.reference_file is not None:
             ref = read_reference(self.reference_file, arm.joint_names, n, self.dt)
             check_in_limits("reference_file", ref.q, arm)
@@ -368,6 +380,11 @@ class ILCSetup:
         feedback = PDFeedback(*self.feedback_gains(model)) if self.feedback else None
         plant = ArmPlant(true, self.dt, self.n_samples, q0=start, feedback=feedback, reference=ref,
                          options=effects_options(self.effects))  # fmt: skip
+        if self.law.name in TASK_LAWS:
+            from twolink_pin.experiments.task_setup import tool_plant
+
+            task, path = tool_plant(self, plant)
+            return task, path, model
         return plant, plant.output_reference, model
 
     def run(self, callback: Callable[..., None] | None = None) -> ilc.ILCResult:

@@ -141,14 +141,22 @@ def solve_path(
         jac = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[rows]
         sigma = float(np.linalg.svd(jac, compute_uv=False)[-1])
         if sigma < min_singular:
-            raise PathError(f"path: {_where(path, k)} passes a singular configuration (smallest "
-                            f"singular value {sigma:.3g} < {min_singular:g})", k, target)  # fmt: skip
+            raise PathError(
+                f"path: {_where(path, k)} passes a singular configuration (smallest singular "
+                f"value {sigma:.3g} < {min_singular:g})",
+                k,
+                target,
+            )
         outside = np.nonzero((q < lo - 1e-9) | (q > hi + 1e-9))[0]
         if outside.size:
             j = int(outside[0])
             name = model.names[int(_joint_of_index(model, j))]
-            raise PathError(f"path: {_where(path, k)} needs joint {name!r} at {q[j]:.4g} rad, "
-                            f"outside its limits [{lo[j]:.4g}, {hi[j]:.4g}]", k, target)  # fmt: skip
+            raise PathError(
+                f"path: {_where(path, k)} needs joint {name!r} at {q[j]:.4g} rad, outside its "
+                f"limits [{lo[j]:.4g}, {hi[j]:.4g}]",
+                k,
+                target,
+            )
         out[k] = q
     return out
 

@@ -121,7 +121,7 @@ def _sensor_error(plant: Any, e: FloatArray, mask: Any) -> tuple[FloatArray, Any
     keep = np.ones((n, 3), dtype=bool) if mask is None else np.array(mask, dtype=bool)
     if sensor is None:
         return e, keep
-    every, lag = sensor.grid(plant.dt)
+    lag = sensor.grid(plant.dt)[1]
     fresh = sensor.fresh(n, plant.dt)
     err = np.zeros_like(e)
     use = np.zeros((n, 3), dtype=bool)

@@ -62,8 +62,7 @@ class ToolPath:
             quat = np.asarray(self.orientation, dtype=float)
             if quat.shape != (pos.shape[0], 4) or not np.all(np.isfinite(quat)):
                 raise InputError(
-                    f"path: expected orientations of shape ({pos.shape[0]}, 4), got "
-                    f"{quat.shape}",
+                    f"path: expected orientations of shape ({pos.shape[0]}, 4), got {quat.shape}",
                     "path",
                 )
             norms = np.linalg.norm(quat, axis=1)
@@ -138,7 +137,9 @@ def arc_length(length: float, speed: float, n: int, dt: float, accel: float = AC
 
 def _points(name: str, value: ArrayLike, shape: tuple[int | None, int]) -> FloatArray:
     arr = np.asarray(value, dtype=float)
-    ok = arr.ndim == len(shape) and all(s is None or a == s for a, s in zip(arr.shape, shape))
+    ok = arr.ndim == len(shape) and all(
+        s is None or a == s for a, s in zip(arr.shape, shape, strict=False)
+    )
     if not ok or not np.all(np.isfinite(arr)):
         raise InputError(
             f"path: {name}: expected finite values of shape {shape}, got {value!r}", "path"
@@ -331,8 +332,9 @@ def parse_path(spec: str, start: ArrayLike, n: int, dt: float) -> ToolPath:
         raise InputError(f"--path: {shape}: {missing[0]}= is required", "--path")
     try:
         if shape == "circle":
+            normal = values.get("normal", (0.0, 0.0, 1.0))
             return circle(start, values["radius"], values["speed"], n, dt,
-                          center=values.get("center"), normal=values.get("normal", (0, 0, 1)))  # fmt: skip
+                          center=values.get("center"), normal=normal)  # fmt: skip
         return line(start, values["end"], values["speed"], n, dt)
     except InputError as exc:
         raise InputError(f"--path: {str(exc).removeprefix('path: ')}", "--path") from None

@@ -73,8 +73,7 @@ class ToolSensor:
         lag = round(self.latency / dt)
         if abs(lag * dt - self.latency) > 1e-9 * max(1.0, self.latency / dt):
             raise InputError(
-                f"sensor.latency: {self.latency:g} s is not a whole number of samples of "
-                f"{dt:g} s",
+                f"sensor.latency: {self.latency:g} s is not a whole number of samples of {dt:g} s",
                 "sensor.latency",
             )
         return every, lag
