@@ -212,8 +212,8 @@ def line(
     start: ArrayLike, end: ArrayLike, speed: float, n: int, dt: float, *, accel: float = ACCEL
 ) -> ToolPath:
     """A straight line from ``start`` to ``end`` ``(3,)`` [m] at ``speed`` [m/s]."""
-    path = polyline(np.stack([np.asarray(start, float), np.asarray(end, float)]), speed, n, dt,
-                    accel=accel)  # fmt: skip
+    ends = np.stack([_points("start", start, (3,)), _points("end", end, (3,))])
+    path = polyline(ends, speed, n, dt, accel=accel)
     return ToolPath(path.position, dt, name=f"line:speed={speed:g}")
 
 
