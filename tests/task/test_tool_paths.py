@@ -37,9 +37,9 @@ def test_a_circle_is_one_loop_of_its_radius_at_its_speed_from_rest_to_rest() -> 
 
 
 def test_a_given_center_and_normal_set_the_plane() -> None:
-    path = circle(START, 0.03, 0.2, N, DT, center=START + [0, 0, 0.03], normal=(1, 0, 0))
+    path = circle(START, 0.03, 0.2, N, DT, center=START + np.array([0, 0, 0.03]), normal=(1, 0, 0))
     np.testing.assert_allclose(path.position[:, 0], START[0], atol=1e-12)
-    dist = np.linalg.norm(path.position - (START + [0, 0, 0.03]), axis=1)
+    dist = np.linalg.norm(path.position - (START + np.array([0, 0, 0.03])), axis=1)
     np.testing.assert_allclose(dist, 0.03, atol=1e-12)
 
 
@@ -49,7 +49,7 @@ def test_lines_and_polylines_go_straight_through_their_points() -> None:
     rel = path.position - START
     cross = np.cross(rel, end - START)
     assert np.max(np.abs(cross)) < 1e-12 and np.allclose(path.position[-1], end)
-    points = np.array([START, START + [0.1, 0, 0], START + [0.1, 0.1, 0]])
+    points = np.array([START, START + np.array([0.1, 0, 0]), START + np.array([0.1, 0.1, 0])])
     poly = polyline(points, 0.3, N, DT)
     for p in points:
         assert np.min(np.linalg.norm(poly.position - p, axis=1)) < 1e-3
