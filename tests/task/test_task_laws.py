@@ -4,13 +4,14 @@ encoders stalls, the inverse-Jacobian baseline reduces it, and bad input is name
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
-import ilc
 import numpy as np
 import pinocchio as pin
 import pytest
 
+import ilc
 from twolink_pin import ArmPlant, Effects, InputError, JointElasticity, PDFeedback, RolloutOptions
 from twolink_pin.experiments.setup import ILCSetup
 from twolink_pin.learning.feedback_design import design_pd
@@ -85,9 +86,9 @@ def test_the_task_law_contracts_where_the_joint_law_on_the_motors_stalls() -> No
     ilc.run(tool_plant, ref, law, x["u0"], max_trials=5, tol=1e-12, stop="rms",
             callback=lambda t, *_: task.append(tool_rms(x["plant"])))  # fmt: skip
     other = _ur5(n)["plant"]
-    ilc.run(other, other.output_reference, ModelBasedILC(x["model"]), x["u0"], max_trials=5, tol=1e-12,
-            stop="rms", callback=lambda t, *_: joint.append(tool_rms(other)))  # fmt: skip
-    assert all(b < 0.5 * a for a, b in zip(task[:-1], task[1:], strict=True))  # contracts
+    ilc.run(other, other.output_reference, ModelBasedILC(x["model"]), x["u0"], max_trials=5,
+            tol=1e-12, stop="rms", callback=lambda t, *_: joint.append(tool_rms(other)))  # fmt: skip
+    assert all(b < 0.5 * a for a, b in itertools.pairwise(task))  # contracts
     assert task[-1] < 1e-4 and joint[-1] > 5 * task[-1]  # 0.1 mm; the encoders' law stalls
     assert joint[-1] > 0.9 * joint[-2]
 
