@@ -86,8 +86,9 @@ def test_the_task_law_contracts_where_the_joint_law_on_the_motors_stalls() -> No
     ilc.run(tool_plant, ref, law, x["u0"], max_trials=5, tol=1e-12, stop="rms",
             callback=lambda t, *_: task.append(tool_rms(x["plant"])))  # fmt: skip
     other = _ur5(n)["plant"]
+    record = lambda t, *_: joint.append(tool_rms(other))  # noqa: E731
     ilc.run(other, other.output_reference, ModelBasedILC(x["model"]), x["u0"], max_trials=5,
-            tol=1e-12, stop="rms", callback=lambda t, *_: joint.append(tool_rms(other)))  # fmt: skip
+            tol=1e-12, stop="rms", callback=record)  # fmt: skip
     assert all(b < 0.5 * a for a, b in itertools.pairwise(task))  # contracts
     assert task[-1] < 1e-4 and joint[-1] > 5 * task[-1]  # 0.1 mm; the encoders' law stalls
     assert joint[-1] > 0.9 * joint[-2]
