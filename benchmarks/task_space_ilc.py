@@ -24,6 +24,7 @@ import numpy as np
 
 import ilc
 from twolink_pin import ArmPlant, Effects, JointElasticity, PDFeedback, RolloutOptions
+from twolink_pin.experiments.law_spec import default_r_weight
 from twolink_pin.experiments.setup import ILCSetup
 from twolink_pin.learning.feedback_design import design_pd
 from twolink_pin.learning.model_based import ModelBasedILC
@@ -91,7 +92,7 @@ def run_law(x: dict[str, Any], name: str, trials: int) -> list[tuple[float, floa
         rows.append(tool_error_mm(x, base.last_result.q))
 
     if name == "joint (motor encoders)":
-        law: Any = ModelBasedILC(x["model"])
+        law: Any = ModelBasedILC(x["model"], r_weight=default_r_weight(x["model"], x["q0"]))
         ilc.run(base, base.output_reference, law, u0, max_trials=trials, tol=1e-12, stop="rms",
                 callback=record)  # fmt: skip
         return rows

@@ -33,6 +33,7 @@ from twolink_pin.learning.ltv import feedback_matrix, linearize_trial
 from twolink_pin.learning.ltv_elastic import elastic_ltv, frame_jacobians, tool_output
 from twolink_pin.learning.model_based import ltv_norm_optimal_step
 from twolink_pin.sim.effects import JointElasticity, per_joint
+from twolink_pin.sim.records import FeedbackMode
 from twolink_pin.task.ik import frame_id
 
 
@@ -97,9 +98,11 @@ class TaskSpaceILC(LearningLaw):
         model = self.model_arm.model
         nv = int(model.nv)
         feedback = plant.feedback
-        k_fb, mode = None, "sampled"
+        k_fb: FloatArray | None = None
+        mode: FeedbackMode = "sampled"
         if feedback is not None:
-            k_fb, mode = feedback_matrix(*feedback.gains(nv), nv), feedback.mode
+            kp, kd = feedback.gains(nv)
+            k_fb, mode = feedback_matrix(kp, kd, nv), feedback.mode
         substeps = int(getattr(plant.options, "substeps", 1))
         if self.elasticity is not None:
             ltv = elastic_ltv(self.model_arm, q, v, tau, self.dt, self.elasticity,

@@ -80,15 +80,11 @@ class ToolPath:
         """Input samples ``N`` (the path has ``N + 1`` points)."""
         return int(self.position.shape[0] - 1)
 
-    @property
-    def t(self) -> FloatArray:
-        """Sample times ``(N+1,)`` [s]."""
-        return np.arange(self.n_samples + 1) * self.dt
-
     def speed(self) -> FloatArray:
         """The frame's speed along the path ``(N+1,)`` [m/s] (finite differences)."""
         vel = np.gradient(self.position, self.dt, axis=0, edge_order=2)
-        return np.asarray(np.linalg.norm(vel, axis=1))
+        speed: FloatArray = np.linalg.norm(vel, axis=1).astype(np.float64)
+        return speed
 
 
 def _blend(x: FloatArray) -> FloatArray:
@@ -135,7 +131,7 @@ def arc_length(length: float, speed: float, n: int, dt: float, accel: float = AC
     return np.asarray(np.where(t >= total, length, np.minimum(s, length)))
 
 
-def _points(name: str, value: ArrayLike, shape: tuple[int | None, int]) -> FloatArray:
+def _points(name: str, value: ArrayLike, shape: tuple[int | None, ...]) -> FloatArray:
     arr = np.asarray(value, dtype=float)
     ok = arr.ndim == len(shape) and all(
         s is None or a == s for a, s in zip(arr.shape, shape, strict=False)
