@@ -15,6 +15,7 @@ is its usual use (a velocity per control step); more converge towards the exact 
 from __future__ import annotations
 
 import argparse
+import functools
 import statistics
 import time
 import warnings
@@ -85,11 +86,10 @@ def main() -> None:
         pin.forwardKinematics(model, data, q0)
         rot0 = pin.updateFramePlacement(model, data, model.getFrameId(frame)).rotation.copy()
         path = circle(tool_positions(model, frame, q0[None])[0], 0.05, 0.1, n, DT)
-        cases = {"damped least squares": lambda: solve_path(model, frame, path, q0)}
+        bound = functools.partial
+        cases = {"damped least squares": bound(solve_path, model, frame, path, q0)}
         for it in (int(x) for x in args.pink_iterations.split(",")):
-            cases[f"pink, {it} QP/sample"] = (
-                lambda it=it: pink_path(model, frame, path, q0, it)  # type: ignore[misc]
-            )
+            cases[f"pink, {it} QP/sample"] = bound(pink_path, model, frame, path, q0, it)
         times: dict[str, list[float]] = {k: [] for k in cases}
         results: dict[str, Any] = {}
         for _ in range(args.rounds):
