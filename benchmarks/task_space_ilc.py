@@ -99,6 +99,8 @@ def run_law(x: dict[str, Any], name: str, trials: int) -> list[tuple[float, floa
     plant = ToolPlant(base, ToolSensor(x["frame"]))
     if name == "model-based-task":
         law = TaskSpaceILC(x["model"], x["frame"], elasticity=ELASTIC)
+    elif name == "model-based-task (rigid model)":
+        law = TaskSpaceILC(x["model"], x["frame"])
     else:
         law = InverseJacobianILC(x["model"], x["frame"])
     ilc.run(plant, x["path"].position[: x["n"]], law, u0, max_trials=trials, tol=1e-12,

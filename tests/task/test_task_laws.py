@@ -70,6 +70,21 @@ def test_the_elastic_ltv_and_its_tool_output_predict_the_arm() -> None:
     )
 
 
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_the_compiled_elastic_discretisation_is_the_dense_series(substeps: int) -> None:
+    n = 200
+    x = _ur5(400, radius=0.005)
+    x["plant"].simulate(np.zeros((400, 6)))
+    r = x["plant"].last_result
+    k_fb = feedback_matrix(*x["fb"].gains(6), 6)
+    args = (x["model"], r.q[:n], r.v[:n], r.tau[:n], DT, ELASTIC)
+    fast = elastic_ltv(*args, feedback=k_fb, substeps=substeps, method="numba")
+    dense = elastic_ltv(*args, feedback=k_fb, substeps=substeps, method="numpy")
+    for name in ("A", "B"):
+        a, b = getattr(fast, name), getattr(dense, name)
+        assert np.max(np.abs(a - b)) < 1e-13 * np.max(np.abs(b))
+
+
 @pytest.mark.slow
 def test_the_task_law_contracts_where_the_joint_law_on_the_motors_stalls() -> None:
     n = 1100

@@ -26,7 +26,7 @@ step takes a constant :math:`C`, so the output joins the state one step ahead, e
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -51,6 +51,7 @@ def elastic_ltv(
     feedback_mode: FeedbackMode = "sampled",
     damping: ArrayLike | None = None,
     substeps: int = 1,
+    method: Literal["numba", "numpy"] = "numba",
 ) -> LTVModel:
     """The closed-loop LTV model of an elastic-joint arm along a trial, motor torque in,
     motor encoders out (the module's equations).
@@ -66,6 +67,9 @@ def elastic_ltv(
         feedback_mode: ``"sampled"`` or ``"continuous"``.
         damping: the link side's viscous damping; default the arm's.
         substeps: RK4 steps per sample.
+        method: ``"numba"`` (the compiled, structured discretisation of
+            :mod:`twolink_pin.sim._kernels.elastic_ltv_numba`; sampled feedback or none) or
+            ``"numpy"`` (the dense series of :func:`~twolink_pin.learning.ltv.discretize_rk4`).
 
     Returns:
         The :class:`~twolink_pin.learning.ltv.LTVModel` with ``nx = 4 nv``.
@@ -76,6 +80,22 @@ def elastic_ltv(
     de = per_joint("elasticity.damping", elasticity.damping, nv)
     binv = 1.0 / per_joint("elasticity.motor_inertia", elasticity.motor_inertia, nv, positive=True)
     minv = b_r[:, nv:, :]
+    c = np.zeros((nv, 4 * nv))
+    c[:, nx2:nx2 + nv] = np.eye(nv)  # fmt: skip
+    fb = None
+    if feedback is not None:
+        fb = np.zeros((nv, 4 * nv))
+        fb[:, nx2:] = feedback
+    if method == "numba" and (fb is None or feedback_mode == "sampled"):
+        from twolink_pin.sim._kernels.elastic_ltv_numba import discrete_elastic
+
+        ad, bd = np.empty((n, 4 * nv, 4 * nv)), np.empty((n, 4 * nv, nv))
+        f = np.ascontiguousarray
+        discrete_elastic(f(a_r[:, nv:, :]), f(minv), k, de, binv, dt / substeps, int(substeps),
+                         ad, bd)  # fmt: skip
+        if fb is not None:
+            ad -= bd @ fb
+        return LTVModel(A=ad, B=bd, C=c, dt=float(dt))
     a = np.zeros((n, 4 * nv, 4 * nv))
     a[:, :nx2, :nx2] = a_r
     a[:, nv:nx2, :nv] -= minv * k  # - M^-1 K (columns scaled)
@@ -90,17 +110,11 @@ def elastic_ltv(
     a[:, nx2 + nv + idx, nx2 + nv + idx] = -binv * de
     b = np.zeros((n, 4 * nv, nv))
     b[:, nx2 + nv + idx, idx] = binv
-    fb = None
-    if feedback is not None:
-        fb = np.zeros((nv, 4 * nv))
-        fb[:, nx2:] = feedback
-        if feedback_mode == "continuous":
-            a = a - b @ fb
+    if fb is not None and feedback_mode == "continuous":
+        a = a - b @ fb
     ad, bd = discretize_rk4(a, b, dt, substeps)
     if fb is not None and feedback_mode == "sampled":
         ad = ad - bd @ fb
-    c = np.zeros((nv, 4 * nv))
-    c[:, nx2:nx2 + nv] = np.eye(nv)  # fmt: skip
     return LTVModel(A=ad, B=bd, C=c, dt=float(dt))
 
 
