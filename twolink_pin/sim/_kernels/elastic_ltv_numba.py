@@ -24,13 +24,17 @@ def _rates(av: Any, k: Any, de: Any, binv: Any, z: Any, out: Any) -> None:  # pr
     nv = k.shape[0]
     nx, cols = z.shape
     for i in range(nv):
+        row = nv + i  # v' = the link's acceleration rows: row-wise, contiguous
+        for c in range(cols):
+            out[row, c] = 0.0
+        for m in range(nx):
+            a = av[i, m]
+            if a != 0.0:
+                for c in range(cols):
+                    out[row, c] += a * z[m, c]
         for c in range(cols):
             out[i, c] = z[nv + i, c]  # q' = v
             out[2 * nv + i, c] = z[3 * nv + i, c]  # theta' = omega
-            acc = 0.0
-            for m in range(nx):
-                acc += av[i, m] * z[m, c]
-            out[nv + i, c] = acc  # v' = the link's acceleration rows
             stretch = k[i] * (z[i, c] - z[2 * nv + i, c])
             stretch += de[i] * (z[nv + i, c] - z[3 * nv + i, c])
             out[3 * nv + i, c] = binv[i] * stretch  # omega' = (tau - spring) / B
