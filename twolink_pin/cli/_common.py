@@ -246,11 +246,13 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
 def add_effects_argument(p: argparse.ArgumentParser) -> None:
     """The ``--effects`` option: effects of the simulated true arm
     (:func:`~twolink_pin.sim.effects_spec.parse_effects`)."""
-    p.add_argument("--effects", default="", metavar="KEY=VALUE,...",
+    # dest: ``robustness`` has an ``--effects`` of its own (a list of effect names to study)
+    p.add_argument("--effects", dest="true_effects", default="", metavar="KEY=VALUE,...",
                    help="effects of the true arm: friction=N_M, lag=S, delay=SAMPLES, "
                    "quantization=COUNTS, torque_rate=N_M_S, static, viscous, q_sigma, v_sigma, "
-                   "load, load_sigma, load_time; per joint a:b:..., e.g. "
-                   "friction=0.5,lag=0.005,delay=1 (default: none)")  # fmt: skip
+                   "load, load_sigma, load_time, elasticity=N_M_RAD (gear_damping, "
+                   "motor_inertia); per joint a:b:..., e.g. friction=0.5,lag=0.005,delay=1 "
+                   "(default: none)")  # fmt: skip
 
 
 def add_tool_arguments(p: argparse.ArgumentParser) -> None:
@@ -273,7 +275,7 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
     from twolink_pin.model.edits import parse_edits
     from twolink_pin.sim.effects_spec import parse_effects
 
-    parse_effects(getattr(args, "effects", ""), "--effects")  # its errors name the flag once
+    parse_effects(getattr(args, "true_effects", ""), "--effects")  # its errors name the flag once
     reference = args.reference or ("quintic" if args.plant == "nonlinear" else "step")
     if args.reference_file is not None and args.reference is None:
         reference = "file"
@@ -292,7 +294,7 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
             feedback=not args.no_feedback, trials=args.trials, tol=args.tol, u0=args.u0,
             robot=args.robot, locked_joints=locked, q_start=args.q_start, q_goal=args.q_goal,
             reference_file=args.reference_file, wn=args.fb_wn, zeta=args.fb_zeta,
-            effects=getattr(args, "effects", ""), tool=getattr(args, "tool", None),
+            effects=getattr(args, "true_effects", ""), tool=getattr(args, "tool", None),
             path=getattr(args, "path", None),
         )  # fmt: skip
 
@@ -301,67 +303,6 @@ def _adapt(args: argparse.Namespace) -> tuple[str, ...] | None:
     """The ``--adapt`` words (``None`` when not given)."""
     words = getattr(args, "adapt", None)
     return tuple(words) if words else None
-
-
-def check_experiment(setup: Any) -> tuple[Any, Any]:
-    """Build what ``setup`` names before anything runs or is written: the arms (robot, locked
-    joints, edits), the memory a run needs (:meth:`~twolink_pin.experiments.setup.ILCSetup.
-    check_size`), the reference (limits, file) and the gains (one per joint).
-
-    Returns:
-        ``(true_arm, model_arm)``.
-
-    Raises:
-        InputError: the first problem, named by its flag.
-    """
-    with flag_errors("--model"):
-        setup.model_arm()
-    with flag_errors("--true"):
-        true, model = setup.arms()
-    with flag_errors():
-        setup.check_size(model.nv, FLAGS)  # before the reference: N samples must fit
-        setup.make_reference(model)
-    _check_gains(setup, model)
-    _check_effects(setup, true, model)
-    return true, model
-
-
-def _check_effects(setup: Any, true: Any, model: Any) -> None:
-    """The effects against the true arm (one per joint, the RK4 step, the feedback mode):
-    a rollout of two samples with them."""
-    import numpy as np
-
-    from twolink_pin.sim.effects_spec import effects_options
-    from twolink_pin.sim.records import PDFeedback
-    from twolink_pin.sim.rollout import simulate
-
-    options = effects_options(setup.effects)
-    if options.effects is None:
-        return
-    ref = setup.make_reference(model)
-    with flag_errors("--effects"):
-        feedback = PDFeedback(*setup.feedback_gains(model)) if setup.feedback else None
-        simulate(true, np.zeros((2, true.nv)), setup.dt, q0=ref.q[0], feedback=feedback,
-                 reference=ref.q[:3], options=options, on_divergence="flag")  # fmt: skip
-
-
-def _check_gains(setup: Any, model: Any) -> None:
-    """The PD gains as given or designed (``--fb-wn``, ``--fb-zeta``), finite."""
-    import numpy as np
-
-    flag = "--fb-wn" if setup.wn is not None else "--fb-zeta" if setup.zeta is not None else None
-    with flag_errors(flag or "--fb-kp"):
-        kp, kd = setup.feedback_gains(model)
-    if flag is not None and not (np.all(np.isfinite(kp)) and np.all(np.isfinite(kd))):
-        from twolink_pin.learning.feedback_design import DEFAULT_WN, DEFAULT_ZETA
-
-        wn = DEFAULT_WN if setup.wn is None else setup.wn
-        zeta = DEFAULT_ZETA if setup.zeta is None else setup.zeta
-        raise InputError(
-            f"{flag}: the PD gains designed with --fb-wn {wn:g} rad/s and --fb-zeta {zeta:g} "
-            f"are not finite (kp {kp.tolist()}, kd {kd.tolist()}); expected a smaller {flag}",
-            flag,
-        )
 
 
 def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None = None) -> None:
