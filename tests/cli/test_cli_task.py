@@ -22,8 +22,10 @@ def test_the_task_law_learns_the_tool_path_and_records_it(tmp_path: Path) -> Non
     out = tmp_path / "run"
     rc = main(["run", "--law", "model-based-task", *UR5, *CIRCLE, "--true", "payload=1.0@tool0",
                "--effects", "elasticity=2e4,gear_damping=10", "--u0", "model", "--trials", "3",
-               "--out", str(out), "--save-trials"])  # fmt: skip
+               "--out", str(out), "--save-trials", "--html", str(out / "replay.html")])  # fmt: skip
     assert rc == 0
+    page = (out / "replay.html").read_text()
+    assert "/meshcat/twolink/paths/reference path" in page and "paths/trial 3" in page
     data = json.loads((out / "results.json").read_text())
     rms, worst = data["tool_rms_mm"], data["tool_max_mm"]
     assert len(rms) == len(worst) == data["trials"] == 3

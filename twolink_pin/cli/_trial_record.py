@@ -61,6 +61,17 @@ class TrialRecorder:
             return {}
         return {"tool_rms_mm": self.tool_rms[:trials], "tool_max_mm": self.tool_max[:trials]}
 
+    def paths(self, trials: int) -> dict[str, np.ndarray]:
+        """The reference tool path and the last kept trial's, ``(N+1, 3)`` [m] each, for the
+        replay's lines."""
+        from twolink_pin.experiments.task_setup import tool_path
+        from twolink_pin.task.ik import tool_positions
+
+        out = {"reference path": tool_path(self.setup).position}
+        if self.q[:trials]:
+            out[f"trial {trials}"] = tool_positions(self.model, self.setup.tool, self.q[trials - 1])
+        return out
+
     def save(self, path: Path, trials: int) -> Path:
         """Write ``trials.npz`` (the module docstring) atomically; returns its path."""
         n = self.setup.n_samples

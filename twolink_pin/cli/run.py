@@ -98,9 +98,11 @@ def add_parser(subparsers: Any) -> None:
     p.set_defaults(func=run)
 
 
-def write_replay(path: Path, experiment: Any, result: Any) -> Path:
+def write_replay(path: Path, experiment: Any, result: Any, record: Any = None) -> Path:
     """The HTML replay of every trial (absolute joint angles, the reference as a ghost) of an
-    :class:`~twolink_pin.experiments.experiment.Experiment`."""
+    :class:`~twolink_pin.experiments.experiment.Experiment`; with a tool path (``record``, a
+    :class:`~twolink_pin.cli._trial_record.TrialRecorder` that kept the trials) the link
+    side's joints, and the reference path and the last trial's tool path as lines."""
     import numpy as np
 
     from twolink_pin.viewer.playback import Replay
@@ -108,11 +110,15 @@ def write_replay(path: Path, experiment: Any, result: Any) -> Path:
     setup = experiment.setup
     start = experiment.start
     offset = start if setup.plant == "linear" else np.zeros_like(start)
-    labels = [f"trial {k}: rms {e:.2e} rad" for k, e in enumerate(result.rms_error, start=1)]
-    replay = Replay(
-        experiment.true_arm, result.y + offset, experiment.dt,
-        reference=result.reference + offset, labels=labels,
-    )  # fmt: skip
+    unit = "m" if setup.law.name in TASK_LAWS else "rad"
+    labels = [f"trial {k}: rms {e:.2e} {unit}" for k, e in enumerate(result.rms_error, start=1)]
+    if setup.tool is not None and record is not None:
+        trials = np.array(record.q[: len(labels)])
+        reference, paths = experiment.reference.q, record.paths(len(labels))
+    else:
+        trials, reference, paths = result.y + offset, result.reference + offset, None
+    replay = Replay(experiment.true_arm, trials, experiment.dt, reference=reference,
+                    labels=labels, paths=paths)  # fmt: skip
     return replay.to_html(path, title=f"twolink-ilc run --law {setup.law.name}")
 
 
@@ -161,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
         check_out_file(args.html)
     start = time.perf_counter()
     stamps: list[float] = []
-    record = TrialRecorder(setup, true, keep=args.save_trials)
+    record = TrialRecorder(setup, true, keep=args.save_trials or args.html is not None)
     unit = "m" if setup.law.name in TASK_LAWS else "rad"
 
     def progress(trial: Any, max_error: float, rms_error: float) -> None:
@@ -209,7 +215,7 @@ def run(args: argparse.Namespace) -> int:
         report("run", f"diverged: {result.reason}")
     if args.html is not None:
         try:
-            html = write_replay(args.html, experiment, result)
+            html = write_replay(args.html, experiment, result, record)
             print(f"replay: {html}")
         except ImportError as exc:  # the viewer or meshcat missing: results stand
             report("run", f"no replay written ({exc})")

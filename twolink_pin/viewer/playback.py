@@ -19,7 +19,7 @@ one key frame per sample (``fps`` above ``1/dt`` is lowered to ``1/dt``), and at
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -42,6 +42,7 @@ from twolink_pin.viewer.keyframes import (
     resample,
 )
 from twolink_pin.viewer.meshes import DEFAULT_MAX_TRIANGLES
+from twolink_pin.viewer.path_lines import COLORS, line_command
 from twolink_pin.viewer.scene import ArmScene, Command
 from twolink_pin.viewer.stage import _column_major, stage_commands
 
@@ -82,6 +83,8 @@ class Replay:
         max_triangles: triangle budget per mesh: denser meshes are decimated (see
             :mod:`twolink_pin.viewer.meshes`); None draws them whole. Ignored when ``arm`` is
             already an :class:`ArmScene`.
+        paths: named point sequences ``(M, 3)`` [m] drawn as lines (e.g. a tool's reference
+            path and its path in a trial; :mod:`twolink_pin.viewer.path_lines`), or None.
 
     Raises:
         InputError: trajectories of the wrong shape or non-finite, ``dt`` or ``fps`` <= 0 or
@@ -100,8 +103,12 @@ class Replay:
         fps: float = 30.0,
         ghost_opacity: float = 0.3,
         max_triangles: int | None = DEFAULT_MAX_TRIANGLES,
+        paths: Mapping[str, ArrayLike] | None = None,
     ) -> None:
         self.scene = ArmScene.from_arm(arm, max_triangles=max_triangles)
+        named = enumerate((paths or {}).items())
+        self.path_commands = [line_command(name, points, COLORS[i % len(COLORS)])
+                              for i, (name, points) in named]  # fmt: skip
         nq = self.scene.nq
         self.trials = check_trials(trials, nq)
         self.dt = as_scalar("dt", dt, low=0.0, strict=True)
@@ -219,6 +226,7 @@ class Replay:
         q0 = self.trials[0][0]
         commands = stage_commands(self.scene, q0, configurations=self.framing_configurations())
         commands += self.scene.object_commands(ARM_PATH, shared=shared)
+        commands += self.path_commands
         poses = [(ARM_PATH, q0)]
         if self.reference is not None:
             commands += self.scene.object_commands(
