@@ -84,7 +84,7 @@ def test_session_simulate_takes_effects(tmp_path: Path, capsys: pytest.CaptureFi
 
     new = ["--horizon", "0.5", "--dt", "0.005"]
     logs = []
-    for name, extra in (("a", []), ("b", ["--effects", "friction=0.3"])):
+    for name, extra in (("a", []), ("b", ["--effects", "friction=0.3,smoothing=0.5"])):
         directory, log = tmp_path / name, tmp_path / f"{name}.npz"
         assert main(["session", "new", str(directory), *new]) == 0
         assert main(["session", "simulate", str(directory), "--log", str(log), *extra]) == 0
