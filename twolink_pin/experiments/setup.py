@@ -34,6 +34,7 @@ from twolink_pin._validation import FloatArray, as_choice, as_int, as_scalar
 from twolink_pin.exceptions import InputError
 from twolink_pin.experiments.law_spec import DEFAULT_GAINS, LAWS, LawSpec
 from twolink_pin.experiments.size_check import check_grid, check_run_size
+from twolink_pin.experiments.task_setup import check_task_fields
 from twolink_pin.model.edits import TEMPLATE_KEYS, apply_edits, check_edits
 from twolink_pin.model.robots import (
     PAPER,
@@ -104,6 +105,10 @@ class ILCSetup:
         wn: natural frequency of the designed PD loop [rad/s]; ``None``: 10.
         zeta: damping ratio of the designed PD loop [-]; ``None``: 1.
         effects: the true arm's effects as text (:mod:`~twolink_pin.sim.effects_spec`); ``""``.
+        tool: the tool frame of a task-space experiment, or ``None``
+            (:mod:`~twolink_pin.experiments.task_setup`).
+        path: the tool path (``circle:radius=R,speed=V[,center=x,y,z]``, ``line:...`` or a CSV
+            file), the reference by IK of the model arm; ``None``: a joint reference.
     """
 
     law: LawSpec = field(default_factory=LawSpec)
@@ -127,6 +132,8 @@ class ILCSetup:
     wn: float | None = None
     zeta: float | None = None
     effects: str = ""
+    tool: str | None = None
+    path: str | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.law, str):  # a law name: its defaults
@@ -156,6 +163,7 @@ class ILCSetup:
             raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
         self._check_robot_fields()
         check_effects_text(self.effects, self.plant == "linear")
+        check_task_fields(self)
 
     def _check_robot_fields(self) -> None:
         if not isinstance(self.robot, str):
@@ -230,7 +238,7 @@ class ILCSetup:
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
             out["law"].pop("adapt", None)
-        out = {k: v for k, v in out.items() if k != "effects" or v}  # none: as before effects
+        out = {k: v for k, v in out.items() if k not in ("effects", "tool", "path") or v}
         out["n_samples"] = self.n_samples
         kp, kd = self.feedback_gains(self.model_arm()) if gains is None else gains
         out["kp"], out["kd"] = np.asarray(kp).tolist(), np.asarray(kd).tolist()
@@ -296,6 +304,10 @@ class ILCSetup:
         arm = self.model_arm() if model is None else model
         self.check_size(arm.nv)  # before anything of N samples is allocated
         n = self.n_samples
+        if self.path is not None:
+            from twolink_pin.experiments.task_setup import task_reference
+
+            return task_reference(self)
         if self.reference_file is not None:
             ref = read_reference(self.reference_file, arm.joint_names, n, self.dt)
             check_in_limits("reference_file", ref.q, arm)
