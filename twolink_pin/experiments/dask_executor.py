@@ -69,9 +69,8 @@ def _fields(setup: Any) -> list[str]:
     if not isinstance(setup, ILCSetup):
         return []
     names = ["reference_file"] if setup.reference_file is not None else []
-    robot = (
-        setup.robot
-    )  # a name or a path; an Arm given directly travels pickled, with its URDF text
+    # a name or a path; an Arm given directly travels pickled, with its URDF text
+    robot = setup.robot
     if isinstance(robot, str) and ("/" in robot or "\\" in robot or Path(robot).is_file()):
         names.append("robot")
     return names
