@@ -55,7 +55,7 @@ FLAGS = {
     "reference_file": "--reference-file", "dt": "--dt", "horizon": "--horizon",
     "trials": "--trials", "tol": "--tol", "u0": "--u0", "plant": "--plant",
     "reference": "--reference", "samples": "--samples", "workers": "--workers",
-    "adapt": "--adapt",
+    "adapt": "--adapt", "trials_dirs": "--u0",
 }  # fmt: skip
 
 
@@ -221,9 +221,14 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--no-feedback", action="store_true", help="open loop (no PD feedback)")
     g.add_argument("--tol", type=float, default=1e-6, help="RMS tolerance [rad] (default 1e-6)")
-    g.add_argument("--u0", choices=("zero", "model"), default="zero",
-                   help="first feedforward: zero (default) or the model arm's inverse dynamics "
-                   "along the reference")  # fmt: skip
+    g.add_argument("--u0", default="zero", metavar="zero|model|transfer:DIR,...",
+                   help="first feedforward: zero (default), the model arm's inverse dynamics "
+                   "along the reference (model), or the prediction of a feedforward model "
+                   "saved in or fitted to converged run/session directories "
+                   "(transfer:DIR[,DIR...])")  # fmt: skip
+    g.add_argument("--transfer-params", default="links", metavar="PARAMS,...",
+                   help="with --u0 transfer: / --from: what to identify from the trials "
+                   "(identify's words, e.g. payload@tool0; default links)")  # fmt: skip
     law = p.add_argument_group("law options")
     law.add_argument("--gain", type=float, default=None,
                      help="p/d/pd: learning gain as a multiple of the feedback gains "

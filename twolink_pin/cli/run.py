@@ -63,6 +63,7 @@ from twolink_pin.cli._common import (
     setup_from_args,
 )
 from twolink_pin.cli._law_options import check_law_options
+from twolink_pin.exceptions import InputError
 
 DEFAULT_OUT = Path("results") / "run"
 
@@ -87,6 +88,9 @@ def add_parser(subparsers: Any) -> None:
     add_out_argument(p, DEFAULT_OUT)
     p.add_argument("--html", type=Path, default=None, metavar="FILE", help="write the replay")
     p.add_argument("--quiet", action="store_true", help="no per-trial lines on stderr")
+    p.add_argument("--save-transfer", action="store_true",
+                   help="also write the best trial for a feedforward model (transfer_trial.npz "
+                   "in --out; read by --u0 transfer:DIR and session new --from DIR)")  # fmt: skip
     add_setup_arguments(p)
     p.set_defaults(func=run)
 
@@ -138,6 +142,28 @@ def adapt_line(estimate: dict[str, Any], shown: int = 4) -> str:
     return f"adapt after trial {estimate['trial']}: {', '.join(parts)}{more}"
 
 
+def first_input(setup: Any, params: str, flag: str) -> tuple[Any, dict[str, Any]]:
+    """``(u0 or None, u0_source)`` of the set-up's ``u0``: a ``transfer:`` source is fitted
+    (or loaded) and predicted here, before anything runs (errors name ``flag``)."""
+    from twolink_pin.cli._common import parse_list
+    from twolink_pin.transfer.u0_source import (
+        is_transfer,
+        plain_source,
+        transfer_dirs,
+        transfer_input,
+    )
+
+    if not is_transfer(setup.u0):
+        return None, plain_source(setup.u0)
+    with flag_errors(flag):
+        try:
+            return transfer_input(setup, transfer_dirs(setup.u0, flag), parse_list(params))
+        except InputError as exc:
+            if str(exc).startswith(flag):
+                raise
+            raise InputError(f"{flag}: {exc}", flag) from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc run``."""
     from twolink_pin.learning.edit_spec import parse_edits
@@ -153,6 +179,7 @@ def run(args: argparse.Namespace) -> int:
     check_out_dir(args.out)
     if args.html is not None:
         check_out_file(args.html)
+    u0, u0_source = first_input(setup, args.transfer_params, "--u0")
     start = time.perf_counter()
     stamps: list[float] = []
 
@@ -162,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"trial {trial.index + 1}: rms {rms_error:.3e} rad, max {max_error:.3e} rad",
                   file=sys.stderr)  # fmt: skip
 
-    result = setup.run(callback=progress)
+    result = setup.run(callback=progress, u0=u0)
     end = time.perf_counter()
     rms = [float(x) for x in result.rms_error]
     out = {
@@ -177,10 +204,16 @@ def run(args: argparse.Namespace) -> int:
         "robot": setup.robot,
         "joint_names": true.joint_names,
         "parameter_diff": [change.to_dict() for change in true.parameter_diff(model)],
+        "u0_source": u0_source,
     }
     if setup.law.adapt is not None:
         estimates = getattr(result.extra.get("law"), "estimates", [])
         out["adapt"] = {"parameters": list(setup.law.adapt), "estimates": estimates}
+    if args.save_transfer and rms:
+        from twolink_pin.transfer import save_trial, trial_from_result
+
+        with flag_errors("--save-transfer"):
+            save_trial(args.out, trial_from_result(setup, result, source=str(args.out)))
     path = atomic_write_text(args.out / "results.json", json.dumps(out, indent=2) + "\n")
     name = setup.law.name
     if not rms:

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -58,6 +59,10 @@ def add_parser(subparsers: Any) -> None:
     new.add_argument("--fb-mode", choices=FEEDBACK_MODES, default="sampled",
                      help="the robot's PD loop: sampled at the ILC rate (default), or continuous "
                      "(much faster than the ILC grid)")  # fmt: skip
+    new.add_argument("--from", dest="from_dirs", default=None, metavar="DIR,...",
+                     help="start from the prediction of a feedforward model saved in or "
+                     "fitted to these converged run/session directories (--transfer-params)",
+                     )  # fmt: skip
     add_setup_arguments(new)
     new.set_defaults(func=run_new, trials=10)
 
@@ -118,7 +123,16 @@ def run_new(args: argparse.Namespace) -> int:
 
     check_setup_arguments(args)
     setup = setup_from_args(args, args.law, {})
-    with LearningSession.create(args.dir, setup, feedback_mode=args.fb_mode) as session:
+    u0, source = None, None
+    if args.from_dirs is not None:
+        from twolink_pin.cli.run import first_input
+
+        u0, source = first_input(
+            replace(setup, u0=f"transfer:{args.from_dirs}"), args.transfer_params, "--from"
+        )
+    with LearningSession.create(
+        args.dir, setup, feedback_mode=args.fb_mode, u0=u0, u0_source=source
+    ) as session:
         plan = session.plan
         kp, kd = plan.gains
         print(f"session {args.dir}: robot {getattr(setup, 'robot', 'paper')}, law {args.law}, "

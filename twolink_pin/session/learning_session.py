@@ -102,6 +102,7 @@ class LearningSession:
         feedback_mode: str | None = None,
         u0: ArrayLike | None = None,
         align: dict[str, Any] | None = None,
+        u0_source: dict[str, Any] | None = None,
     ) -> LearningSession:
         """Start a session: write the configuration and the first input (trial 0).
 
@@ -113,6 +114,8 @@ class LearningSession:
             u0: the first feedforward ``(N, n)`` [N m]; default the set-up's (zeros, or the
                 model arm's inverse dynamics with ``u0="model"``).
             align: alignment options (:data:`~twolink_pin.session.plan.ALIGN_DEFAULTS`).
+            u0_source: where ``u0`` came from (JSON-able, kept in trial 0's meta and shown by
+                ``status``); default ``{"kind": setup.u0}`` (``"given"`` with ``u0``).
 
         Returns:
             The session, open for writing, with no trial recorded.
@@ -133,7 +136,10 @@ class LearningSession:
         shape = (plan.n_samples, len(plan.joint_names))
         first = plan.first_input() if u0 is None else as_matrix("u0", u0, shape)
         files = {NEXT_INPUT: _feedforward_bytes(plan.feedforward(first))}
-        store = SessionStore.create(directory, config, files, {"kind": "initial"})
+        if u0_source is None:
+            u0_source = {"kind": "given" if u0 is not None else str(setup.u0)}
+        meta = {"kind": "initial", "u0_source": dict(u0_source)}
+        store = SessionStore.create(directory, config, files, meta)
         return cls(store, plan)
 
     @classmethod

@@ -24,7 +24,9 @@ def status(session: LearningSession) -> dict[str, Any]:
     Keys: ``directory``, ``robot``, ``law``, ``joint_names``, ``n_samples``, ``dt`` [s],
     ``horizon`` [s], ``feedback_mode``, ``trials_recorded``, ``next_trial``, ``trials`` (one
     dict per recorded trial: ``index``, ``rms_error`` and ``max_error`` [rad], ``source``,
-    ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``) and ``setup`` (the whole set-up).
+    ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``), ``setup`` (the whole set-up) and
+    ``u0_source`` (where the first input came from: ``kind`` zero, model, given or transfer,
+    with the transfer's ``directories``, ``parameters``, ``estimates`` and ``report``).
     """
     plan = session.plan
     trials = []
@@ -51,6 +53,9 @@ def status(session: LearningSession) -> dict[str, Any]:
         "next_trial": session.n_trials + 1,
         "trials": trials,
         "setup": plan.config["setup"],
+        "u0_source": dict(
+            session.store.trials[0].meta.get("u0_source", {"kind": plan.config["setup"].get("u0")})
+        ),
     }
 
 
@@ -64,6 +69,11 @@ def status_lines(info: dict[str, Any]) -> list[str]:
         f"PD loop {info['feedback_mode']}",
         f"trials recorded: {info['trials_recorded']}; next: trial {info['next_trial']}",
     ]
+    source = info.get("u0_source") or {}
+    if source.get("kind") == "transfer":
+        lines.append(f"first input: transfer from {', '.join(source['directories'])}")
+    elif source:
+        lines.append(f"first input: {source.get('kind')}")
     for trial in info["trials"]:
         how = "resampled" if trial["resampled"] else "on the grid"
         tau = "tau logged" if trial["tau_from_log"] else "tau rebuilt"
