@@ -86,9 +86,7 @@ class ILCSetup:
         trials: maximum number of trials.
         tol: RMS error at which a run has converged [rad].
         u0: first feedforward: ``"zero"``, or ``"model"``, the model arm's inverse dynamics
-            along the reference (computed torque; nonlinear plant only), or
-            ``"transfer:DIR[,DIR...]"``, the prediction of a feedforward model saved in or
-            fitted to those directories (:mod:`twolink_pin.transfer.u0_source`).
+            along the reference (nonlinear plant only), or ``"transfer:DIR,..."`` (below).
         robot: ``"paper"``, an example-robot-data name or a URDF path.
         locked_joints: joints to lock; ``None``: the robot's default (Panda's fingers).
         q_start: start of the reference [rad], one per joint; ``None``: the robot's default.
@@ -130,13 +128,11 @@ class ILCSetup:
                 f"horizon, dt: expected dt > 0 and horizon >= 2 dt, got {self.horizon}, {self.dt}",
                 "dt",
             )
-        transfer = isinstance(self.u0, str) and self.u0.startswith("transfer:")
-        if not (self.u0 in U0S or transfer) or (self.u0 != "zero" and self.plant == "linear"):
-            raise InputError(
-                f"u0: expected 'zero' or (nonlinear plant only) 'model' or "
-                f"'transfer:DIR[,DIR...]', got {self.u0!r} on the {self.plant} plant",
-                "u0",
-            )
+        ok = self.u0 in U0S or str(self.u0).startswith("transfer:")
+        if not ok or (self.u0 != "zero" and self.plant == "linear"):
+            raise InputError(f"u0: expected 'zero', or 'model' or 'transfer:DIR,...' (nonlinear "
+                             f"plant only), got {self.u0!r} on the {self.plant} plant",
+                             "u0")  # fmt: skip
         object.__setattr__(self, "trials", as_int("trials", self.trials, minimum=1))
         if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
             raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
@@ -367,24 +363,18 @@ class ILCSetup:
         plant = ArmPlant(true, self.dt, self.n_samples, q0=start, feedback=feedback, reference=ref)
         return plant, plant.output_reference, model
 
-    def run(
-        self, callback: Callable[..., None] | None = None, *, u0: np.ndarray | None = None
-    ) -> ilc.ILCResult:
+    def run(self, callback: Callable[..., None] | None = None, *, u0: Any = None) -> ilc.ILCResult:
         """Build and run: the :class:`ilc.ILCResult` (``extra["plant"]`` holds the plant,
-        ``extra["law"]`` the law, e.g. an adaptive law's ``estimates``).
-
-        ``u0``: the first input ``(N, nv)`` [N m], computed by the caller for a
-        ``transfer:`` :attr:`u0` (else fitted here identifying ``"links"``)."""
+        ``extra["law"]`` the law); ``u0``: the first input, which a ``transfer:`` one needs
+        (:func:`twolink_pin.transfer.u0_source.transfer_input`) ``(N, nv)`` [N m]."""
         import ilc
 
         plant, ref, model = self.build()
         law = self.law.build(self, model)
         if u0 is None and self.u0 == "model":
             u0 = self.inverse_dynamics(model)
-        elif u0 is None and self.u0.startswith("transfer:"):
-            from twolink_pin.transfer.u0_source import transfer_dirs, transfer_input
-
-            u0 = transfer_input(self, transfer_dirs(self.u0))[0]
+        elif u0 is None and self.u0 != "zero":  # transfer: predicted by the caller
+            raise InputError("u0: a transfer: source needs run(u0=transfer_input(...)[0])", "u0")
         result = ilc.run(
             plant, ref, law, u0, max_trials=self.trials, tol=self.tol, stop="rms",
             callback=callback,
