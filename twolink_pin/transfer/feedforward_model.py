@@ -39,6 +39,7 @@ from twolink_pin._validation import FloatArray
 from twolink_pin.exceptions import IdentificationWarning, InputError
 from twolink_pin.sim.effects import SMOOTHING
 from twolink_pin.transfer import basis
+from twolink_pin.transfer.measured_motion import measured_motion
 from twolink_pin.transfer.ridge_cv import DEFAULT_GRID, fit_ridge
 from twolink_pin.transfer.transfer_report import TransferReport
 from twolink_pin.transfer.trial_record import TransferTrial
@@ -47,7 +48,7 @@ from twolink_pin.transfer.trial_record import TransferTrial
 MODEL_JSON, MODEL_NPZ = "feedforward_model.json", "feedforward_model.npz"
 _FORMAT = "twolink-ilc-feedforward-model"
 #: spacing of the identification's samples [s] (``decimation="auto"``)
-IDENT_SPACING = 4e-3
+IDENT_SPACING = 1e-2
 #: fewest samples per residual column (over all trials) for a fit
 MIN_SAMPLES_PER_COLUMN = 20
 
@@ -94,11 +95,13 @@ class FeedforwardModel:
         parameters: str | Sequence[str] = "links",
         *,
         smoothing: float = SMOOTHING,
-        rounds: int = 2,
+        rounds: int = 1,
         folds: int = 5,
         decimation: int | str = "auto",
         prior_weight: float = 1.0,
         grid: FloatArray = DEFAULT_GRID,
+        along: str = "measured",
+        cutoff: float | None = None,
     ) -> FeedforwardModel:
         """Fit the model to converged trials of ``model_arm``'s robot.
 
@@ -111,15 +114,24 @@ class FeedforwardModel:
             rounds: identification / residual rounds, >= 1.
             folds: time blocks of the cross-validation when there is a single trial, >= 2.
             decimation: every k-th sample goes into the identification; ``"auto"``: about
-                one per 4 ms.
+                one per 10 ms.
             prior_weight: the identification's prior weight.
             grid: candidate ridge weights, finite and > 0.
+            along: ``"measured"`` (default): a trial with its applied torque is read along
+                its measured motion (:mod:`~twolink_pin.transfer.measured_motion`);
+                ``"reference"``: the feedforward along the reference (converged trials).
+            cutoff: low-pass cutoff [Hz] of the measured motion and torque (noisy logs);
+                ``None``: none.
 
         Raises:
             InputError: no trials, trials of another robot (joint names) or of different
                 sample times, too few samples to fit, bad options (each names its argument).
         """
         items = _check_trials(model_arm, trials)
+        if along == "measured":
+            items = [measured_motion(t, cutoff) for t in items]
+        elif along != "reference":
+            raise InputError(f"along: expected 'measured' or 'reference', got {along!r}", "along")
         _check_options(smoothing, rounds, folds, grid)
         dt = items[0].dt
         n_cols = len(basis.COLUMNS)
@@ -141,19 +153,21 @@ class FeedforwardModel:
             else (np.arange(n_total) * n_folds) // n_total
         )
         target = np.concatenate([t.u for t in items])
-        residual = np.zeros_like(target)
-        arm, names, estimates = model_arm, (), np.zeros(0)
-        for _ in range(int(rounds)):
+        phi, tau_nominal = _features(model_arm, items, smoothing)
+        arm, names, estimates, tau_id = model_arm, (), np.zeros(0), tau_nominal
+        if words:
+            residual = _joint_residual(model_arm, items, words, phi, target - tau_nominal,
+                                       groups, grid, dec)  # fmt: skip
+        for _ in range(int(rounds) if words else 1):
             if words:
                 arm, names, estimates = _identify(
                     model_arm, items, residual, words, dec, prior_weight
                 )
-            phi, tau_id = _features(arm, items, smoothing)
+                phi, tau_id = _features(arm, items, smoothing)
             fits = [fit_ridge(phi[:, i, :], target[:, i] - tau_id[:, i], groups, grid)
                     for i in range(nv)]  # fmt: skip
             coef = np.array([f.coefficients for f in fits])
             residual = np.einsum("nip,ip->ni", phi, coef)
-        _, tau_nominal = _features(model_arm, items, smoothing)
         held = np.stack([f.held_out for f in fits], axis=1)
         report = TransferReport(
             joint_names=tuple(model_arm.joint_names),
@@ -371,6 +385,32 @@ def _identify(
             raise
         raise InputError(f"parameters: {exc}", "parameters") from None
     return result.arm, tuple(result.names), np.asarray(result.estimates)
+
+
+def _joint_residual(
+    model_arm: Any, items: list[TransferTrial], words: tuple[str, ...], phi: FloatArray,
+    y: FloatArray, groups: np.ndarray, grid: FloatArray, dec: int,
+) -> FloatArray:  # fmt: skip
+    """The residual of the joint fit (:mod:`~twolink_pin.transfer.joint_fit`) on every
+    ``dec``-th sample, evaluated on all of them ``(n, nv)``."""
+    from twolink_pin.identification.unknowns import parse
+    from twolink_pin.transfer.joint_fit import joint_residual, unknown_columns
+
+    try:
+        layout = parse(list(words), model_arm)
+    except InputError as exc:
+        raise InputError(f"parameters: {exc}", "parameters") from None
+    cols, start = [], 0
+    rows = []
+    for t in items:
+        n = t.n_samples
+        k = np.arange(0, n, dec)
+        cols.append(unknown_columns(model_arm, layout, t.q_ref[k], t.v_ref[k], t.a_ref[k]))
+        rows.append(start + k)
+        start += n
+    idx = np.concatenate(rows)
+    w = joint_residual(np.concatenate(cols), phi[idx], y[idx], groups[idx], grid)
+    return np.asarray(np.einsum("nip,ip->ni", phi, w))
 
 
 def _features(

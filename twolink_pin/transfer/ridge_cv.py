@@ -17,7 +17,7 @@ import numpy as np
 from twolink_pin._validation import FloatArray
 
 #: the candidate regularizations (relative to the mean square of the scaled columns)
-DEFAULT_GRID: FloatArray = np.logspace(-12, 2, 29)
+DEFAULT_GRID: FloatArray = np.logspace(-12, 2, 15)
 
 
 @dataclass(frozen=True)
@@ -54,24 +54,26 @@ def fit_ridge(
         groups: ``(n,)`` integer fold label of each row (at least two distinct).
         grid: candidate :math:`\\lambda` values, finite and > 0.
     """
+    grid = np.asarray(grid, dtype=float)
     scale = np.sqrt(np.mean(x**2, axis=0))
     scale[scale == 0] = 1.0
     xs = x / scale
     labels = np.unique(groups)
     xtx_all, xty_all = xs.T @ xs, xs.T @ y
     sse = np.zeros(len(grid))
-    held = np.zeros((len(grid), len(y)))
+    held = np.zeros((len(y), len(grid)))
     for g in labels:
         test = groups == g
         xt, yt = xs[test], y[test]
         xtx, xty = xtx_all - xt.T @ xt, xty_all - xt.T @ yt
         n_train = int(np.count_nonzero(~test))
-        for i, lam in enumerate(grid):
-            r = yt - xt @ _solve(xtx, xty, n_train, float(lam))
-            sse[i] += float(r @ r)
-            held[i, test] = r
+        e, v = np.linalg.eigh(xtx)  # every lambda at once: w = V (E + lam n)^-1 V^T X^T y
+        w = v @ ((v.T @ xty)[:, None] / (e[:, None] + grid[None, :] * n_train))
+        r = yt[:, None] - xt @ w
+        sse += np.sum(r**2, axis=0)
+        held[test] = r
     scores = sse[::-1]
     best = len(grid) - 1 - int(np.argmin(scores))  # ties: the larger lambda
     lam = float(grid[best])
     w = _solve(xtx_all, xty_all, len(y), lam) / scale
-    return RidgeFit(w, lam, np.sqrt(sse / len(y)), held[best])
+    return RidgeFit(w, lam, np.sqrt(sse / len(y)), held[:, best])

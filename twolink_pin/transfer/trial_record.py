@@ -47,7 +47,8 @@ class TransferTrial:
         a_ref: reference accelerations ``(N+1, nv)`` [rad/s^2].
         u: the feedforward ``(N, nv)`` [N m], ``u[j]`` held over ``[t_j, t_{j+1})``.
         q_meas: measured angles on the ILC samples ``(N, nv)`` [rad] of the trial ``u`` ran.
-        tau: the applied torque ``(N, nv)`` [N m] (feedforward + feedback), or ``None``.
+        tau: the commanded torque ``(N, nv)`` [N m] (feedforward + feedback, before any
+            actuator lag or delay), or ``None``.
         rms_error: that trial's RMS tracking error [rad].
         source: where the record came from (a directory, ``"python"``).
     """
@@ -120,8 +121,8 @@ def trial_from_result(setup: Any, result: Any, source: str = "python") -> Transf
     tau = None
     plant = result.extra.get("plant")
     last = getattr(plant, "last_result", None)
-    if last is not None and best == rms.size - 1:
-        tau = np.asarray(last.tau)[: setup.n_samples]
+    if last is not None and best == rms.size - 1:  # the command, before any actuator lag
+        tau = np.asarray(last.tau if last.tau_cmd is None else last.tau_cmd)[: setup.n_samples]
     return TransferTrial(
         robot=str(setup.robot), joint_names=tuple(model.joint_names), dt=float(setup.dt),
         q_ref=ref.q, v_ref=ref.v, a_ref=ref.a, u=np.asarray(result.u[best]),
