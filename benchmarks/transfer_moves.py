@@ -21,31 +21,20 @@ from typing import Any
 
 import numpy as np
 
-import ilc
-from twolink_pin.learning.arm_plant import ArmPlant
-from twolink_pin.learning.setup import ILCSetup, LawSpec
-from twolink_pin.sim.effects import ActuatorLag, Effects, Friction
-from twolink_pin.sim.options import RolloutOptions
-from twolink_pin.sim.records import PDFeedback
+from twolink_pin.experiments.setup import ILCSetup, LawSpec
 from twolink_pin.transfer import FeedforwardModel, trial_from_result
 
-EFFECTS = Effects(friction=Friction(coulomb=0.5), lag=ActuatorLag(0.005))
+#: the true arm: the issue's payload, friction and lag (``--true payload=1.5@tool0 --effects
+#: friction=0.5,lag=0.005``)
 BASE = ILCSetup(law=LawSpec("model-based"), robot="ur5_robot",
-                true_params={"payload@tool0": 1.5}, horizon=4.0)  # fmt: skip
+                true_params={"payload@tool0": 1.5}, effects="friction=0.5,lag=0.005",
+                horizon=4.0)  # fmt: skip
 
 
 def run(setup: ILCSetup, u0: Any, trials: int, tol: float) -> Any:
-    """ILC on the true arm with :data:`EFFECTS` from ``u0`` (``"model"`` or an array)."""
-    true, model = setup.arms()
-    ref = setup.make_reference(model)
-    fb = PDFeedback(*setup.feedback_gains(model))
-    plant = ArmPlant(true, setup.dt, setup.n_samples, q0=ref.q[0], feedback=fb, reference=ref,
-                     options=RolloutOptions(effects=EFFECTS))  # fmt: skip
-    u = setup.inverse_dynamics(model) if isinstance(u0, str) else u0
-    result = ilc.run(plant, plant.output_reference, setup.law.build(setup, model), u,
-                     max_trials=trials, tol=tol, stop="rms")  # fmt: skip
-    result.extra["plant"] = plant
-    return result
+    """ILC on the true arm from ``u0`` (``"model"`` or an array), up to ``trials``."""
+    setup = replace(setup, trials=trials, tol=tol, u0="model" if isinstance(u0, str) else "zero")
+    return setup.run(u0=None if isinstance(u0, str) else u0)
 
 
 def reached(result: Any, tol: float) -> int | None:

@@ -45,7 +45,7 @@ PARTS: tuple[str, ...] = ("friction", "lag", "inertia")
 def inverse_dynamics(arm: Any, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
     r"""``arm``'s torques ``(n, nv)`` [N m] along ``(q, v, a)``: RNEA (with its armature) plus
     its damping :math:`D \dot q`, as :meth:`ILCSetup.inverse_dynamics
-    <twolink_pin.learning.setup.ILCSetup.inverse_dynamics>` computes the model's."""
+    <twolink_pin.experiments.setup.ILCSetup.inverse_dynamics>` computes the model's."""
     model, data = arm.model, arm.data
     tau = np.empty((q.shape[0], model.nv))
     for j in range(q.shape[0]):

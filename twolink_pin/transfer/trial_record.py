@@ -98,7 +98,7 @@ class TransferTrial:
 
 
 def trial_from_result(setup: Any, result: Any, source: str = "python") -> TransferTrial:
-    """The best trial of an ILC run of ``setup`` (an :class:`~twolink_pin.learning.setup.
+    """The best trial of an ILC run of ``setup`` (an :class:`~twolink_pin.experiments.setup.
     ILCSetup`) as a record.
 
     Args:

@@ -1,0 +1,403 @@
+r"""One ILC experiment on an arm, as data: :class:`ILCSetup` (behind ``twolink-ilc run`` and
+:func:`twolink_pin.experiments.sweeps`).
+
+A set-up names the robot (:mod:`~twolink_pin.model.robots`: the bundled paper arm by
+default, an example-robot-data name or a URDF path, with locked joints), the edits that make the
+true arm (``true_params``) and the model arm the laws learn with (``model_params``, the unedited
+robot by default; :mod:`~twolink_pin.model.edits`), the plant, the reference, the feedback
+and the law (:class:`LawSpec`). It is a frozen, picklable dataclass of plain values, so a sweep
+ships it to worker processes or a Dask cluster. Every arm goes through the same code path.
+
+Defaults on the paper's arm (see ``docs/nonlinear-ilc.md``): the arm starts at rest hanging
+down, :math:`q_0 = (-\pi/2, 0)`, and follows a quintic (minimum-jerk) move to
+:math:`(0, \pi/2)` over the first 6 s of an 8 s trial at 1 ms, under PD feedback
+:math:`K_p = (50, 20)` N m/rad, :math:`K_d = (5, 2)` N m s/rad. On any other robot the move
+starts at mid-limits and moves every joint by up to 0.5 rad
+(:func:`~twolink_pin.model.robots.default_move`), and the PD gains are designed per joint
+from the model arm's mass matrix at the start (:func:`~twolink_pin.learning.feedback_design.
+design_pd`; asked for on the paper's arm by giving ``wn`` or ``zeta``). The reference may also
+come from a waypoint or trajectory file (:mod:`~twolink_pin.experiments.reference_file`).
+``plant="linear"`` swaps the nonlinear arm for its LTI linearisation at the start (deviation
+coordinates, the same PD loop); the step reference moves each joint by up to 0.5 rad.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field, replace
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from twolink_pin._validation import FloatArray, as_choice, as_int, as_scalar
+from twolink_pin.exceptions import InputError
+from twolink_pin.experiments.law_spec import DEFAULT_GAINS, LAWS, LawSpec
+from twolink_pin.experiments.size_check import check_grid, check_run_size
+from twolink_pin.model.edits import TEMPLATE_KEYS, apply_edits, check_edits
+from twolink_pin.model.robots import (
+    PAPER,
+    as_numbers,
+    check_in_limits,
+    default_move,
+    per_joint,
+)
+from twolink_pin.sim.effects_spec import check_effects_text, effects_options
+
+if TYPE_CHECKING:  # pragma: no cover
+    import ilc
+    from twolink_pin.model.arm import Arm
+    from twolink_pin.sim.references import Reference
+
+__all__ = ["ARM_KEYS", "DEFAULT_GAINS", "GOAL", "LAWS", "Q0", "STEP", "ILCSetup", "LawSpec"]
+
+#: Initial configuration of the paper's arm [rad]: at rest, hanging down.
+Q0 = (-math.pi / 2, 0.0)
+#: Goal of the paper arm's quintic reference [rad].
+GOAL = (0.0, math.pi / 2)
+#: Step height of the paper arm's step reference [rad].
+STEP = (0.5, 0.5)
+#: PD feedback gains of the paper's arm: [N m/rad], [N m s/rad].
+PAPER_KP, PAPER_KD = (50.0, 20.0), (5.0, 2.0)
+PLANTS = ("nonlinear", "linear")
+REFERENCES = ("quintic", "step", "file")
+U0S = ("zero", "model")
+#: Keys of the paper arm's template (more edit keys: :mod:`twolink_pin.model.edits`).
+ARM_KEYS = TEMPLATE_KEYS
+
+
+@dataclass(frozen=True)
+class ILCSetup:
+    """One ILC experiment on a (true) arm learning with a model arm.
+
+    Attributes:
+        law: the learning law.
+        plant: ``"nonlinear"`` (the Pinocchio arm, RK4) or ``"linear"`` (its LTI model at the
+            start; the ``"model-based"`` law does not run on it: :meth:`LawSpec.check_plant`).
+        true_params: edits that make the true arm from the robot, e.g. ``{"m1": 1.3}`` on the
+            paper's arm or ``{"payload@tool0": 1.0}`` (:mod:`~twolink_pin.model.edits`).
+        model_params: edits that make the model arm (default none: the unedited robot).
+        reference: ``"quintic"``, ``"step"`` or ``"file"`` (set when ``reference_file`` is).
+        horizon: trial length [s].
+        dt: sample time [s].
+        kp: PD feedback proportional gains [N m/rad], one per joint (or one for all);
+            ``None``: the robot's default (see the module docstring).
+        kd: PD feedback derivative gains [N m s/rad], likewise.
+        feedback: whether the PD loop runs inside each trial.
+        trials: maximum number of trials.
+        tol: RMS error at which a run has converged [rad].
+        u0: first feedforward: ``"zero"``, or ``"model"``, the model arm's inverse dynamics
+            along the reference (nonlinear plant only), or ``"transfer:DIR,..."`` (below).
+        robot: ``"paper"``, an example-robot-data name or a URDF path.
+        locked_joints: joints to lock; ``None``: the robot's default (Panda's fingers).
+        q_start: start of the reference [rad], one per joint; ``None``: the robot's default.
+        q_goal: goal of the quintic move (or the step's end) [rad]; ``None``: the default.
+        reference_file: a waypoint/trajectory CSV or ``.npz`` file for the reference.
+        wn: natural frequency of the designed PD loop [rad/s]; ``None``: 10.
+        zeta: damping ratio of the designed PD loop [-]; ``None``: 1.
+        effects: the true arm's effects as text (:mod:`~twolink_pin.sim.effects_spec`); ``""``.
+    """
+
+    law: LawSpec = field(default_factory=LawSpec)
+    plant: str = "nonlinear"
+    true_params: Mapping[str, float] = field(default_factory=dict)
+    model_params: Mapping[str, float] = field(default_factory=dict)
+    reference: str = "quintic"
+    horizon: float = 8.0
+    dt: float = 1e-3
+    kp: tuple[float, ...] | None = None
+    kd: tuple[float, ...] | None = None
+    feedback: bool = True
+    trials: int = 10
+    tol: float = 1e-6
+    u0: str = "zero"
+    robot: str = PAPER
+    locked_joints: tuple[str, ...] | None = None
+    q_start: tuple[float, ...] | None = None
+    q_goal: tuple[float, ...] | None = None
+    reference_file: str | None = None
+    wn: float | None = None
+    zeta: float | None = None
+    effects: str = ""
+
+    def __post_init__(self) -> None:
+        as_choice("plant", self.plant, PLANTS)
+        as_choice("reference", self.reference, REFERENCES)
+        object.__setattr__(self, "true_params", check_edits(self.true_params, "true_params"))
+        object.__setattr__(self, "model_params", check_edits(self.model_params, "model_params"))
+        check_grid(self.horizon, self.dt)
+        if not (self.dt > 0 and self.horizon >= 2 * self.dt):
+            raise InputError(
+                f"horizon, dt: expected dt > 0 and horizon >= 2 dt, got {self.horizon}, {self.dt}",
+                "dt",
+            )
+        ok = self.u0 in U0S or str(self.u0).startswith("transfer:")
+        if not ok or (self.u0 != "zero" and self.plant == "linear"):
+            raise InputError(f"u0: expected 'zero', or 'model' or 'transfer:DIR,...' (nonlinear "
+                             f"plant only), got {self.u0!r} on the {self.plant} plant",
+                             "u0")  # fmt: skip
+        object.__setattr__(self, "trials", as_int("trials", self.trials, minimum=1))
+        if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
+            raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
+        self._check_robot_fields()
+        check_effects_text(self.effects, self.plant == "linear")
+
+    def _check_robot_fields(self) -> None:
+        if not isinstance(self.robot, str) or not self.robot:
+            raise InputError(f"robot: expected a name or a URDF path, got {self.robot!r}", "robot")
+        if self.locked_joints is not None:
+            names = self.locked_joints
+            if isinstance(names, str) or not all(isinstance(j, str) for j in names):
+                raise InputError(
+                    f"locked_joints: expected joint names, got {names!r}", "locked_joints"
+                )
+            object.__setattr__(self, "locked_joints", tuple(names))
+        for name in ("kp", "kd"):
+            object.__setattr__(self, name, as_numbers(name, getattr(self, name), low=0.0))
+        for name in ("q_start", "q_goal"):
+            object.__setattr__(self, name, as_numbers(name, getattr(self, name)))
+        for name in ("wn", "zeta"):
+            if getattr(self, name) is not None:
+                as_scalar(name, getattr(self, name), low=0.0, strict=True)
+        if (self.wn is not None or self.zeta is not None) and None not in (self.kp, self.kd):
+            raise InputError("wn, zeta: give the PD design (wn, zeta) or kp and kd, not both", "wn")
+        if self.reference_file is not None:
+            object.__setattr__(self, "reference_file", str(self.reference_file))
+            if self.reference == "quintic":
+                object.__setattr__(self, "reference", "file")
+            if self.reference != "file" or self.q_start is not None or self.q_goal is not None:
+                raise InputError(
+                    "reference_file: the file is the reference; give it without a step "
+                    "reference, q_start or q_goal",
+                    "reference_file",
+                )
+        elif self.reference == "file":
+            raise InputError("reference: 'file' needs a reference_file", "reference")
+
+    @property
+    def n_samples(self) -> int:
+        """Samples per trial."""
+        return round(self.horizon / self.dt)
+
+    def check_size(self, nv: int, names: Mapping[str, str] | None = None) -> float:
+        """The memory one run on an arm of ``nv`` joints needs [bytes], refused (``InputError``
+        naming ``dt``, ``horizon`` or ``trials``, or ``names`` of them) over the budget:
+        :func:`~twolink_pin.experiments.size_check.check_run_size`."""
+        return check_run_size(self, nv, names)
+
+    def with_true(self, params: Mapping[str, float]) -> ILCSetup:
+        """The same set-up on another true arm (``params`` update :attr:`true_params`)."""
+        return replace(self, true_params={**self.true_params, **params})
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every parameter, JSON-ready; ``kp`` and ``kd`` as used (designed or default)."""
+        out = asdict(self)
+        out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
+        if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
+            out["law"].pop("adapt", None)
+        out = {k: v for k, v in out.items() if k != "effects" or v}  # none: as before effects
+        out["n_samples"] = self.n_samples
+        kp, kd = self.feedback_gains(self.model_arm())
+        out["kp"], out["kd"] = kp.tolist(), kd.tolist()
+        return out
+
+    # ---------------------------------------------------------------- arms and references
+    def model_arm(self) -> Arm:
+        """The arm the laws learn with: the robot with :attr:`model_params` applied."""
+        return apply_edits(self.robot, self.model_params, self.locked_joints, "model_params")
+
+    def arms(self) -> tuple[Arm, Arm]:
+        """``(true_arm, model_arm)``, each an independent copy.
+
+        Raises:
+            InputError: an unknown robot, or an edit naming an unknown link, joint or frame.
+            ModelError: a URDF or an edit that gives no valid arm.
+        """
+        true = apply_edits(self.robot, self.true_params, self.locked_joints, "true_params")
+        return true, self.model_arm()
+
+    def endpoints(self, model: Arm) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(q_start, q_goal, step)`` [rad] of the quintic and step references.
+
+        Raises:
+            InputError: ``q_start`` or ``q_goal`` of the wrong length or outside the joint
+                limits (the message names the joint).
+        """
+        if self.robot == PAPER:
+            start, goal, step = np.array(Q0), np.array(GOAL), np.array(STEP)
+        else:
+            start, goal = default_move(model)
+            step = goal - start
+        if self.q_start is not None:
+            start = per_joint("q_start", self.q_start, model, self.robot)
+        if self.q_goal is not None:
+            goal = per_joint("q_goal", self.q_goal, model, self.robot)
+            step = goal - start
+        check_in_limits("q_start", start, model)
+        check_in_limits("q_goal", goal, model)
+        return start, goal, step
+
+    def make_reference(self, model: Arm | None = None) -> Reference:
+        """The :class:`~twolink_pin.Reference` (``N + 1`` samples) of the experiment.
+
+        Args:
+            model: the model arm (its joints and limits); default :meth:`model_arm`.
+        """
+        from twolink_pin.experiments.reference_file import read_reference
+        from twolink_pin.sim.references import quintic_reference, step_reference
+
+        arm = self.model_arm() if model is None else model
+        n = self.n_samples
+        if self.reference_file is not None:
+            ref = read_reference(self.reference_file, arm.joint_names, n, self.dt)
+            check_in_limits("reference_file", ref.q, arm)
+            return ref
+        start, goal, step = self.endpoints(arm)
+        if self.reference == "step":
+            return step_reference(step, q0=start, N=n, dt=self.dt)
+        return quintic_reference(start, goal, N=n, dt=self.dt, duration=min(6.0, n * self.dt))
+
+    # ---------------------------------------------------------------- feedback
+    def feedback_gains(self, model: Arm) -> tuple[FloatArray, FloatArray]:
+        """``(kp, kd)`` of the PD loop, one per joint: as given, else the robot's default.
+
+        The default is the paper's ``(50, 20)``, ``(5, 2)`` on the paper's arm and the design of
+        :func:`~twolink_pin.learning.feedback_design.design_pd` from ``model`` at the start
+        elsewhere, or wherever ``wn`` or ``zeta`` is given.
+        """
+        from twolink_pin.learning.feedback_design import DEFAULT_WN, DEFAULT_ZETA, design_pd
+
+        default: tuple[tuple[float, ...], tuple[float, ...]] = (PAPER_KP, PAPER_KD)
+        designed = self.robot != PAPER or self.wn is not None or self.zeta is not None
+        if designed and None in (self.kp, self.kd):
+            start = self.make_reference(model).q[0]
+            wn = DEFAULT_WN if self.wn is None else self.wn
+            zeta = DEFAULT_ZETA if self.zeta is None else self.zeta
+            default = design_pd(model, start, wn, zeta)
+        kp = default[0] if self.kp is None else self.kp
+        kd = default[1] if self.kd is None else self.kd
+        return per_joint("kp", kp, model, self.robot), per_joint("kd", kd, model, self.robot)
+
+    def _feedback_matrix(self, model: Arm) -> FloatArray:
+        from twolink_pin.learning.ltv import feedback_matrix
+
+        if not self.feedback:
+            return np.zeros((model.nv, 2 * model.nv))
+        return feedback_matrix(*self.feedback_gains(model), model.nv)
+
+    def linear_model(self, arm: Arm, model: Arm | None = None) -> ilc.LinearPlant:
+        """``arm`` linearised at rest at the start, PD loop closed: an :class:`ilc.LinearPlant`
+        from the feedforward to the joint-angle deviation (``model``: the model arm, for the
+        gains and the start; default :meth:`model_arm`)."""
+        import ilc
+
+        model = self.model_arm() if model is None else model
+        n = arm.nv
+        a, b = arm.linearize(self.make_reference(model).q[0], np.zeros(n))
+        a_cl = a - b @ self._feedback_matrix(model)
+        c = np.hstack([np.eye(n), np.zeros((n, n))])
+        return ilc.LinearPlant(a_cl, b, c, self.dt, self.n_samples)
+
+    def check_feedback(self, arm: Arm, samples: int = 9) -> float:
+        r"""Check that the sampled PD loop is stable on ``arm`` along the reference.
+
+        :func:`~twolink_pin.learning.feedback_design.check_sampled_pd` at ``samples``
+        configurations of the reference (:math:`\rho(\Phi - \Gamma K) < 1`; e.g. the paper's
+        arm at ``dt`` 10 ms with the default ``kd`` fails it). The linear plant closes its PD
+        loop in continuous time (:meth:`linear_model`): there the check is :math:`\rho(A_d) < 1`.
+
+        Args:
+            arm: the arm the loop runs on (the true arm).
+            samples: reference configurations checked, >= 1.
+
+        Returns:
+            The largest spectral radius found (0 without feedback).
+
+        Raises:
+            InputError: the loop is unstable (one line naming ``dt`` and ``kd``, the joint
+                whose mode is unstable and its largest stable ``kd``, and the CLI flags
+                ``--dt`` and ``--fb-kd``).
+        """
+        from twolink_pin.learning.feedback_design import check_sampled_pd
+
+        if not self.feedback:
+            return 0.0
+        model = self.model_arm()
+        if self.plant == "linear":
+            worst = float(np.max(np.abs(np.linalg.eigvals(self.linear_model(arm, model).Ad))))
+            if worst >= 1.0:
+                raise InputError(
+                    f"kp, kd: the PD loop of the linear plant is unstable (spectral radius "
+                    f"{worst:.3g} >= 1); change the feedback gains (--fb-kp, --fb-kd)",
+                    "kd",
+                )
+            return worst
+        ref = self.make_reference(model).q
+        configs = ref[np.linspace(0, len(ref) - 1, max(int(samples), 1)).astype(int)]
+        kp, kd = self.feedback_gains(model)
+        return check_sampled_pd(arm, configs, kp, kd, self.dt)
+
+    # ---------------------------------------------------------------- running
+    def inverse_dynamics(self, arm: Arm) -> np.ndarray:
+        r"""Torques ``(N, nv)`` [N m] that make ``arm`` follow the reference exactly:
+        :math:`\tau_j = M(r_j)\ddot r_j + C(r_j, \dot r_j)\dot r_j + G(r_j) + D \dot r_j`."""
+        import pinocchio as pin
+
+        ref = self.make_reference()
+        data = arm.model.createData()
+        n = self.n_samples
+        tau = np.array([pin.rnea(arm.model, data, ref.q[j], ref.v[j], ref.a[j]) for j in range(n)])
+        return tau + ref.v[:n] * arm.damping
+
+    def build(self) -> tuple[ilc.Plant, np.ndarray, Arm]:
+        """``(plant, reference (N, nv), model_arm)``: what :func:`ilc.run` needs, and the model."""
+        from twolink_pin.learning.arm_plant import ArmPlant
+        from twolink_pin.sim.records import PDFeedback
+
+        true, model = self.arms()
+        self.check_size(true.nv)
+        self.check_feedback(true)
+        ref = self.make_reference(model)
+        start = ref.q[0]
+        if self.plant == "linear":
+            lp = self.linear_model(true, model)
+            x_ref = np.hstack([ref.q - start, ref.v])[: self.n_samples]
+            shifted = _ShiftedPlant(lp, x_ref @ self._feedback_matrix(model).T)
+            return shifted, ref.outputs(0) - start, model
+        feedback = PDFeedback(*self.feedback_gains(model)) if self.feedback else None
+        plant = ArmPlant(true, self.dt, self.n_samples, q0=start, feedback=feedback, reference=ref,
+                         options=effects_options(self.effects))  # fmt: skip
+        return plant, plant.output_reference, model
+
+    def run(self, callback: Callable[..., None] | None = None, *, u0: Any = None) -> ilc.ILCResult:
+        """Build and run: the :class:`ilc.ILCResult` (``extra["plant"]`` holds the plant,
+        ``extra["law"]`` the law); ``u0``: the first input, which a ``transfer:`` one needs
+        (:func:`twolink_pin.transfer.u0_source.transfer_input`) ``(N, nv)`` [N m]."""
+        import ilc
+
+        plant, ref, model = self.build()
+        law = self.law.build(self, model)
+        if u0 is None and self.u0 == "model":
+            u0 = self.inverse_dynamics(model)
+        elif u0 is None and self.u0 != "zero":  # transfer: predicted by the caller
+            raise InputError("u0: a transfer: source needs run(u0=transfer_input(...)[0])", "u0")
+        result = ilc.run(plant, ref, law, u0, max_trials=self.trials, tol=self.tol, stop="rms",
+                         callback=callback)  # fmt: skip
+        result.extra.update(plant=plant, law=law)
+        return result
+
+
+class _ShiftedPlant:
+    """An LTI closed loop whose reference enters as a fixed extra input: ``y = G (u + w)``."""
+
+    def __init__(self, linear: ilc.LinearPlant, w: np.ndarray) -> None:
+        self.linear, self.w = linear, w
+        self.n_samples, self.n_inputs = linear.n_samples, linear.n_inputs
+        self.n_outputs, self.dt = linear.n_outputs, linear.dt
+        self.relative_degree = 1
+
+    def initial_output(self) -> np.ndarray:
+        return np.zeros(self.n_outputs)
+
+    def simulate(self, u: np.ndarray) -> np.ndarray:
+        return np.asarray(self.linear.simulate(np.asarray(u) + self.w))
