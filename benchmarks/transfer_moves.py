@@ -73,6 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     ff = FeedforwardModel.fit(BASE.model_arm(), [trial], "payload@tool0")
     print(ff.report.text())
     print(
+        "actuator lag [s]",
+        " ".join(f"{x:.4g}" for x in (ff.actuator_lag if ff.actuator_lag is not None else [])),
+    )
+    print(
         "| move | duration [s] | first RMS: --u0 model | identified rigid | transfer | "
         "x vs model | x vs rigid | trials to tol: model | transfer |"
     )

@@ -30,7 +30,8 @@ def trial(arm: Arm, goal: np.ndarray) -> tuple[TransferTrial, float]:
     res = plant.last_result
     assert res is not None
     rec = TransferTrial("paper", tuple(arm.joint_names), DT, ref.q, ref.v, ref.a, u, y,
-                        tau=np.asarray(res.tau_cmd)[:N])  # fmt: skip
+                        tau=np.asarray(res.tau)[:N],
+                        tau_cmd=np.asarray(res.tau_cmd)[:N])  # fmt: skip
     return rec, float(np.sqrt(np.mean((plant.output_reference - y) ** 2)))
 
 
@@ -42,8 +43,9 @@ def test_friction_and_lag_are_recovered_from_unconverged_trials() -> None:
     model = FeedforwardModel.fit(arm, records, ())
     coef = model.coefficients
     assert np.allclose(coef[:, 0], COULOMB, rtol=0.05)
-    # the lag, plus half a sample of the held input's own lead
-    assert np.allclose(coef[:, 2], LAG + DT / 2, rtol=0.1)
+    # the command leads the actuators' torque by the lag held over a sample: dt / (1 - e^-dt/T)
+    assert model.actuator_lag is not None
+    assert np.allclose(model.actuator_lag, DT / (1 - np.exp(-DT / LAG)), rtol=0.02)
     assert np.all(np.isfinite(model.report.regularization))
     goal = START + np.array([0.8, -0.6])
     new = quintic_reference(START, goal, N=N, dt=DT, duration=1.2)

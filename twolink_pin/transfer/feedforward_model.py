@@ -39,7 +39,7 @@ from twolink_pin._validation import FloatArray
 from twolink_pin.exceptions import IdentificationWarning, InputError
 from twolink_pin.sim.effects import SMOOTHING
 from twolink_pin.transfer import basis
-from twolink_pin.transfer.measured_motion import measured_motion
+from twolink_pin.transfer.measured_motion import lag_constants, measured_motion
 from twolink_pin.transfer.ridge_cv import DEFAULT_GRID, fit_ridge
 from twolink_pin.transfer.transfer_report import TransferReport
 from twolink_pin.transfer.trial_record import TransferTrial
@@ -68,6 +68,9 @@ class FeedforwardModel:
         dt: sample time of the trials [s]; a prediction is made on the same grid.
         robot: the trials' robot name.
         report: the held-out report (:class:`~twolink_pin.transfer.TransferReport`).
+        actuator_lag: per joint, the command's lead over the actuators' torque [s]
+            (:func:`~twolink_pin.transfer.measured_motion.lag_constants`; zeros when no trial
+            logs both), applied to the whole prediction as the part ``actuator``.
     """
 
     model_arm: Any
@@ -80,6 +83,7 @@ class FeedforwardModel:
     dt: float
     robot: str
     report: TransferReport
+    actuator_lag: FloatArray | None = None
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -128,7 +132,9 @@ class FeedforwardModel:
                 sample times, too few samples to fit, bad options (each names its argument).
         """
         items = _check_trials(model_arm, trials)
+        lag = None
         if along == "measured":
+            lag = lag_constants(items)
             items = [measured_motion(t, cutoff) for t in items]
         elif along != "reference":
             raise InputError(f"along: expected 'measured' or 'reference', got {along!r}", "along")
@@ -181,13 +187,14 @@ class FeedforwardModel:
         return cls(
             model_arm=model_arm, arm=arm, parameters=words, estimates=np.asarray(estimates),
             names=tuple(names), coefficients=coef, smoothing=float(smoothing), dt=dt,
-            robot=items[0].robot, report=report,
+            robot=items[0].robot, report=report, actuator_lag=lag,
         )  # fmt: skip
 
     # ------------------------------------------------------------------ predicting
     def parts(self, reference: Any) -> dict[str, FloatArray]:
         """The prediction's parts along ``reference``: ``rigid`` (the identified arm's inverse
-        dynamics) and each residual part, each ``(N, nv)`` [N m]."""
+        dynamics), each residual part and (with :attr:`actuator_lag`) ``actuator``, each
+        ``(N, nv)`` [N m]."""
         q, v, a = self._check_reference(reference)
         tau_id = basis.inverse_dynamics(self.arm, q, v, a)
         phi = basis.columns(v, a, tau_id, self.dt, self.smoothing)
@@ -195,6 +202,11 @@ class FeedforwardModel:
         for p in basis.PARTS:
             m = basis.part_mask(p)
             out[p] = np.einsum("nip,ip->ni", phi[:, :, m], self.coefficients[:, m])
+        if self.actuator_lag is not None:
+            total = np.asarray(sum(out.values()))
+            rate = np.gradient(total, self.dt, axis=0, edge_order=1)
+            rate[:-1] = np.diff(total, axis=0) / self.dt  # forward, as fitted
+            out["actuator"] = self.actuator_lag * rate
         return out
 
     def predict(self, reference: Any) -> FloatArray:
@@ -243,7 +255,8 @@ class FeedforwardModel:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         buf = io.BytesIO()
-        np.savez(buf, estimates=self.estimates, coefficients=self.coefficients)
+        extra = {} if self.actuator_lag is None else {"actuator_lag": self.actuator_lag}
+        np.savez(buf, estimates=self.estimates, coefficients=self.coefficients, **extra)
         data = buf.getvalue()
         atomic_write_bytes(d / MODEL_NPZ, data)
         meta = {
@@ -290,6 +303,7 @@ class FeedforwardModel:
             )
         with np.load(io.BytesIO(data)) as npz:
             estimates, coef = np.array(npz["estimates"]), np.array(npz["coefficients"])
+            lag = np.array(npz["actuator_lag"]) if "actuator_lag" in npz.files else None
         params = tuple(meta["parameters"])
         arm = identified_arm(model_arm, parse(list(params), model_arm), estimates) if params else (
             model_arm
@@ -298,7 +312,7 @@ class FeedforwardModel:
             model_arm=model_arm, arm=arm, parameters=params, estimates=estimates,
             names=tuple(meta["names"]), coefficients=coef, smoothing=float(meta["smoothing"]),
             dt=float(meta["dt"]), robot=str(meta["robot"]),
-            report=TransferReport.from_dict(meta["report"]),
+            report=TransferReport.from_dict(meta["report"]), actuator_lag=lag,
         )  # fmt: skip
 
 

@@ -47,8 +47,11 @@ class TransferTrial:
         a_ref: reference accelerations ``(N+1, nv)`` [rad/s^2].
         u: the feedforward ``(N, nv)`` [N m], ``u[j]`` held over ``[t_j, t_{j+1})``.
         q_meas: measured angles on the ILC samples ``(N, nv)`` [rad] of the trial ``u`` ran.
-        tau: the commanded torque ``(N, nv)`` [N m] (feedforward + feedback, before any
-            actuator lag or delay), or ``None``.
+        tau: the joint torque ``(N, nv)`` [N m] the trial applied (what the actuators gave,
+            as a torque sensor or motor currents report; the command when that is all a log
+            has), or ``None``.
+        tau_cmd: the commanded torque ``(N, nv)`` [N m] (feedforward + feedback, before any
+            actuator lag), when logged apart from ``tau``; else ``None``.
         rms_error: that trial's RMS tracking error [rad].
         source: where the record came from (a directory, ``"python"``).
     """
@@ -62,6 +65,7 @@ class TransferTrial:
     u: FloatArray
     q_meas: FloatArray
     tau: FloatArray | None = None
+    tau_cmd: FloatArray | None = None
     rms_error: float = float("nan")
     source: str = "python"
 
@@ -83,8 +87,11 @@ class TransferTrial:
             object.__setattr__(self, name, as_matrix(name, getattr(self, name), (n + 1, nv)))
         for name in ("u", "q_meas"):
             object.__setattr__(self, name, as_matrix(name, getattr(self, name), (n, nv)))
-        if self.tau is not None:
-            object.__setattr__(self, "tau", as_matrix("tau", self.tau, (n, nv)))
+        for name in ("tau", "tau_cmd"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, as_matrix(name, getattr(self, name), (n, nv)))
+        if self.tau_cmd is not None and self.tau is None:
+            raise InputError("tau_cmd: a command apart from tau needs tau as well", "tau_cmd")
 
     @property
     def nv(self) -> int:
@@ -118,23 +125,28 @@ def trial_from_result(setup: Any, result: Any, source: str = "python") -> Transf
     best = int(np.nanargmin(rms))
     model = setup.model_arm()
     ref = setup.make_reference(model)
-    tau = None
+    tau = tau_cmd = None
     plant = result.extra.get("plant")
     last = getattr(plant, "last_result", None)
-    if last is not None and best == rms.size - 1:  # the command, before any actuator lag
-        tau = np.asarray(last.tau if last.tau_cmd is None else last.tau_cmd)[: setup.n_samples]
+    if last is not None and best == rms.size - 1:
+        n = setup.n_samples
+        tau = np.asarray(last.tau)[:n]
+        if last.tau_cmd is not None and not np.array_equal(last.tau_cmd[:n], tau):
+            tau_cmd = np.asarray(last.tau_cmd)[:n]
     return TransferTrial(
         robot=str(setup.robot), joint_names=tuple(model.joint_names), dt=float(setup.dt),
         q_ref=ref.q, v_ref=ref.v, a_ref=ref.a, u=np.asarray(result.u[best]),
-        q_meas=np.asarray(result.y[best]), tau=tau, rms_error=float(rms[best]), source=source,
+        q_meas=np.asarray(result.y[best]), tau=tau, tau_cmd=tau_cmd, rms_error=float(rms[best]),
+        source=source,
     )  # fmt: skip
 
 
 def save_trial(directory: str | os.PathLike[str], trial: TransferTrial) -> Path:
     """Write ``trial`` to ``directory/`` :data:`TRIAL_FILE` (atomically)."""
     arrays = {name: getattr(trial, name) for name in _ARRAYS}
-    if trial.tau is not None:
-        arrays["tau"] = trial.tau
+    for name in ("tau", "tau_cmd"):
+        if getattr(trial, name) is not None:
+            arrays[name] = getattr(trial, name)
     meta = {"robot": trial.robot, "joint_names": list(trial.joint_names), "dt": trial.dt,
             "rms_error": trial.rms_error}  # fmt: skip
     buf = io.BytesIO()
@@ -155,12 +167,14 @@ def read_trial(path: str | os.PathLike[str]) -> TransferTrial:
             meta = json.loads(str(npz["meta"]))
             arrays = {name: np.array(npz[name]) for name in _ARRAYS}
             tau = np.array(npz["tau"]) if "tau" in npz.files else None
+            tau_cmd = np.array(npz["tau_cmd"]) if "tau_cmd" in npz.files else None
     except (OSError, KeyError, ValueError) as exc:
         raise InputError(f"trials: cannot read a transfer trial from {str(p)!r}: {exc}",
                          "trials") from None  # fmt: skip
     return TransferTrial(
         robot=str(meta["robot"]), joint_names=tuple(meta["joint_names"]), dt=float(meta["dt"]),
-        tau=tau, rms_error=float(meta["rms_error"]), source=str(p.parent), **arrays,
+        tau=tau, tau_cmd=tau_cmd, rms_error=float(meta["rms_error"]), source=str(p.parent),
+        **arrays,
     )  # fmt: skip
 
 
