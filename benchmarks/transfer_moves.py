@@ -57,6 +57,49 @@ def moves(setup: ILCSetup, n: int, seed: int) -> list[ILCSetup]:
     return out
 
 
+def cli(args: argparse.Namespace) -> int:
+    """The same experiment through ``twolink-ilc run`` (printed commands, read results.json)."""
+    import json
+    import shlex
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    root = Path(args.out or tempfile.mkdtemp(prefix="transfer-"))
+    common = ["--robot", "ur5_robot", "--true", "payload=1.5@tool0", "--effects",
+              "friction=0.5,lag=0.005", "--law", "model-based", "--quiet"]  # fmt: skip
+
+    def run_cli(out: Path, *extra: str) -> dict[str, Any]:
+        cmd = ["twolink-ilc", "run", *common, *extra, "--out", str(out)]
+        print("$", shlex.join(cmd), flush=True)
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        return dict(json.loads((out / "results.json").read_text()))
+
+    train = root / "train"
+    run_cli(train, "--horizon", "4", "--u0", "model", "--trials", str(args.train), "--tol",
+            "1e-12", "--save-transfer")  # fmt: skip
+    rows = []
+    for k, setup in enumerate(moves(BASE, args.moves, args.seed), start=1):
+        move = [f"--q-start={','.join(f'{x:.6f}' for x in setup.q_start or ())}",
+                f"--q-goal={','.join(f'{x:.6f}' for x in setup.q_goal or ())}",
+                "--horizon", f"{setup.horizon:g}", "--tol", f"{args.tol:g}"]  # fmt: skip
+        m = run_cli(root / f"move{k}-model", *move, "--u0", "model", "--trials",
+                    str(args.model_trials))  # fmt: skip
+        t = run_cli(root / f"move{k}-transfer", *move, "--u0", f"transfer:{train}",
+                    "--transfer-params", "payload@tool0", "--trials",
+                    str(args.max_trials))  # fmt: skip
+        rows.append((k, setup.horizon, m, t))
+    print("| move | duration [s] | first RMS: --u0 model | --u0 transfer | x | trials to tol: "
+          "model | transfer |\n|---|---|---|---|---|---|---|")  # fmt: skip
+    for k, h, m, t in rows:
+        never_m, never_t = f">{args.model_trials}", f">{args.max_trials}"
+        n_m = len(m["rms_error"]) if m["status"] == "converged" else never_m
+        n_t = len(t["rms_error"]) if t["status"] == "converged" else never_t
+        e_m, e_t = m["rms_error"][0], t["rms_error"][0]
+        print(f"| {k} | {h:g} | {e_m:.2e} | {e_t:.2e} | {e_m / e_t:.0f} | {n_m} | {n_t} |")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--train", type=int, default=10)
@@ -64,7 +107,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tol", type=float, default=1e-5)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--moves", type=int, default=5)
+    p.add_argument("--cli", action="store_true", help="run it through twolink-ilc run")
+    p.add_argument("--model-trials", type=int, default=60, help="--cli: trials from --u0 model")
+    p.add_argument("--out", default=None, help="--cli: where the runs go (default: a temp dir)")
     args = p.parse_args(argv)
+    if args.cli:
+        return cli(args)
     t0 = time.perf_counter()
     train = run(BASE, "model", args.train, 1e-12)
     trial = trial_from_result(BASE, train)

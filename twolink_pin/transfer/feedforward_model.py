@@ -160,7 +160,8 @@ class FeedforwardModel:
         )
         target = np.concatenate([t.u for t in items])
         phi, tau_nominal = _features(model_arm, items, smoothing)
-        arm, names, estimates, tau_id = model_arm, (), np.zeros(0), tau_nominal
+        names: tuple[str, ...] = ()
+        arm, estimates, tau_id = model_arm, np.zeros(0), tau_nominal
         if words:
             residual = _joint_residual(model_arm, items, words, phi, target - tau_nominal,
                                        groups, grid, dec)  # fmt: skip
@@ -255,8 +256,10 @@ class FeedforwardModel:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         buf = io.BytesIO()
-        extra = {} if self.actuator_lag is None else {"actuator_lag": self.actuator_lag}
-        np.savez(buf, estimates=self.estimates, coefficients=self.coefficients, **extra)
+        arrays: dict[str, Any] = {"estimates": self.estimates, "coefficients": self.coefficients}
+        if self.actuator_lag is not None:
+            arrays["actuator_lag"] = self.actuator_lag
+        np.savez(buf, **arrays)
         data = buf.getvalue()
         atomic_write_bytes(d / MODEL_NPZ, data)
         meta = {
