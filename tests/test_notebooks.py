@@ -25,6 +25,7 @@ EXPECTED = [
     "05_your_robot.ipynb",
     "06_learning_session.ipynb",
     "07_identify_and_adapt.ipynb",
+    "10_transfer.ipynb",
 ]
 #: seconds per cell before the run fails
 CELL_TIMEOUT = 600
@@ -37,6 +38,7 @@ WRITES = {
     "05_your_robot.ipynb": ["your_robot.png", "your_robot.html"],
     "06_learning_session.ipynb": ["learning_session.png", "learning_session.html"],
     "07_identify_and_adapt.ipynb": ["identify_and_adapt.png"],
+    "10_transfer.ipynb": ["transfer.png"],
 }
 
 
