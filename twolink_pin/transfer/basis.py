@@ -65,11 +65,16 @@ def columns(
         dt: sample time [s].
         smoothing: :math:`\varepsilon` of the velocity sign [rad/s], > 0.
     """
+    return stack_columns(v, a, np.gradient(tau_id, dt, axis=0), smoothing)[:-1]
+
+
+def stack_columns(v: FloatArray, a: FloatArray, rate: FloatArray, smoothing: float) -> FloatArray:
+    """The basis ``(n, nv, len(COLUMNS))`` from velocities, accelerations and the rate of the
+    inverse dynamics ``rate`` [N m/s] at ``n`` points."""
     sign = np.tanh(v / smoothing)
-    rate = np.gradient(tau_id, dt, axis=0)
     sign_rate = (1.0 - sign**2) * a / smoothing
     cols = [sign, v, rate, sign_rate, a, np.ones_like(v)]
-    return np.stack(cols, axis=2)[:-1]
+    return np.stack(cols, axis=2)
 
 
 def part_mask(part: str) -> np.ndarray:

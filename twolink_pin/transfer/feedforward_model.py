@@ -117,8 +117,9 @@ class FeedforwardModel:
             smoothing: :math:`\\varepsilon` of the friction's velocity sign [rad/s], > 0.
             rounds: identification / residual rounds, >= 1.
             folds: time blocks of the cross-validation when there is a single trial, >= 2.
-            decimation: every k-th sample goes into the identification; ``"auto"``: about
-                one per 10 ms.
+            decimation: every k-th sample goes into the joint fit of the rigid unknowns and
+                the residual, every 2k-th into the identification; ``"auto"``: about one per
+                10 ms.
             prior_weight: the identification's prior weight.
             grid: candidate ridge weights, finite and > 0.
             along: ``"measured"`` (default): a trial with its applied torque is read along
@@ -159,27 +160,33 @@ class FeedforwardModel:
             else (np.arange(n_total) * n_folds) // n_total
         )
         target = np.concatenate([t.u for t in items])
-        phi, tau_nominal = _features(model_arm, items, smoothing)
         names: tuple[str, ...] = ()
-        arm, estimates, tau_id = model_arm, np.zeros(0), tau_nominal
-        if words:
-            residual = _joint_residual(model_arm, items, words, phi, target - tau_nominal,
-                                       groups, grid, dec)  # fmt: skip
+        arm, estimates = model_arm, np.zeros(0)
+        if words:  # the model arm only where the joint fit looks: every dec-th sample
+            starts = np.cumsum([0] + [t.n_samples for t in items])[:-1]
+            rows = np.concatenate([s0 + np.arange(0, t.n_samples, dec)
+                                   for s0, t in zip(starts, items, strict=True)])  # fmt: skip
+            phi_r, tau_r = _features_at(model_arm, items, smoothing, dec)
+            nominal = _rms(target[rows] - tau_r)
+            residual_r = _joint_residual(model_arm, items, words, phi_r, target[rows] - tau_r,
+                                         groups[rows], grid, dec)  # fmt: skip
         for _ in range(int(rounds) if words else 1):
-            if words:
-                arm, names, estimates = _identify(
-                    model_arm, items, residual, words, dec, prior_weight
-                )
-                phi, tau_id = _features(arm, items, smoothing)
+            if words:  # the identification takes every other of those points
+                arm, names, estimates = _identify(model_arm, items, residual_r, words, dec,
+                                                  prior_weight)  # fmt: skip
+            phi, tau_id = _features(arm, items, smoothing)
+            if not words:
+                nominal = _rms(target - tau_id)
             fits = [fit_ridge(phi[:, i, :], target[:, i] - tau_id[:, i], groups, grid)
                     for i in range(nv)]  # fmt: skip
             coef = np.array([f.coefficients for f in fits])
-            residual = np.einsum("nip,ip->ni", phi, coef)
+            if words:
+                residual_r = np.einsum("nip,ip->ni", phi[rows], coef)
         held = np.stack([f.held_out for f in fits], axis=1)
         report = TransferReport(
             joint_names=tuple(model_arm.joint_names),
             folds="leave-one-trial-out" if len(items) > 1 else f"{n_folds} time blocks",
-            feedforward=_rms(target), nominal=_rms(target - tau_nominal),
+            feedforward=_rms(target), nominal=nominal,
             rigid=_rms(target - tau_id), held_out=_rms(held),
             parts={p: _rms(np.einsum("nip,ip->ni", phi[:, :, basis.part_mask(p)],
                                      coef[:, basis.part_mask(p)])) for p in basis.PARTS},
@@ -384,18 +391,20 @@ def _identify(
     model_arm: Any, items: list[TransferTrial], residual: FloatArray, words: tuple[str, ...],
     dec: int, prior_weight: float,
 ) -> tuple[Any, tuple[str, ...], FloatArray]:  # fmt: skip
+    """Identify on every ``2 dec``-th sample of each trial (``residual``: on every
+    ``dec``-th, stacked), the trials' torque minus the residual."""
     from twolink_pin.identification import TrialData, identify
 
     data, start = [], 0
     for t in items:
-        n = t.n_samples
-        tau = t.u - residual[start : start + n]
-        start += n
-        data.append(TrialData(q=t.q_ref[:n], tau=tau, dt=t.dt, v=t.v_ref[:n], a=t.a_ref[:n]))
+        k = np.arange(0, t.n_samples, dec)
+        tau = t.u[k] - residual[start : start + len(k)]
+        start += len(k)
+        data.append(TrialData(q=t.q_ref[k], tau=tau, dt=t.dt * dec, v=t.v_ref[k], a=t.a_ref[k]))
     try:
         with warnings.catch_warnings():  # a direction the moves do not excite: the prior's
             warnings.simplefilter("ignore", IdentificationWarning)
-            result = identify(model_arm, data, list(words), cutoff=None, decimation=dec,
+            result = identify(model_arm, data, list(words), cutoff=None, decimation=2,
                               prior_weight=prior_weight)  # fmt: skip
     except InputError as exc:
         if exc.argument == "trials":
@@ -408,8 +417,8 @@ def _joint_residual(
     model_arm: Any, items: list[TransferTrial], words: tuple[str, ...], phi: FloatArray,
     y: FloatArray, groups: np.ndarray, grid: FloatArray, dec: int,
 ) -> FloatArray:  # fmt: skip
-    """The residual of the joint fit (:mod:`~twolink_pin.transfer.joint_fit`) on every
-    ``dec``-th sample, evaluated on all of them ``(n, nv)``."""
+    """The residual ``(n_rows, nv)`` of the joint fit (:mod:`~twolink_pin.transfer.
+    joint_fit`) on every ``dec``-th sample of each trial (``phi``, ``y``, ``groups``: there)."""
     from twolink_pin.identification.unknowns import parse
     from twolink_pin.transfer.joint_fit import joint_residual, unknown_columns
 
@@ -417,17 +426,32 @@ def _joint_residual(
         layout = parse(list(words), model_arm)
     except InputError as exc:
         raise InputError(f"parameters: {exc}", "parameters") from None
-    cols, start = [], 0
-    rows = []
+    cols = []
+    for t in items:
+        k = np.arange(0, t.n_samples, dec)
+        cols.append(unknown_columns(model_arm, layout, t.q_ref[k], t.v_ref[k], t.a_ref[k]))
+    w = joint_residual(np.concatenate(cols), phi, y, groups, grid)
+    return np.asarray(np.einsum("nip,ip->ni", phi, w))
+
+
+def _features_at(
+    arm: Any, items: list[TransferTrial], smoothing: float, dec: int
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`_features` on every ``dec``-th sample only (the inverse dynamics there and at
+    the neighbours its central difference needs)."""
+    phis, taus = [], []
     for t in items:
         n = t.n_samples
         k = np.arange(0, n, dec)
-        cols.append(unknown_columns(model_arm, layout, t.q_ref[k], t.v_ref[k], t.a_ref[k]))
-        rows.append(start + k)
-        start += n
-    idx = np.concatenate(rows)
-    w = joint_residual(np.concatenate(cols), phi[idx], y[idx], groups[idx], grid)
-    return np.asarray(np.einsum("nip,ip->ni", phi, w))
+        lo, hi = np.maximum(k - 1, 0), k + 1
+        at = np.unique(np.concatenate([lo, k, hi]))
+        tau = basis.inverse_dynamics(arm, t.q_ref[at], t.v_ref[at], t.a_ref[at])
+        pick = {int(j): i for i, j in enumerate(at)}
+        tk, tl, th = (tau[[pick[int(j)] for j in idx]] for idx in (k, lo, hi))
+        rate = (th - tl) / ((hi - lo)[:, None] * t.dt)
+        phis.append(basis.stack_columns(t.v_ref[k], t.a_ref[k], rate, smoothing))
+        taus.append(tk)
+    return np.concatenate(phis), np.concatenate(taus)
 
 
 def _features(
