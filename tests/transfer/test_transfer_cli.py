@@ -60,3 +60,31 @@ def test_bad_transfer_directories_are_one_line_errors(
     rc = main(["run", "--law", "pd", "--u0", "transfer:", "--out", str(tmp_path / "o"), *SHORT])
     assert rc == 1
     assert "expected transfer:DIR" in capsys.readouterr().err
+
+
+def test_trials_of_another_robot_are_a_one_line_error(
+    tmp_path: Path, learnt: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc = main(["run", "--law", "pd", "--robot", "ur5_robot", "--u0", f"transfer:{learnt}",
+               "--out", str(tmp_path / "o"), *SHORT])  # fmt: skip
+    assert rc == 1
+    err = capsys.readouterr().err
+    assert "--u0: trials[0]: recorded on robot 'paper'" in err and "expected the model arm's" in err
+    rc = main(["session", "new", str(tmp_path / "s"), "--robot", "ur5_robot", "--from",
+               str(learnt), *SHORT[:4]])  # fmt: skip
+    assert rc == 1
+    assert "--from: trials[0]: recorded on robot 'paper'" in capsys.readouterr().err
+
+
+def test_a_session_directory_is_a_source(tmp_path: Path) -> None:
+    d = tmp_path / "s"
+    assert main(["session", "new", str(d), "--u0", "model", *SHORT[:4]]) == 0
+    for _ in range(2):
+        assert main(["session", "simulate", str(d), "--true", "m2=1.2"]) == 0
+    out = tmp_path / "o"
+    rc = main(["run", "--law", "model-based", "--true", "m2=1.2", "--trials", "1",
+               "--q-goal=-0.3,1.2", "--u0", f"transfer:{d}", "--out", str(out),
+               *SHORT])  # fmt: skip
+    assert rc == 0
+    src = json.loads((out / "results.json").read_text())["u0_source"]
+    assert src["kind"] == "transfer" and src["directories"] == [str(d)]
