@@ -89,6 +89,6 @@ fig.savefig(OUT / "transfer.png", dpi=100)
 
 # %% [markdown]
 # Measured on five such moves (`python benchmarks/transfer_moves.py`, 1 ms, 10 training trials;
-# `docs/transfer.md`): the first trial from the prediction is 118x to 691x below the nominal
-# model's computed torque and 107x to 642x below the identified rigid arm alone, and reaches
-# 1e-5 rad in 4 to 24 trials where `--u0 model` needs 59 or more than 60.
+# `docs/transfer.md`): the first trial from the prediction is 121x to 714x below the nominal
+# model's computed torque and 107x to 663x below the identified rigid arm alone, and reaches
+# 1e-5 rad in 4 to 25 trials where `--u0 model` needs 59 or more than 60.
