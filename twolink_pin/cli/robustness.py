@@ -26,7 +26,6 @@ from twolink_pin.cli._common import (
     add_out_argument,
     add_setup_arguments,
     check_count,
-    check_experiment,
     check_number,
     check_out_dir,
     check_setup_arguments,
@@ -34,6 +33,7 @@ from twolink_pin.cli._common import (
     parse_list,
     setup_from_args,
 )
+from twolink_pin.cli._experiment import resolve_experiment
 from twolink_pin.exceptions import InputError
 
 DEFAULT_OUT = Path("results") / "robustness"
@@ -66,6 +66,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--limit-fraction", type=float, default=0.8,
                    help="actuator limit / peak inverse-dynamics torque (default 0.8)")  # fmt: skip
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_out_argument(p, DEFAULT_OUT)
     add_setup_arguments(p)
     p.set_defaults(func=run, horizon=2.0, tol=1e-4)
@@ -108,21 +109,28 @@ def run(args: argparse.Namespace) -> int:
     for name in laws:
         with flag_errors():
             base.law.__class__(name=name).check_plant(base.plant)
-    check_experiment(base)
-    with flag_errors():
-        base.check_feedback(base.model_arm())
+    experiment = resolve_experiment(base, laws, check_feedback=False)
+    with flag_errors():  # the sampled loop on the model arm, as every case runs it
+        base.check_feedback(
+            experiment.model_arm, model=experiment.model_arm, reference=experiment.reference,
+            gains=(experiment.kp, experiment.kd),
+        )  # fmt: skip
     check_out_dir(args.out)
-    levels = EffectLevels(
-        coulomb=args.coulomb, lag=args.lag, delay=args.delay, counts=args.counts,
-        noise=args.noise, q_sigma=args.q_sigma, limit_fraction=args.limit_fraction,
-    )  # fmt: skip
+    try:
+        levels = EffectLevels(
+            coulomb=args.coulomb, lag=args.lag, delay=args.delay, counts=args.counts,
+            noise=args.noise, q_sigma=args.q_sigma, limit_fraction=args.limit_fraction,
+        )  # fmt: skip
+    except InputError as exc:  # e.g. q_sigma: ... -> --q-sigma: ...
+        flag = "--" + str(exc.argument).replace("_", "-")
+        raise InputError(f"{flag}{str(exc)[len(str(exc.argument)) :]}", flag) from None
     executor = None
     if args.workers is not None:
         executor = ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context())
     try:
         result = robustness(
             base, laws=laws, effects=effects, samples=args.samples, seed=args.seed,
-            levels=levels, executor=executor,
+            levels=levels, executor=executor, progress=not args.no_progress,
         )  # fmt: skip
     finally:
         if executor is not None:

@@ -24,9 +24,12 @@ def status(session: LearningSession) -> dict[str, Any]:
     Keys: ``directory``, ``robot``, ``law``, ``joint_names``, ``n_samples``, ``dt`` [s],
     ``horizon`` [s], ``feedback_mode``, ``trials_recorded``, ``next_trial``, ``trials`` (one
     dict per recorded trial: ``index``, ``rms_error`` and ``max_error`` [rad], ``source``,
-    ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``), ``setup`` (the whole set-up) and
-    ``u0_source`` (where the first input came from: ``kind`` zero, model, given or transfer,
-    with the transfer's ``directories``, ``parameters``, ``estimates`` and ``report``).
+    ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``), ``tolerance`` (the set-up's
+    ``tol``: the RMS error [rad] at which the session has converged), ``converged`` (whether a
+    trial reached it), ``converged_at`` (the first trial that did, or ``None``), ``setup``
+    (the whole set-up) and ``u0_source`` (where the first input came from: ``kind`` zero,
+    model, given or transfer, with the transfer's ``directories``, ``parameters``,
+    ``estimates`` and ``report``).
     """
     plan = session.plan
     trials = []
@@ -40,6 +43,9 @@ def status(session: LearningSession) -> dict[str, Any]:
                 "files": sorted(record.files),
             }
         )
+    tol = float(plan.setup.tol)
+    rms = [r.meta.get("rms_error") for r in session.store.trials[1:]]
+    reached = [k for k, e in enumerate(rms, start=1) if isinstance(e, float) and e < tol]
     return {
         "directory": str(session.directory),
         "robot": getattr(plan.setup, "robot", "paper"),
@@ -52,6 +58,9 @@ def status(session: LearningSession) -> dict[str, Any]:
         "trials_recorded": session.n_trials,
         "next_trial": session.n_trials + 1,
         "trials": trials,
+        "tolerance": tol,
+        "converged": bool(reached),
+        "converged_at": reached[0] if reached else None,
         "setup": plan.config["setup"],
         "u0_source": dict(
             session.store.trials[0].meta.get("u0_source", {"kind": plan.config["setup"].get("u0")})
@@ -68,6 +77,12 @@ def status_lines(info: dict[str, Any]) -> list[str]:
         f"grid: N={info['n_samples']} samples at dt={info['dt']:g} s ({info['horizon']:g} s); "
         f"PD loop {info['feedback_mode']}",
         f"trials recorded: {info['trials_recorded']}; next: trial {info['next_trial']}",
+        f"tolerance: rms {info['tolerance']:.3e} rad; "
+        + (
+            f"converged at trial {info['converged_at']}"
+            if info["converged"]
+            else "not converged yet"
+        ),
     ]
     source = info.get("u0_source") or {}
     if source.get("kind") == "transfer":
@@ -101,6 +116,7 @@ def plot_errors(session: LearningSession, path: str | os.PathLike[str]) -> Path:
     if index:
         ax.semilogy(index, [t["rms_error"] for t in info["trials"]], "o-", label="RMS error")
         ax.semilogy(index, [t["max_error"] for t in info["trials"]], "s--", label="max error")
+        ax.axhline(info["tolerance"], color="0.4", linestyle=":", label="tolerance (RMS)")
         ax.legend()
     else:
         ax.text(0.5, 0.5, "no trial recorded yet", ha="center", va="center")
