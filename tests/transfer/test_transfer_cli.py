@@ -88,3 +88,12 @@ def test_a_session_directory_is_a_source(tmp_path: Path) -> None:
     assert rc == 0
     src = json.loads((out / "results.json").read_text())["u0_source"]
     assert src["kind"] == "transfer" and src["directories"] == [str(d)]
+
+
+def test_sweep_and_robustness_refuse_a_transfer_start(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    for cmd in (["sweep", "--laws", "pd"], ["robustness", "--laws", "pd"]):
+        rc = main([*cmd, "--u0", f"transfer:{tmp_path}", "--out", str(tmp_path / "o")])
+        assert rc == 1
+        assert "--u0: expected zero or model for" in capsys.readouterr().err

@@ -298,6 +298,20 @@ def _adapt(args: argparse.Namespace) -> tuple[str, ...] | None:
     return tuple(words) if words else None
 
 
+def refuse_transfer(args: argparse.Namespace, command: str) -> None:
+    """Refuse ``--u0 transfer:...`` where a command runs many experiments (sweep, robustness).
+
+    Raises:
+        InputError: naming ``--u0``.
+    """
+    if str(getattr(args, "u0", "")).startswith("transfer:"):
+        raise InputError(
+            f"--u0: expected zero or model for {command}; a transfer: first input is for "
+            "twolink-ilc run and session new --from",
+            "--u0",
+        )
+
+
 def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None = None) -> None:
     """Check the experiment options by their flag names, before anything is computed.
 

@@ -31,6 +31,7 @@ from twolink_pin.cli._common import (
     check_setup_arguments,
     flag_errors,
     parse_list,
+    refuse_transfer,
     setup_from_args,
 )
 from twolink_pin.cli._experiment import resolve_experiment
@@ -105,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
     if args.lag and args.lag < args.dt:
         raise InputError(f"--lag: expected 0 or >= --dt {args.dt:g} s, got {args.lag:g}", "--lag")
     check_setup_arguments(args, laws)
+    refuse_transfer(args, "robustness")
     base = setup_from_args(args, laws[0], {})
     for name in laws:
         with flag_errors():

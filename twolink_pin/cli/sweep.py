@@ -57,6 +57,7 @@ from twolink_pin.cli._common import (
     check_setup_arguments,
     flag_errors,
     parse_list,
+    refuse_transfer,
     report,
     setup_from_args,
 )
@@ -138,6 +139,7 @@ def run(args: argparse.Namespace) -> int:
     from twolink_pin.experiments.sweeps import check_ranges, parse_range, sweep
     from twolink_pin.model.edits import check_names, parse_vary
 
+    refuse_transfer(args, "sweep")
     names = parse_list(args.laws)
     unknown = [name for name in names if name not in LAWS]
     if unknown or not names:
