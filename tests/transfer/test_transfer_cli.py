@@ -97,3 +97,17 @@ def test_sweep_and_robustness_refuse_a_transfer_start(
         rc = main([*cmd, "--u0", f"transfer:{tmp_path}", "--out", str(tmp_path / "o")])
         assert rc == 1
         assert "--u0: expected zero or model for" in capsys.readouterr().err
+
+
+def test_a_saved_model_is_a_source(tmp_path: Path, learnt: Path) -> None:
+    from twolink_pin import Arm
+    from twolink_pin.transfer import FeedforwardModel, load_trials
+
+    model = FeedforwardModel.fit(Arm.paper(), load_trials([learnt]), "links")
+    model.save(tmp_path / "m")
+    out = tmp_path / "o"
+    rc = main(["run", "--law", "model-based", *TRUE, "--trials", "1", "--q-goal=-0.3,1.2",
+               "--u0", f"transfer:{tmp_path / 'm'}", "--out", str(out), *SHORT])  # fmt: skip
+    assert rc == 0
+    src = json.loads((out / "results.json").read_text())["u0_source"]
+    assert src["kind"] == "transfer" and src["parameters"] == ["links"]
