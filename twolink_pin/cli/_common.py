@@ -221,9 +221,14 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--no-feedback", action="store_true", help="open loop (no PD feedback)")
     g.add_argument("--tol", type=float, default=1e-6, help="RMS tolerance [rad] (default 1e-6)")
-    g.add_argument("--u0", choices=("zero", "model"), default="zero",
-                   help="first feedforward: zero (default) or the model arm's inverse dynamics "
-                   "along the reference")  # fmt: skip
+    g.add_argument("--u0", default="zero", metavar="zero|model|transfer:DIR,...",
+                   help="first feedforward: zero (default), the model arm's inverse dynamics "
+                   "along the reference (model), or the prediction of a feedforward model "
+                   "saved in or fitted to converged run/session directories "
+                   "(transfer:DIR[,DIR...])")  # fmt: skip
+    g.add_argument("--transfer-params", default="links", metavar="PARAMS,...",
+                   help="with --u0 transfer: / --from: what to identify from the trials "
+                   "(identify's words, e.g. payload@tool0; default links)")  # fmt: skip
     law = p.add_argument_group("law options")
     law.add_argument("--gain", type=float, default=None,
                      help="p/d/pd: learning gain as a multiple of the feedback gains "
@@ -303,6 +308,20 @@ def _adapt(args: argparse.Namespace) -> tuple[str, ...] | None:
     """The ``--adapt`` words (``None`` when not given)."""
     words = getattr(args, "adapt", None)
     return tuple(words) if words else None
+
+
+def refuse_transfer(args: argparse.Namespace, command: str) -> None:
+    """Refuse ``--u0 transfer:...`` where a command runs many experiments (sweep, robustness).
+
+    Raises:
+        InputError: naming ``--u0``.
+    """
+    if str(getattr(args, "u0", "")).startswith("transfer:"):
+        raise InputError(
+            f"--u0: expected zero or model for {command}; a transfer: first input is for "
+            "twolink-ilc run and session new --from",
+            "--u0",
+        )
 
 
 def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None = None) -> None:

@@ -47,6 +47,7 @@ import json
 import statistics
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -59,11 +60,13 @@ from twolink_pin.cli._common import (
     check_out_dir,
     check_out_file,
     check_setup_arguments,
+    flag_errors,
     report,
     setup_from_args,
 )
 from twolink_pin.cli._experiment import resolve_experiment
 from twolink_pin.cli._trial_record import TrialRecorder
+from twolink_pin.exceptions import InputError
 from twolink_pin.experiments.task_setup import TASK_LAWS
 
 DEFAULT_OUT = Path("results") / "run"
@@ -89,6 +92,9 @@ def add_parser(subparsers: Any) -> None:
     add_out_argument(p, DEFAULT_OUT)
     p.add_argument("--html", type=Path, default=None, metavar="FILE", help="write the replay")
     p.add_argument("--quiet", action="store_true", help="no per-trial lines on stderr")
+    p.add_argument("--save-transfer", action="store_true",
+                   help="also write the best trial for a feedforward model (transfer_trial.npz "
+                   "in --out; read by --u0 transfer:DIR and session new --from DIR)")  # fmt: skip
     add_setup_arguments(p)
     add_effects_argument(p)
     add_tool_arguments(p)
@@ -153,6 +159,28 @@ def adapt_line(estimate: dict[str, Any], shown: int = 4) -> str:
     return f"adapt after trial {estimate['trial']}: {', '.join(parts)}{more}"
 
 
+def first_input(setup: Any, params: str, flag: str) -> tuple[Any, dict[str, Any]]:
+    """``(u0 or None, u0_source)`` of the set-up's ``u0``: a ``transfer:`` source is fitted
+    (or loaded) and predicted here, before anything runs (errors name ``flag``)."""
+    from twolink_pin.cli._common import parse_list
+    from twolink_pin.transfer.u0_source import (
+        is_transfer,
+        plain_source,
+        transfer_dirs,
+        transfer_input,
+    )
+
+    if not is_transfer(setup.u0):
+        return None, plain_source(setup.u0)
+    with flag_errors(flag):
+        try:
+            return transfer_input(setup, transfer_dirs(setup.u0, flag), parse_list(params))
+        except InputError as exc:
+            if str(exc).startswith(flag):
+                raise
+            raise InputError(f"{flag}: {exc}", flag) from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc run``."""
     from twolink_pin.model.edits import parse_edits
@@ -165,6 +193,7 @@ def run(args: argparse.Namespace) -> int:
     check_out_dir(args.out)
     if args.html is not None:
         check_out_file(args.html)
+    u0, u0_source = first_input(setup, args.transfer_params, "--u0")
     start = time.perf_counter()
     stamps: list[float] = []
     record = TrialRecorder(setup, true, keep=args.save_trials or args.html is not None)
@@ -177,6 +206,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"trial {trial.index + 1}: rms {rms_error:.3e} {unit}, max {max_error:.3e} "
                   f"{unit}{tool}", file=sys.stderr)  # fmt: skip
 
+    if u0 is not None:  # the prediction of a transfer: source
+        experiment = replace(experiment, u0=u0)
     result = experiment.run(callback=progress)
     end = time.perf_counter()
     rms = [float(x) for x in result.rms_error]
@@ -192,6 +223,7 @@ def run(args: argparse.Namespace) -> int:
         "robot": setup.robot,
         "joint_names": true.joint_names,
         "parameter_diff": [change.to_dict() for change in true.parameter_diff(model)],
+        "u0_source": u0_source,
     }
     out.update(record.summary(len(rms)))
     if args.save_trials:
@@ -199,6 +231,11 @@ def run(args: argparse.Namespace) -> int:
     if setup.law.adapt is not None:
         estimates = getattr(result.extra.get("law"), "estimates", [])
         out["adapt"] = {"parameters": list(setup.law.adapt), "estimates": estimates}
+    if args.save_transfer and rms:
+        from twolink_pin.transfer import save_trial, trial_from_result
+
+        with flag_errors("--save-transfer"):
+            save_trial(args.out, trial_from_result(setup, result, source=str(args.out)))
     path = atomic_write_text(args.out / "results.json", json.dumps(out, indent=2) + "\n")
     name = setup.law.name
     if not rms:

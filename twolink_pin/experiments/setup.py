@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twolink_pin._validation import FloatArray, as_choice, as_int, as_scalar
+from twolink_pin._validation import FloatArray, as_choice, as_int, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError
 from twolink_pin.experiments.law_spec import DEFAULT_GAINS, LAWS, LawSpec
 from twolink_pin.experiments.size_check import check_grid, check_run_size
@@ -94,7 +94,7 @@ class ILCSetup:
         trials: maximum number of trials.
         tol: RMS error at which a run has converged [rad].
         u0: first feedforward: ``"zero"``, or ``"model"``, the model arm's inverse dynamics
-            along the reference (computed torque; nonlinear plant only).
+            along the reference (nonlinear plant only), or ``"transfer:DIR,..."`` (below).
         robot: ``"paper"``, an example-robot-data name, a URDF path, or an
             :class:`~twolink_pin.Arm` itself (e.g. one carrying a payload; used as built: no
             locked joints or template edits; defaults as on any robot other than the paper's).
@@ -152,12 +152,11 @@ class ILCSetup:
                 f"horizon, dt: expected dt > 0 and horizon >= 2 dt, got {self.horizon}, {self.dt}",
                 "dt",
             )
-        if self.u0 not in U0S or (self.u0 == "model" and self.plant == "linear"):
-            raise InputError(
-                f"u0: expected 'zero' or (nonlinear plant only) 'model', got {self.u0!r} on "
-                f"the {self.plant} plant",
-                "u0",
-            )
+        ok = self.u0 in U0S or str(self.u0).startswith("transfer:")
+        if not ok or (self.u0 != "zero" and self.plant == "linear"):
+            raise InputError(f"u0: expected 'zero', or 'model' or 'transfer:DIR,...' (nonlinear "
+                             f"plant only), got {self.u0!r} on the {self.plant} plant",
+                             "u0")  # fmt: skip
         object.__setattr__(self, "trials", as_int("trials", self.trials, minimum=1))
         if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
             raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
@@ -446,7 +445,15 @@ class ILCSetup:
         experiment = self.resolve()
         return experiment.plant, experiment.target, experiment.model_arm
 
-    def run(self, callback: Callable[..., None] | None = None) -> ilc.ILCResult:
+    def run(self, callback: Callable[..., None] | None = None, *, u0: Any = None) -> ilc.ILCResult:
         """Resolve and run: :meth:`Experiment.run
-        <twolink_pin.experiments.experiment.Experiment.run>` of :meth:`resolve`."""
-        return self.resolve().run(callback)
+        <twolink_pin.experiments.experiment.Experiment.run>` of :meth:`resolve`; ``u0``: the
+        first input ``(N, nv)`` [N m], which a ``transfer:`` one needs
+        (:func:`twolink_pin.transfer.u0_source.transfer_input`)."""
+        experiment = self.resolve()
+        if u0 is not None:
+            shape = (experiment.n_samples, experiment.model_arm.nv)
+            experiment = replace(experiment, u0=as_matrix("u0", u0, shape))
+        elif self.u0 not in U0S:  # transfer: predicted by the caller
+            raise InputError("u0: a transfer: source needs run(u0=transfer_input(...)[0])", "u0")
+        return experiment.run(callback)
