@@ -55,7 +55,7 @@ FLAGS = {
     "reference_file": "--reference-file", "dt": "--dt", "horizon": "--horizon",
     "trials": "--trials", "tol": "--tol", "u0": "--u0", "plant": "--plant",
     "reference": "--reference", "samples": "--samples", "workers": "--workers",
-    "adapt": "--adapt", "effects": "--effects",
+    "adapt": "--adapt", "effects": "--effects", "tool": "--tool", "path": "--path",
 }  # fmt: skip
 
 
@@ -221,9 +221,14 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--no-feedback", action="store_true", help="open loop (no PD feedback)")
     g.add_argument("--tol", type=float, default=1e-6, help="RMS tolerance [rad] (default 1e-6)")
-    g.add_argument("--u0", choices=("zero", "model"), default="zero",
-                   help="first feedforward: zero (default) or the model arm's inverse dynamics "
-                   "along the reference")  # fmt: skip
+    g.add_argument("--u0", default="zero", metavar="zero|model|transfer:DIR,...",
+                   help="first feedforward: zero (default), the model arm's inverse dynamics "
+                   "along the reference (model), or the prediction of a feedforward model "
+                   "saved in or fitted to converged run/session directories "
+                   "(transfer:DIR[,DIR...])")  # fmt: skip
+    g.add_argument("--transfer-params", default="links", metavar="PARAMS,...",
+                   help="with --u0 transfer: / --from: what to identify from the trials "
+                   "(identify's words, e.g. payload@tool0; default links)")  # fmt: skip
     g.add_argument("--gravity-compensated", action="store_true",
                    help="the robot compensates gravity itself (a Franka): learn, simulate and "
                    "feed forward with the arm without gravity")  # fmt: skip
@@ -253,8 +258,19 @@ def add_effects_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument("--effects", dest="true_effects", default="", metavar="KEY=VALUE,...",
                    help="effects of the true arm: friction=N_M, lag=S, delay=SAMPLES, "
                    "quantization=COUNTS, torque_rate=N_M_S, static, viscous, q_sigma, v_sigma, "
-                   "load, load_sigma, load_time; per joint a:b:..., e.g. "
-                   "friction=0.5,lag=0.005,delay=1 (default: none)")  # fmt: skip
+                   "load, load_sigma, load_time, elasticity=N_M_RAD (gear_damping, "
+                   "motor_inertia); per joint a:b:..., e.g. friction=0.5,lag=0.005,delay=1 "
+                   "(default: none)")  # fmt: skip
+
+
+def add_tool_arguments(p: argparse.ArgumentParser) -> None:
+    """``--tool FRAME --path SPEC``: a tool path as the reference (IK of the model arm)."""
+    p.add_argument("--tool", default=None, metavar="FRAME",
+                   help="the tool frame whose path is the reference, e.g. tool0")  # fmt: skip
+    p.add_argument("--path", default=None, metavar="SPEC|FILE",
+                   help="the tool path: circle:radius=R,speed=V[,center=x,y,z] [m, m/s], "
+                   "line:end=x,y,z,speed=V, or a CSV t,x,y,z[,qx,qy,qz,qw]; it starts at the "
+                   "tool's position at --q-start")  # fmt: skip
 
 
 def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) -> Any:
@@ -287,7 +303,8 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
             robot=args.robot, locked_joints=locked, q_start=args.q_start, q_goal=args.q_goal,
             reference_file=args.reference_file, wn=args.fb_wn, zeta=args.fb_zeta,
             gravity_compensated=bool(getattr(args, "gravity_compensated", False)),
-            effects=getattr(args, "true_effects", ""),
+            effects=getattr(args, "true_effects", ""), tool=getattr(args, "tool", None),
+            path=getattr(args, "path", None),
         )  # fmt: skip
 
 
@@ -295,6 +312,20 @@ def _adapt(args: argparse.Namespace) -> tuple[str, ...] | None:
     """The ``--adapt`` words (``None`` when not given)."""
     words = getattr(args, "adapt", None)
     return tuple(words) if words else None
+
+
+def refuse_transfer(args: argparse.Namespace, command: str) -> None:
+    """Refuse ``--u0 transfer:...`` where a command runs many experiments (sweep, robustness).
+
+    Raises:
+        InputError: naming ``--u0``.
+    """
+    if str(getattr(args, "u0", "")).startswith("transfer:"):
+        raise InputError(
+            f"--u0: expected zero or model for {command}; a transfer: first input is for "
+            "twolink-ilc run and session new --from",
+            "--u0",
+        )
 
 
 def check_setup_arguments(args: argparse.Namespace, laws: Sequence[str] | None = None) -> None:

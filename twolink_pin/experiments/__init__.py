@@ -10,6 +10,7 @@
 - :mod:`~twolink_pin.experiments.sweep_journal`: the sweep's journal, what makes it resumable.
 - :mod:`~twolink_pin.experiments.sweep_outputs`: the sweep's files, written as one consistent set.
 - :mod:`~twolink_pin.experiments.sweep_pool`: the process pool whose workers die with the sweep.
+- :mod:`~twolink_pin.experiments.dask_executor`: sweeps on a Dask cluster (optional extra).
 - :mod:`~twolink_pin.experiments.robustness`: the robustness study (laws x effects x seeds).
 - :mod:`~twolink_pin.experiments.robustness_report`: its outcomes, summary and files.
 """

@@ -31,7 +31,7 @@ import numpy as np
 
 from twolink_pin._io import atomic_write_text
 from twolink_pin._validation import as_int, as_seed
-from twolink_pin.exceptions import InputError
+from twolink_pin.exceptions import ExecutorLost, InputError
 from twolink_pin.experiments.setup import ILCSetup, LawSpec
 from twolink_pin.experiments.sweep_journal import Journal, sweep_key
 from twolink_pin.experiments.sweep_pool import (
@@ -223,7 +223,12 @@ def _specs(laws: Iterable[str | LawSpec]) -> dict[str, LawSpec]:
 
 
 def _window(pool: Executor) -> int:
-    """Runs in flight at a time: a few per worker (Dask and other executors: 64)."""
+    """Runs in flight at a time: the executor's ``window`` if it has one (a cluster's:
+    :class:`~twolink_pin.experiments.dask_executor.DaskExecutor`), else two per worker of a
+    process pool, else 64."""
+    window = getattr(pool, "window", None)
+    if isinstance(window, int) and window > 0:
+        return window
     workers = getattr(pool, "_max_workers", None)
     return 2 * workers if isinstance(workers, int) and workers > 0 else 64
 
@@ -272,6 +277,8 @@ def sweep(
             journal, or with the journal of another sweep (``argument="resume"``).
         RuntimeError: the default pool's workers could not start (a script without a
             ``__main__`` guard on a platform where the pool cannot fork).
+        ExecutorLost: the executor can run nothing more (a Dask scheduler gone: the journal
+            has every run finished until then).
     """
     from tqdm.auto import tqdm
 
@@ -325,6 +332,8 @@ def sweep(
                 for spec, i, params in tasks:
                     try:
                         future = pool.submit(run_one, replace(setup, law=spec).with_true(params), i)
+                    except ExecutorLost:
+                        raise
                     except Exception as exc:  # e.g. a broken pool: report the run, go on
                         record(Outcome(spec.name, i, dict(params), "failed", error=repr(exc)))
                         continue
@@ -339,6 +348,8 @@ def sweep(
                     spec, i, params = pending.pop(future)
                     try:
                         outcome = future.result()
+                    except ExecutorLost:  # nothing more can run: the journal keeps the others
+                        raise
                     except Exception as exc:  # a failed run is reported, the others go on
                         outcome = Outcome(spec.name, i, dict(params), "failed", error=repr(exc))
                     record(outcome)
