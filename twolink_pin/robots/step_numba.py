@@ -18,7 +18,7 @@ from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE_NO_ALLOC
 __all__ = ["torque_step"]
 
 
-@numba.njit(**REPRODUCIBLE_NO_ALLOC)  # type: ignore[misc]
+@numba.njit(**REPRODUCIBLE_NO_ALLOC)
 def torque_step(
     k: int,
     q: NDArray[np.float64],
