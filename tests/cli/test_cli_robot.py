@@ -94,11 +94,10 @@ def _urdf(path: Path, joint: str, kind: str) -> str:
         (["--robot", "ur6"], "--robot: robot: unknown robot 'ur6'; available: paper, "),
         (["--robot", "FLOATING"], "has a floating base (joint 'joint1' of type floating or plan"),
         (
-            ["--robot", "PRISMATIC"],
-            "has prismatic joints ('joint2'); only revolute joints are "
-            "supported: lock them with --lock joint2",
+            ["--robot", "panda", "--lock", "none"],
+            "has mimic joints ('panda_finger_joint2'), which the model cannot follow: lock them "
+            "with --lock panda_finger_joint2",
         ),
-        (["--robot", "panda", "--lock", "none"], "lock them with --lock panda_finger_joint1,"),
         (
             ["--robot", "ur5_robot", "--true", "payload=1@tool9"],
             "--true: true_params: payload=1@tool9: no frame 'tool9'; valid frames: ",
@@ -138,7 +137,6 @@ def test_bad_input_is_one_line_exit_1_and_nothing_written(
 ) -> None:
     files = {
         "FLOATING": _urdf(tmp_path / "floating.urdf", "joint1", "floating"),
-        "PRISMATIC": _urdf(tmp_path / "prismatic.urdf", "joint2", "prismatic"),
         "MISSING": str(tmp_path / "missing.csv"),
     }
     option = [files.get(o, o) for o in option]

@@ -55,7 +55,7 @@ def test_an_unknown_robot_lists_the_available_ones() -> None:
         load_robot("nowhere/arm.urdf")
 
 
-def test_floating_base_and_prismatic_joints_say_how_to_fix_them(tmp_path: Path) -> None:
+def test_floating_base_and_mimic_joints_say_how_to_fix_them(tmp_path: Path) -> None:
     text = bundled_urdf_path().read_text()
     floating = tmp_path / "floating.urdf"
     floating.write_text(
@@ -63,17 +63,14 @@ def test_floating_base_and_prismatic_joints_say_how_to_fix_them(tmp_path: Path) 
     )
     with pytest.raises(InputError, match=r"has a floating base \(joint 'joint1'.*make that joint"):
         load_robot(str(floating))
-    slider = tmp_path / "slider.urdf"
+    slider = tmp_path / "slider.urdf"  # a prismatic joint is an arm joint [m]
     slider.write_text(
         text.replace('name="joint2" type="revolute"', 'name="joint2" type="prismatic"')
     )
-    with pytest.raises(
-        InputError, match=r"prismatic joints \('joint2'\).*lock them with --lock joint2"
-    ):
-        load_robot(str(slider))
+    assert load_robot(str(slider)).joint_names == ["joint1", "joint2"]
     assert load_robot(str(slider), ["joint2"]).joint_names == ["joint1"]
     with pytest.raises(
-        InputError, match=r"panda_finger_joint1.*--lock panda_finger_joint1,panda_f"
+        InputError, match=r"mimic joints \('panda_finger_joint2'\).*--lock panda_finger_joint2 "
     ):
         load_robot("panda", [])
 

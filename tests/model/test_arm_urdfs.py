@@ -85,12 +85,15 @@ def test_continuous_double_pendulum_has_angles() -> None:
     )
 
 
-def test_panda_fingers_need_locking() -> None:
+def test_panda_mimic_finger_needs_locking_the_other_is_a_prismatic_joint() -> None:
     with pytest.raises(
         ModelError,
-        match=r"joint 'panda_finger_joint1' has type 'prismatic'.*locked_joints=",
+        match=r"joint 'panda_finger_joint2' mimics joint 'panda_finger_joint1'.*locked_joints=",
     ):
         Arm.from_urdf(example_robot_urdf("panda"))
+    arm = Arm.from_urdf(example_robot_urdf("panda"), locked_joints=["panda_finger_joint2"])
+    assert arm.nv == 8 and arm.joint_names[-1] == "panda_finger_joint1"
+    assert arm.model.upperPositionLimit[-1] == pytest.approx(0.04)  # its travel [m]
 
 
 def test_unknown_example_name_lists_valid_ones() -> None:

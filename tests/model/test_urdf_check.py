@@ -38,9 +38,9 @@ def _remove(parent_xpath: str, child: str) -> str:
 BAD = {
     "not-xml": (GOOD[:200], r"does not parse as XML"),
     "not-robot": ("<world/>", r"root element must be <robot>, got <world>"),
-    "prismatic": (
-        _edit("joint[@name='joint2']", type="prismatic"),
-        r"joint 'joint2' has type 'prismatic'.*locked_joints=\['joint2'\]",
+    "planar": (
+        _edit("joint[@name='joint2']", type="planar"),
+        r"joint 'joint2' has type 'planar'; only revolute, continuous, prismatic and fixed",
     ),
     "floating": (_edit("joint[@name='joint1']", type="floating"), r"joint 'joint1'.*'floating'"),
     "unknown-type": (_edit("joint[@name='joint1']", type="hinge"), r"unknown joint type 'hinge'"),

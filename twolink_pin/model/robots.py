@@ -11,9 +11,10 @@ JSON-able (:class:`~twolink_pin.experiments.setup.ILCSetup` ships it to sweep wo
 - the path of a ``.urdf`` file.
 
 Joints can be locked (removed, held at 0 or the nearest limit): by default Panda's two prismatic
-fingers (:data:`~twolink_pin.model.example_robots.FIXED_BASE_ARMS`), nothing elsewhere. A URDF
-with a floating base or with prismatic joints that are not locked is refused with a message that
-says how to fix it.
+fingers (:data:`~twolink_pin.model.example_robots.FIXED_BASE_ARMS`), nothing elsewhere.
+Prismatic joints (a linear axis, a gantry) are arm joints like revolute ones (positions in m,
+forces in N). A URDF with a floating base, or with a ``<mimic>`` joint that is not locked, is
+refused with a message that says how to fix it.
 
 Loaded arms are cached per ``(robot, locked joints, g)`` and the URDF file's modification time;
 every call returns an independent copy (its own ``pin.Data``), so threads of a sweep never share
@@ -32,6 +33,7 @@ import numpy as np
 
 from twolink_pin._validation import FloatArray, as_scalar
 from twolink_pin.exceptions import InputError
+from twolink_pin.model.joint_units import position_unit
 
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.arm import Arm
@@ -88,11 +90,12 @@ def robot_source(robot: str) -> tuple[Path | None, tuple[str, ...]]:
 
 
 def check_joint_types(text: str, robot: str, locked: Sequence[str]) -> None:
-    """Refuse a floating base and prismatic joints that are not locked, saying how to fix it.
+    """Refuse a floating base and unlocked mimic joints, saying how to fix it (prismatic
+    joints are arm joints).
 
     Raises:
         InputError: naming the joints; a floating base is welded by making its joint
-            ``fixed`` in the URDF, prismatic joints are locked with ``--lock``
+            ``fixed`` in the URDF, mimic joints are locked with ``--lock``
             (``ILCSetup(locked_joints=...)``).
     """
     try:
@@ -111,13 +114,16 @@ def check_joint_types(text: str, robot: str, locked: Sequence[str]) -> None:
             "to weld the base to the world",
             "robot",
         )
-    prismatic = kinds.get("prismatic", [])
-    if prismatic:
-        names = ",".join(prismatic)
+    mimic = [
+        str(j.get("name"))
+        for j in root.iter("joint")
+        if j.find("mimic") is not None and j.get("type") != "fixed" and j.get("name") not in locked
+    ]
+    if mimic:
+        shown = ", ".join(map(repr, mimic))
         raise InputError(
-            f"robot: {robot} has prismatic joints ({', '.join(map(repr, prismatic))}); only "
-            f"revolute joints are supported: lock them with --lock {names} "
-            f"(ILCSetup(locked_joints=({', '.join(map(repr, prismatic))},)))",
+            f"robot: {robot} has mimic joints ({shown}), which the model cannot follow: lock "
+            f"them with --lock {','.join(mimic)} (ILCSetup(locked_joints=({shown},)))",
             "robot",
         )
 
@@ -164,7 +170,7 @@ def load_robot(
         g: gravity [m/s^2]; ``None``: 9.8.
 
     Raises:
-        InputError: an unknown robot, a floating base or prismatic joints not locked.
+        InputError: an unknown robot, a floating base or mimic joints not locked.
         ModelError: a URDF that does not give a valid model (see :meth:`Arm.from_urdf
             <twolink_pin.Arm.from_urdf>`).
     """
@@ -176,11 +182,11 @@ def default_move(arm: Arm) -> tuple[FloatArray, FloatArray]:
     r"""A start and a goal inside the joint limits that move every joint.
 
     The start is the middle of each joint's limits (0 for a joint with limits wider than
-    :math:`\pm 2\pi`); joint :math:`i` then moves by :math:`\pm \min(0.5, (u_i - l_i)/4)` rad,
-    the sign alternating from joint to joint (+, -, +, ...).
+    :math:`\pm 2\pi`); joint :math:`i` then moves by :math:`\pm \min(0.5, (u_i - l_i)/4)` rad
+    (m on a prismatic joint), the sign alternating from joint to joint (+, -, +, ...).
 
     Returns:
-        ``(q_start, q_goal)`` [rad], each of shape ``(nv,)``.
+        ``(q_start, q_goal)`` [rad, or m on prismatic joints], each of shape ``(nv,)``.
     """
     lo = np.asarray(arm.model.lowerPositionLimit, dtype=float)
     hi = np.asarray(arm.model.upperPositionLimit, dtype=float)
@@ -196,7 +202,7 @@ def check_in_limits(name: str, q: FloatArray, arm: Arm) -> None:
 
     Args:
         name: the argument, e.g. ``"q_goal"`` or ``"reference_file"``.
-        q: configurations [rad], shape ``(nv,)`` or ``(K, nv)``.
+        q: configurations [rad, or m on prismatic joints], shape ``(nv,)`` or ``(K, nv)``.
         arm: the arm whose joint limits apply.
     """
     lo = np.asarray(arm.model.lowerPositionLimit, dtype=float)
@@ -206,8 +212,9 @@ def check_in_limits(name: str, q: FloatArray, arm: Arm) -> None:
     if np.any(bad):
         k, j = (int(i[0]) for i in np.nonzero(bad))
         where = f" at sample {k}" if rows.shape[0] > 1 else ""
+        unit = position_unit(arm.model, j)
         raise InputError(
-            f"{name}: joint {arm.joint_names[j]!r} at {rows[k, j]:.4g} rad{where} is outside "
+            f"{name}: joint {arm.joint_names[j]!r} at {rows[k, j]:.4g} {unit}{where} is outside "
             f"its limits [{lo[j]:.4g}, {hi[j]:.4g}]",
             name,
         )

@@ -1,7 +1,8 @@
 """Every check run on a URDF's text before Pinocchio's C++ parser sees it.
 
 :func:`check_urdf` checks the XML for everything that would make the parser fail, or give a
-model that is not a fixed-base chain of revolute joints with a non-singular mass matrix, and
+model that is not a fixed-base tree of revolute and prismatic joints with a non-singular mass
+matrix, and
 raises a :class:`~twolink_pin.exceptions.ModelError` naming the link or joint and the problem
 (:func:`twolink_pin.model.urdf_prepare.prepare_urdf` runs it, then rewrites the text for the
 parser). The visual and collision elements are checked by :mod:`twolink_pin.model.
@@ -15,10 +16,11 @@ Checked:
   and joints have unique names of at most :data:`~twolink_pin.model.model_bounds.MAX_NAME`
   characters; at most :data:`~twolink_pin.model.model_bounds.MAX_LINKS` links and joints;
   every joint names an existing parent and child; one root link, no link with two parents;
-- joint types: ``revolute``, ``continuous`` and ``fixed``; any other movable type only if the
-  joint is in ``locked``; at least one and at most :data:`~twolink_pin.model.model_bounds.
-  MAX_JOINTS` movable joints that are not locked; revolute joints have a ``<limit>``; axes are
-  non-zero and can be normalised;
+- joint types: ``revolute``, ``continuous``, ``prismatic`` and ``fixed`` (``floating`` and
+  ``planar`` are refused); at least one and at most :data:`~twolink_pin.model.model_bounds.
+  MAX_JOINTS` movable joints that are not locked; revolute and prismatic joints have a
+  ``<limit>``, prismatic ones with ``lower < upper`` [m]; axes are non-zero and can be
+  normalised;
 - numbers (origins, axes, masses, inertias, limits, damping) are finite; origins' ``xyz`` within
   :data:`~twolink_pin.model.model_bounds.MAX_OFFSET` [m]; a joint's lower limit is not above
   its upper limit; effort and velocity limits are not negative; damping is within
@@ -206,8 +208,8 @@ def check_urdf(text: str, locked: Collection[str] = ()) -> ET.Element:
 
     Args:
         text: the URDF's XML.
-        locked: names of joints that will be locked (removed) after parsing; these may be
-            prismatic, and do not count as movable joints.
+        locked: names of joints that will be locked (removed) after parsing (revolute,
+            continuous or prismatic); they do not count as movable joints.
 
     Returns:
         The parsed ``<robot>`` element (every check passed).

@@ -2,10 +2,12 @@
 
 :func:`check_joint` is run by :func:`twolink_pin.model.urdf_check.check_urdf` on every joint
 and raises a :class:`~twolink_pin.exceptions.ModelError` naming the joint: an unknown or
-unsupported type (prismatic joints only when locked), a non-finite or absurd origin, an axis
-that is zero or cannot be normalised, a revolute joint without ``<limit>``, a limit that is not
-finite, negative effort or velocity limits, ``lower > upper``, an unlocked ``<mimic>``, negative
-damping or friction, or damping beyond :data:`~twolink_pin.model.model_bounds.MAX_DAMPING`.
+unsupported type (``floating`` and ``planar``), a non-finite or absurd origin, an axis that is
+zero or cannot be normalised, a revolute or prismatic joint without ``<limit>``, a prismatic
+joint without a travel (``lower < upper`` [m]; its effort is in N, its velocity in m/s), a
+limit that is not finite, negative effort or velocity limits, ``lower > upper``, an unlocked
+``<mimic>``, negative damping or friction, or damping beyond
+:data:`~twolink_pin.model.model_bounds.MAX_DAMPING`.
 """
 
 from __future__ import annotations
@@ -18,11 +20,13 @@ from twolink_pin.exceptions import ModelError
 from twolink_pin.model.model_bounds import MAX_DAMPING, at_most, check_origin, floats, shown
 
 #: Joint types a moving joint of an arm may have.
-SUPPORTED_TYPES = ("revolute", "continuous")
+SUPPORTED_TYPES = ("revolute", "continuous", "prismatic")
 #: Joint types that may be locked (removed after parsing).
 LOCKABLE_TYPES = ("revolute", "continuous", "prismatic")
 #: Every joint type of URDF.
 _KNOWN_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+#: Units of a rotary joint's effort and velocity limits.
+_ROTARY_UNITS = (("effort", "N m"), ("velocity", "rad/s"))
 
 
 def _check_axis(joint: ET.Element, name: str) -> None:
@@ -52,7 +56,8 @@ def _check_limit(joint: ET.Element, name: str, jtype: str) -> None:
             (bounds[key],) = floats(limit.get(key), 1, f"joint {name!r} limit {key}", name, "")
         elif key in ("effort", "velocity") and jtype != "continuous":
             raise ModelError(f"joint {name!r}: <limit> has no {key}", name)
-    for key, unit in (("effort", "N m"), ("velocity", "rad/s")):
+    units = (("effort", "N"), ("velocity", "m/s")) if jtype == "prismatic" else _ROTARY_UNITS
+    for key, unit in units:
         if bounds.get(key, 0.0) < 0:
             raise ModelError(
                 f"joint {name!r}: limit {key}={bounds[key]:g} is negative; expected a value "
@@ -60,6 +65,12 @@ def _check_limit(joint: ET.Element, name: str, jtype: str) -> None:
                 name,
             )
     lower, upper = bounds.get("lower", 0.0), bounds.get("upper", 0.0)  # URDF defaults: 0
+    if jtype == "prismatic" and not lower < upper:
+        raise ModelError(
+            f"joint {name!r}: a prismatic joint needs a travel: <limit lower=... upper=...> "
+            f"[m] with lower < upper, got lower={lower:g}, upper={upper:g}",
+            name,
+        )
     if jtype != "continuous" and lower > upper:
         raise ModelError(
             f"joint {name!r}: limit lower={lower:g} is above upper={upper:g}; expected "
@@ -77,11 +88,11 @@ def check_joint(joint: ET.Element, name: str, locked: Collection[str]) -> str:
     jtype = joint.get("type")
     if jtype not in _KNOWN_TYPES:
         raise ModelError(f"joint {name!r}: unknown joint type {shown(jtype)}", name)
-    if jtype != "fixed" and jtype not in SUPPORTED_TYPES and name not in locked:
-        hint = f"; lock it with locked_joints=[{name!r}]" if jtype in LOCKABLE_TYPES else ""
+    if jtype != "fixed" and jtype not in SUPPORTED_TYPES:  # floating or planar: not lockable
         raise ModelError(
-            f"joint {name!r} has type {jtype!r}; only revolute, continuous and fixed joints "
-            f"are supported{hint}",
+            f"joint {name!r} has type {jtype!r}; only revolute, continuous, prismatic and "
+            "fixed joints are supported (a fixed-base arm: make it 'fixed' to weld that link "
+            "to its parent)",
             name,
         )
     if name in locked and jtype not in LOCKABLE_TYPES:
@@ -108,5 +119,6 @@ def check_joint(joint: ET.Element, name: str, locked: Collection[str]) -> str:
                 if val < 0:
                     raise ModelError(f"joint {name!r}: negative {key} {val:g}", name)
                 if key == "damping":
-                    at_most(f"joint {name!r} damping", val, MAX_DAMPING, "N m s/rad", name)
+                    unit = "N s/m" if jtype == "prismatic" else "N m s/rad"
+                    at_most(f"joint {name!r} damping", val, MAX_DAMPING, unit, name)
     return str(jtype)

@@ -31,8 +31,8 @@ def prepare_urdf(text: str, locked: Collection[str] = (), *, keep_visuals: bool 
 
     Args:
         text: the URDF's XML.
-        locked: names of joints that will be locked (removed) after parsing; these may be
-            prismatic, and do not count as movable joints.
+        locked: names of joints that will be locked (removed) after parsing (revolute,
+            continuous or prismatic); they do not count as movable joints.
         keep_visuals: keep visual and material elements (for building the visual model).
 
     Returns:

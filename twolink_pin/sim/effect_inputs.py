@@ -16,6 +16,7 @@ import numpy as np
 
 from twolink_pin._validation import FloatArray
 from twolink_pin.exceptions import InputError, TwoLinkWarning
+from twolink_pin.model.joint_units import linear_joints
 from twolink_pin.sim._kernels.inputs import (
     DTAU_MAX,
     E_DAMPING,
@@ -48,14 +49,7 @@ class StiffFrictionWarning(TwoLinkWarning):
 
 def _prismatic(model: Any) -> FloatArray:
     """``(nv,)``: 1 on the velocities of prismatic (translation) joints, else 0."""
-    out = np.zeros(int(model.nv))
-    for j in range(1, model.njoints):
-        name = model.joints[j].shortname()
-        linear = "Prismatic" in name or "Translation" in name or name.startswith("JointModelP")
-        if linear and not name.startswith("JointModelPlanar"):
-            iv, nvj = model.joints[j].idx_v, model.joints[j].nv
-            out[iv : iv + nvj] = 1.0
-    return out
+    return linear_joints(model).astype(float)
 
 
 def fill_joint_table(
