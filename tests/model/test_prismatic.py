@@ -6,11 +6,12 @@ lift carrying a two-link arm in the vertical plane (the lift's axis tilted: Pino
 ``M(q)``, bias forces and accelerations against MuJoCo compiling the same URDF, the compiled
 kernel against ``pin.aba``, the compiled ABA derivatives against Pinocchio's, the analytic
 linearisation against finite differences, and a model-based ILC run that contracts with an
-unknown payload. Bad prismatic joints are refused naming the joint.
+unknown payload, also from the CLI. Bad prismatic joints are refused naming the joint.
 """
 
 from __future__ import annotations
 
+import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -267,3 +268,25 @@ def test_positions_outside_a_travel_are_named_in_metres() -> None:
         check_in_limits("q_goal", np.array([1.0, 1.2, -0.1, 0.0]), arm)
     with pytest.raises(InputError, match=r"q_goal: joint 'c' at 4 rad is outside its limits"):
         check_in_limits("q_goal", np.array([1.0, 0.2, -0.1, 4.0]), arm)
+
+
+def test_the_cli_runs_a_gantry_and_names_metres(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from twolink_pin.cli import main
+
+    path = tmp_path / "gantry.urdf"
+    path.write_text(urdf("gantry"), encoding="utf-8")
+    short = ["--robot", str(path), "--law", "model-based", "--horizon", "0.5", "--dt", "0.002"]
+    assert main(["run", *short, "--trials", "3", "--true", "payload=1@tip",
+                 "--out", str(tmp_path / "out")]) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    assert "rad or m (first/last x" in out  # three prismatic axes and a revolute wrist
+    results = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert results["joint_names"] == ["x", "y", "z", "c"]
+    assert results["rms_error"][-1] < 1e-2 * results["rms_error"][0]
+    assert main(["run", *short, "--q-goal", "1,1.5,-0.1,0", "--out", str(tmp_path / "bad")]) == 1
+    assert "--q-goal: q_goal: joint 'y' at 1.5 m is outside its limits [0, 1]" in (
+        capsys.readouterr().err
+    )
+    assert not (tmp_path / "bad").exists()

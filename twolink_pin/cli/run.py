@@ -68,6 +68,7 @@ from twolink_pin.cli._experiment import resolve_experiment
 from twolink_pin.cli._trial_record import TrialRecorder
 from twolink_pin.exceptions import InputError
 from twolink_pin.experiments.task_setup import TASK_LAWS
+from twolink_pin.model.joint_units import positions_unit
 
 DEFAULT_OUT = Path("results") / "run"
 
@@ -116,7 +117,7 @@ def write_replay(path: Path, experiment: Any, result: Any, record: Any = None) -
     setup = experiment.setup
     start = experiment.start
     offset = start if setup.plant == "linear" else np.zeros_like(start)
-    unit = "m" if setup.law.name in TASK_LAWS else "rad"
+    unit = "m" if setup.law.name in TASK_LAWS else positions_unit(experiment.true_arm.model)
     labels = [f"trial {k}: rms {e:.2e} {unit}" for k, e in enumerate(result.rms_error, start=1)]
     if setup.tool is not None and record is not None:
         trials = np.array(record.q[: len(labels)])
@@ -197,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     stamps: list[float] = []
     record = TrialRecorder(setup, true, keep=args.save_trials or args.html is not None)
-    unit = "m" if setup.law.name in TASK_LAWS else "rad"
+    unit = "m" if setup.law.name in TASK_LAWS else positions_unit(true.model)
 
     def progress(trial: Any, max_error: float, rms_error: float) -> None:
         stamps.append(time.perf_counter())

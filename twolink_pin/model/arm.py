@@ -1,4 +1,4 @@
-r"""The public arm model: a fixed-base chain of revolute joints on Pinocchio.
+r"""The public arm model: a fixed-base tree of revolute and prismatic joints on Pinocchio.
 
 .. math::
 
@@ -53,7 +53,7 @@ class _Source:
 
 
 class Arm(ArmEdits):
-    """A fixed-base arm of revolute joints on Pinocchio.
+    """A fixed-base arm of revolute (and prismatic) joints on Pinocchio.
 
     Build it with :meth:`paper`, :meth:`from_params` or :meth:`from_urdf`; change it with the
     edits of :class:`~twolink_pin.model.arm_edits.ArmEdits` (``with_payload``, ``with_link``, ...).
@@ -133,10 +133,11 @@ class Arm(ArmEdits):
         locked_joints: LockedJoints = None,
         package_dirs: Sequence[str | PathLike[str]] | str | PathLike[str] | None = (),
     ) -> Arm:
-        """Any fixed-base URDF of revolute (or continuous) joints.
+        """Any fixed-base URDF of revolute, continuous or prismatic joints.
 
         The URDF is validated before Pinocchio parses it (:mod:`twolink_pin.model.urdf_check`);
-        continuous joints load as revolute joints with wide limits, so ``nq == nv``. Sizes and
+        continuous joints load as revolute joints with wide limits, so ``nq == nv``; a prismatic
+        joint's position is in m and its force in N (its damping in N s/m). Sizes and
         values are bounded (:mod:`twolink_pin.model.model_bounds`: at most 100 movable joints,
         origins within 1e4 m, ``g`` up to 1e6 m/s^2, damping up to 1e9 N m s/rad).
 
@@ -156,7 +157,7 @@ class Arm(ArmEdits):
         Raises:
             ModelError: ``source`` is empty, a directory, a missing or unreadable file, or a
                 string that is neither a path nor XML; the URDF is not well-formed XML or not
-                a valid fixed-base revolute chain within the bounds (see
+                a valid fixed-base tree of revolute and prismatic joints within the bounds (see
                 :func:`twolink_pin.model.urdf_check.check_urdf`); its mass matrix is singular
                 or ill-conditioned at the neutral configuration, or its dynamics overflow
                 there; or ``g``, ``damping`` (NaN included) or ``locked_joints`` are invalid.

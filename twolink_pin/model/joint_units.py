@@ -29,3 +29,10 @@ def linear_joints(model: Any) -> NDArray[np.bool_]:
 def position_unit(model: Any, j: int) -> str:
     """The unit of joint velocity index ``j``'s position: ``"m"`` (prismatic) or ``"rad"``."""
     return "m" if bool(linear_joints(model)[j]) else "rad"
+
+
+def positions_unit(model: Any) -> str:
+    """The unit of a joint-space error of ``model``: ``"rad"`` (no prismatic joint), ``"m"``
+    (only prismatic joints) or ``"rad or m"`` (both: each joint's error in its own unit)."""
+    linear = linear_joints(model)
+    return "m" if linear.all() else "rad or m" if linear.any() else "rad"
