@@ -3,7 +3,7 @@
 The import graph counts every import, also those inside functions (a lazy import is still a
 dependency): a cycle means two modules each need the other, i.e. one concept split in two.
 Imports under ``if TYPE_CHECKING:`` are left out: they exist for annotations only and never run
-(``model.arm_edits`` names the ``Arm`` it returns that way, while ``Arm`` inherits its edits).
+(``model.arm_edits`` names the ``Arm`` it returns that way, while ``Arm``'s methods call its edits).
 """
 
 from __future__ import annotations

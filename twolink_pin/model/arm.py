@@ -28,10 +28,12 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from twolink_pin._validation import FloatArray, as_vector, check_finite
-from twolink_pin.exceptions import FrameNotFound
-from twolink_pin.model.arm_edits import ArmEdits
+from twolink_pin.exceptions import FrameNotFound, ModelError
+from twolink_pin.model import arm_edits
 from twolink_pin.model.arm_params import params_urdf
 from twolink_pin.model.closed_form import Params
+from twolink_pin.model.dynamic_parameters import dynamic_parameters
+from twolink_pin.model.parameter_diff import ParameterChange, parameter_diff
 from twolink_pin.model.resources import bundled_urdf_path
 from twolink_pin.model.urdf_load import LockedJoints, build_model, read_urdf_source
 from twolink_pin.model.visuals import VisualGeometry
@@ -52,11 +54,12 @@ class _Source:
     params: Params | None
 
 
-class Arm(ArmEdits):
+class Arm:
     """A fixed-base arm of revolute joints on Pinocchio.
 
-    Build it with :meth:`paper`, :meth:`from_params` or :meth:`from_urdf`; change it with the
-    edits of :class:`~twolink_pin.model.arm_edits.ArmEdits` (``with_payload``, ``with_link``, ...).
+    Build it with :meth:`paper`, :meth:`from_params` or :meth:`from_urdf`; change it with its
+    edits (``with_payload``, ``with_link``, ..., :mod:`~twolink_pin.model.arm_edits`), each a
+    new arm.
 
     Attributes:
         model: the ``pin.Model`` (gravity set to ``[0, 0, -g]``; ``model.damping`` holds D).
@@ -177,6 +180,27 @@ class Arm(ArmEdits):
         return type(self)(
             pin.Model(self.model), self._source, self._geometry.fresh(), self._damping
         )
+
+    def rebuilt(
+        self, urdf_text: str, *, damping: FloatArray | None = None,
+        armature: FloatArray | None = None,
+    ) -> Arm:  # fmt: skip
+        """A new arm from ``urdf_text`` (an edit of :attr:`urdf_text`) with this arm's gravity,
+        locked joints (at the positions they were locked at), package directories and, unless
+        given, damping [N m s/rad] and armature [kg m^2] (each ``(nv,)``)."""
+        geometry = self._geometry
+        full = geometry.full_model
+        locked = {
+            str(full.names[i]): float(geometry.q_ref[full.joints[i].idx_q])
+            for i in geometry.locked_ids
+        }
+        new = type(self).from_urdf(
+            urdf_text, g=self.gravity_constant,
+            damping=self.damping if damping is None else damping,
+            locked_joints=locked or None, package_dirs=geometry.package_dirs,
+        )  # fmt: skip
+        new.model.armature[:] = self.armature if armature is None else armature
+        return new
 
     # ---------------------------------------------------------------- properties
     @property
@@ -378,3 +402,113 @@ class Arm(ArmEdits):
         q = as_vector("q", q, self._nv)
         pin.forwardKinematics(self.model, self.data, q)
         return np.array(pin.updateFramePlacement(self.model, self.data, fid).translation)
+
+    # ---------------------------------------------------------------- edits (new arms)
+    @property
+    def armature(self) -> FloatArray:
+        """Rotor inertia reflected to each joint [kg m^2], shape ``(nv,)`` (a copy):
+        ``model.armature``, added to the diagonal of ``M``."""
+        return np.array(self.model.armature, dtype=float)
+
+    def with_payload(
+        self, mass: float, frame: str, offset: ArrayLike = (0.0, 0.0, 0.0),
+        inertia: ArrayLike | None = None,
+    ) -> Arm:  # fmt: skip
+        """A new arm carrying a rigid payload fixed to ``frame``.
+
+        In the URDF: a new link ``payload`` (``payload_2``, ... if taken) with the payload's
+        ``<inertial>`` and a sphere ``<visual>`` sized from the mass (shown in the replay), fixed
+        to the frame's link at ``offset`` by a joint ``payload_joint``. Pinocchio merges it into
+        the body of the joint that moves the frame.
+
+        Args:
+            mass: payload mass [kg], >= 0.
+            frame: a link, or a joint (its child link's frame), e.g. UR5's ``"tool0"`` or
+                Panda's ``"panda_hand_tcp"``.
+            offset: the payload's centre of mass in ``frame``'s axes [m], shape ``(3,)``.
+            inertia: rotational inertia about the centre of mass in ``frame``'s axes
+                [kg m^2]: a 3x3 matrix, ``[ixx, ixy, ixz, iyy, iyz, izz]`` or the principal
+                moments ``[ixx, iyy, izz]``; default zero (a point mass).
+
+        Raises:
+            FrameNotFound: ``frame`` is no link or joint (the message lists the valid frames).
+            ModelError: mass negative or not finite; offset or inertia not finite or of
+                another shape; an inertia that is not physical (see :meth:`with_link`).
+        """
+        return arm_edits.with_payload(self, mass, frame, offset, inertia)
+
+    def with_link(
+        self, link: str, *, mass: float | None = None, com: ArrayLike | None = None,
+        inertia: ArrayLike | None = None, scale: float | None = None,
+    ) -> Arm:  # fmt: skip
+        """A new arm with one link's inertial parameters set or scaled.
+
+        Parameters not given are kept. ``scale`` multiplies the mass and the inertia and keeps
+        the centre of mass (it may be combined with ``com``, not with ``mass`` or ``inertia``).
+
+        Args:
+            link: a link of the URDF (see :attr:`urdf_text`).
+            mass: the link's mass [kg], >= 0.
+            com: its centre of mass in the link frame [m], shape ``(3,)``.
+            inertia: its rotational inertia about the centre of mass in the link frame's axes
+                [kg m^2]: a 3x3 matrix, ``[ixx, ixy, ixz, iyy, iyz, izz]`` or the principal
+                moments ``[ixx, iyy, izz]``.
+            scale: factor >= 0 on the mass and the inertia.
+
+        Raises:
+            ModelError: an unknown link (the message lists the valid ones); nothing to change,
+                or ``scale`` with ``mass``/``inertia``; a negative or non-finite mass or scale;
+                an inertia that is not symmetric, not positive semi-definite or breaks the
+                triangle inequality; or an arm whose mass matrix becomes singular.
+        """
+        return arm_edits.with_link(self, link, mass=mass, com=com, inertia=inertia, scale=scale)
+
+    def with_damping(self, values: ArrayLike) -> Arm:
+        """A new arm with joint viscous damping ``values`` [N m s/rad], a scalar for every joint
+        or shape ``(nv,)``, >= 0 (written into the URDF's ``<dynamics damping=...>`` too).
+
+        Raises:
+            ModelError: wrong shape, non-finite or negative values (naming the joints).
+        """
+        return arm_edits.with_damping(self, values)
+
+    def with_armature(self, values: ArrayLike) -> Arm:
+        """A new arm with rotor inertia ``values`` [kg m^2], a scalar for every joint or shape
+        ``(nv,)``, >= 0 (``model.armature``: ``M(q) + diag(values)``; not part of the URDF text).
+
+        Raises:
+            ModelError: wrong shape, non-finite or negative values (naming the joints).
+        """
+        return arm_edits.with_armature(self, values)
+
+    def dynamic_parameters(self) -> FloatArray:
+        """The bodies' inertial parameters, shape ``(nv, 10)``, one row per joint in the order
+        of ``q``, in Pinocchio's order ``[m, mc_x, mc_y, mc_z, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]``
+        ([kg], [kg m], [kg m^2]; about the joint frame's origin): each body with every link
+        fixed to it merged in (see :mod:`twolink_pin.model.dynamic_parameters`)."""
+        return dynamic_parameters(self.model)
+
+    def with_dynamic_parameters(self, pi: ArrayLike) -> Arm:
+        """A new arm whose bodies have the parameters ``pi`` (shape ``(nv, 10)``, as from
+        :meth:`dynamic_parameters`).
+
+        Each body's main link (its joint's child link) takes ``pi`` minus what the links fixed
+        to it contribute; those links keep their inertials.
+
+        Raises:
+            ModelError: ``pi`` of the wrong shape or not finite; a body, or the main link that
+                takes the difference, that is not physical (named with its joint and link).
+        """
+        return arm_edits.with_dynamic_parameters(self, pi)
+
+    def parameter_diff(self, other: Arm) -> list[ParameterChange]:
+        """The parameters in which this arm differs from ``other``: links' mass, com and
+        inertia, payloads, damping, armature, gravity (see
+        :func:`twolink_pin.model.parameter_diff.parameter_diff`); empty if none.
+
+        Raises:
+            ModelError: ``other`` is not an arm.
+        """
+        if not isinstance(other, Arm):
+            raise ModelError(f"other: expected an Arm, got {type(other).__name__}", "other")
+        return parameter_diff(self, other)
