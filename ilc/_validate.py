@@ -186,11 +186,12 @@ def as_weight(
         return arr
     if arr.ndim == 0:
         return float(arr) * np.eye(size)
+    given = arr.shape
     if arr.ndim == 1:
         arr = np.diag(arr)
     if arr.shape != (size, size):
         raise ShapeError(
-            f"{name}: expected a scalar, shape ({size},) or ({size}, {size}), got {arr.shape}",
+            f"{name}: expected a scalar, shape ({size},) or ({size}, {size}), got {given}",
             argument_of(name),
         )
     return 0.5 * arr + 0.5 * arr.T  # = 0.5 (arr + arr^T), without overflow near 1e308

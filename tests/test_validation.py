@@ -85,21 +85,34 @@ def test_as_seed_is_one_rule_with_streams_as_an_option() -> None:
 def test_as_weight_gives_the_symmetric_matrix() -> None:
     np.testing.assert_array_equal(as_weight("w", 2.0, 3, definite=True), 2.0 * np.eye(3))
     np.testing.assert_array_equal(as_weight("w", [1.0, 2.0], 2, definite=True), np.diag([1, 2]))
-    full = as_weight("w", [[2.0, 1.0], [0.0, 2.0]], 2, definite=True)
+    full = as_weight("w", [[2.0, 1.0], [1.0, 2.0]], 2, definite=True)
     np.testing.assert_array_equal(full, full.T)
+    # one rule with ilc's (issue 17): an asymmetric matrix is refused, not symmetrised
+    with pytest.raises(InputError, match="w: expected a symmetric positive-definite matrix"):
+        as_weight("w", [[2.0, 1.0], [0.0, 2.0]], 2, definite=True)
     assert as_weight("w", 0.0, 2, definite=False).shape == (2, 2)  # PSD: zero is fine
-    assert as_weight("w", [1.0, 2.0, 3.0], definite=True).shape == (3, 3)  # size not known yet
+    assert as_weight("w", [1.0, 2.0, 3.0], definite=True).shape == (3,)  # size not known yet
 
 
 @pytest.mark.parametrize(
     ("value", "n", "definite", "message"),
     [
-        (0.0, 2, True, r"^w: expected positive definite, got 0\.0$"),
-        ([1.0, -1.0], 2, False, r"^w: expected positive semi-definite, got \[1\.0, -1\.0\]$"),
-        (np.ones(3), 2, True, r"^w: expected a scalar, shape \(2,\) or \(2, 2\), got shape \(3,\)"),
-        (np.ones((2, 3)), None, True, r"^w: expected a scalar, \(n,\) or \(n, n\), got shape"),
-        (float("nan"), 2, True, r"^w: expected finite values, got nan$"),
-        ("heavy", 2, True, r"^w: expected a number or an array, got 'heavy'$"),
+        (0.0, 2, True, r"^w: expected a positive weight, got 0\.0$"),
+        (
+            [1.0, -1.0],
+            2,
+            False,
+            r"^w: expected non-negative diagonal entries, got \[1\.0, -1\.0\]$",
+        ),
+        (np.ones(3), 2, True, r"^w: expected a scalar, shape \(2,\) or \(2, 2\), got \(3,\)"),
+        (
+            np.ones((2, 3)),
+            None,
+            True,
+            r"^w: expected a scalar, a vector or a square matrix, got shape",
+        ),
+        (float("nan"), 2, True, r"^w: expected finite values, got 1 NaN/inf of 1$"),
+        ("heavy", 2, True, r"^w: expected a real numeric array, got str"),
     ],
 )
 def test_as_weight_names_what_is_wrong(

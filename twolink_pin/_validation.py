@@ -282,10 +282,10 @@ def as_seed(name: str, x: Any, *, streams: bool = False) -> Seed:
 
 
 def as_weight(name: str, x: ArrayLike, n: int | None = None, *, definite: bool) -> FloatArray:
-    r"""``x`` as the symmetric weight matrix :math:`W` of a quadratic cost :math:`z^\top W z`.
-
-    A scalar means :math:`x I`, a vector a diagonal, a square matrix its symmetric part
-    :math:`(X + X^\top)/2`.
+    r"""``x`` as the symmetric weight matrix :math:`W` of a quadratic cost :math:`z^\top W z`:
+    the one rule of :func:`ilc._validate.as_weight` (a positive scalar means :math:`x I`, a
+    vector a diagonal, a square matrix must be symmetric), its error raised as an
+    :class:`InputError` naming ``name``.
 
     Args:
         name: the argument's name, used in the message and as the error's ``argument``.
@@ -295,35 +295,16 @@ def as_weight(name: str, x: ArrayLike, n: int | None = None, *, definite: bool) 
         definite: require positive definite (else positive semi-definite).
 
     Returns:
-        The ``(n, n)`` matrix (with ``n=None``: ``(1, 1)`` for a scalar, else its own size).
+        The ``(n, n)`` matrix (with ``n=None``: the value as given, checked).
 
     Raises:
-        InputError: not numbers, a wrong shape, non-finite values, or not positive
-            (semi-)definite, e.g. ``r_weight: expected positive definite, got 0.0``.
+        InputError: not numbers, a wrong shape, non-finite values, an asymmetric matrix, or
+            not positive (semi-)definite, e.g. ``r_weight: expected a positive weight, got 0.0``.
     """
+    from ilc._validate import as_weight as ilc_weight
+    from ilc.exceptions import ILCError
+
     try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number or an array, got {x!r}", name) from None
-    if n is None:
-        if arr.ndim > 2 or (arr.ndim == 2 and arr.shape[0] != arr.shape[1]):
-            raise InputError(
-                f"{name}: expected a scalar, (n,) or (n, n), got shape {arr.shape}", name
-            )
-    elif arr.shape not in ((), (n,), (n, n)):
-        raise InputError(
-            f"{name}: expected a scalar, shape ({n},) or ({n}, {n}), got shape {arr.shape}", name
-        )
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"{name}: expected finite values, got {x!r}", name)
-    if arr.ndim == 2:
-        mat = 0.5 * (arr + arr.T)
-    elif arr.ndim == 1:
-        mat = np.diag(arr)
-    else:
-        mat = float(arr) * np.eye(1 if n is None else n)
-    low = float(np.linalg.eigvalsh(mat).min()) if mat.size else 0.0
-    if low <= 0 if definite else low < 0:
-        kind = "positive definite" if definite else "positive semi-definite"
-        raise InputError(f"{name}: expected {kind}, got {x!r}", name)
-    return mat
+        return np.asarray(ilc_weight(name, x, n, definite=definite), dtype=float)
+    except ILCError as exc:
+        raise InputError(str(exc), name) from None

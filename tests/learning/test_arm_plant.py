@@ -134,3 +134,17 @@ def test_bad_input_and_missing_reference(arm: Arm) -> None:
         plant.simulate(np.zeros((N, 3)))
     with pytest.raises(InputError, match=r"reference: this plant was built without a reference"):
         _ = plant.output_reference
+
+
+def test_no_feedback_on_an_arm_that_gravity_moves_warns_that_it_will_fall() -> None:
+    import warnings
+
+    from twolink_pin.exceptions import ModelWarning
+
+    with pytest.warns(ModelWarning, match=r"feedback: none, .* the first trial will fall"):
+        ArmPlant(Arm.paper(), 1e-3, 50, q0=[0.0, 0.0])  # horizontal: gravity pulls it down
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ModelWarning)
+        ArmPlant(Arm.paper(), 1e-3, 50, q0=[-np.pi / 2, 0.0])  # hanging at rest: no fall
+        ref = np.zeros((51, 2))
+        ArmPlant(Arm.paper(), 1e-3, 50, feedback=PDFeedback([50, 20], [5, 2]), reference=ref)

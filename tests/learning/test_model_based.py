@@ -82,7 +82,7 @@ def test_bad_set_ups_are_named() -> None:
     plant.simulate(np.zeros((plant.n_samples, 2)))
     ltv = trial_ltv(Arm.paper(), plant)
     e = np.zeros((plant.n_samples, 2))
-    with pytest.raises(InputError, match="r_weight: expected positive definite"):
+    with pytest.raises(InputError, match="r_weight: expected a positive weight"):
         ltv_norm_optimal_step(ltv, e, 1.0, 0.0)
     with pytest.raises(InputError, match=r"q_weight: expected a scalar, shape \(2,\) or \(2, 2\)"):
         ltv_norm_optimal_step(ltv, e, np.ones(3))
@@ -157,11 +157,11 @@ def test_ltv_step_is_exported_under_its_own_name() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"r_weight": -1.0}, "r_weight: expected positive definite, got -1.0"),
-        ({"r_weight": 0.0}, "r_weight: expected positive definite"),
+        ({"r_weight": -1.0}, "r_weight: expected a positive weight, got -1.0"),
+        ({"r_weight": 0.0}, "r_weight: expected a positive weight"),
         ({"r_weight": float("nan")}, "r_weight: expected finite values"),
-        ({"q_weight": [1.0, -1.0]}, "q_weight: expected positive semi-definite"),
-        ({"q_weight": np.ones((2, 3))}, r"q_weight: expected a scalar, \(n,\) or \(n, n\)"),
+        ({"q_weight": [1.0, -1.0]}, "q_weight: expected non-negative diagonal entries"),
+        ({"q_weight": np.ones((2, 3))}, "q_weight: expected a scalar, a vector or a square matrix"),
     ],
 )
 def test_bad_weights_fail_at_construction(kwargs: dict[str, Any], message: str) -> None:

@@ -28,6 +28,7 @@ Example::
 from __future__ import annotations
 
 import contextlib
+import warnings
 from collections.abc import Callable, Mapping
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, replace
@@ -36,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from twolink_pin._validation import FloatArray, as_int, as_matrix, as_scalar
-from twolink_pin.exceptions import InputError
+from twolink_pin.exceptions import InputError, ModelWarning
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
@@ -313,7 +314,9 @@ def resolve(
         from twolink_pin.sim.effects_spec import effects_options
 
         pd = PDFeedback(*gains) if setup.feedback else None
-        with step("plant"):  # the plant's options (effects) checked against the true arm
+        with step("plant"), warnings.catch_warnings():  # the options checked on the true arm
+            if setup.u0 == "model":  # no fall without feedback: the first input holds it
+                warnings.simplefilter("ignore", ModelWarning)
             plant = ArmPlant(
                 true, setup.dt, n, q0=start, feedback=pd, reference=reference,
                 options=effects_options(setup.effects),

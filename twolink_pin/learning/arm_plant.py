@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from twolink_pin._validation import FloatArray, as_matrix, as_scalar
-from twolink_pin.exceptions import InputError, SimulationError
+from twolink_pin.exceptions import InputError, ModelWarning, SimulationError
 from twolink_pin.sim.options import RolloutOptions, as_options
 from twolink_pin.sim.records import PDFeedback, SimResult, check_on_divergence, check_seed
 from twolink_pin.sim.references import Reference, ReferenceWarning, array_reference
@@ -125,6 +125,8 @@ class ArmPlant:
         )  # fmt: skip
         self.q0: FloatArray = problem.q0[0].copy()  # nominal: a trial adds its variation
         self.v0: FloatArray = problem.v0[0].copy()
+        if feedback is None:
+            _warn_if_it_falls(model, self.q0)
 
     @classmethod
     def from_reference(cls, arm: Any, reference: Reference, **kwargs: Any) -> ArmPlant:
@@ -210,3 +212,27 @@ class ArmPlant:
                 )
             y[max(at - self.offset, 0) :] = np.nan
         return y
+
+
+#: gravity torque at the start [N m] above which an arm without feedback is said to fall
+FALLS_ABOVE = 1e-6
+
+
+def _warn_if_it_falls(model: Any, q0: FloatArray) -> None:
+    """A :class:`~twolink_pin.ModelWarning` when gravity moves the arm at ``q0``: with no
+    feedback and a zero first feedforward, the first trial falls."""
+    import pinocchio as pin
+
+    torque = np.asarray(pin.computeGeneralizedGravity(model, model.createData(), q0), dtype=float)
+    worst = float(np.max(np.abs(torque))) if torque.size else 0.0
+    if worst > FALLS_ABOVE:
+        warnings.warn(
+            f"feedback: none, on an arm that gravity moves at q0 (gravity torque up to "
+            f"{worst:.3g} N m): from a zero feedforward the first trial will fall and may "
+            "diverge; add feedback "
+            "(feedback=PDFeedback(kp, kd), e.g. the gains of "
+            "twolink_pin.learning.feedback_design.design_pd) or start from the inverse "
+            "dynamics (ILCSetup(u0='model'))",
+            ModelWarning,
+            stacklevel=3,
+        )

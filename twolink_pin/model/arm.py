@@ -37,7 +37,7 @@ from twolink_pin.model.parameter_diff import ParameterChange, parameter_diff
 from twolink_pin.model.resources import bundled_urdf_path
 from twolink_pin.model.urdf_load import LockedJoints, build_model, read_urdf_source
 from twolink_pin.model.visuals import VisualGeometry
-from twolink_pin.paper import constants as paper
+from twolink_pin.paper import constants as _paper
 
 if TYPE_CHECKING:  # pragma: no cover
     import control
@@ -90,18 +90,18 @@ class Arm:
     @classmethod
     def paper(cls) -> Arm:
         """The paper's arm: the bundled ``urdf/two_link.urdf`` with ``g = 9.8`` [m/s^2]."""
-        arm = cls.from_urdf(bundled_urdf_path(), g=paper.G)
-        arm._source = replace(arm._source, params=Params(**paper.params()))
+        arm = cls.from_urdf(bundled_urdf_path(), g=_paper.G)
+        arm._source = replace(arm._source, params=Params(**_paper.params()))
         return arm
 
     @classmethod
     def from_params(
         cls,
-        m1: float = 1.0,
-        m2: float = 1.0,
-        l1: float = 0.3,
-        l2: float = 0.3,
-        g: float = 9.8,
+        m1: float = _paper.M1,
+        m2: float = _paper.M2,
+        l1: float = _paper.L1,
+        l2: float = _paper.L2,
+        g: float = _paper.G,
         payload: float = 0.0,
         damping: Sequence[float] = (0.0, 0.0),
     ) -> Arm:
@@ -130,7 +130,7 @@ class Arm:
     def from_urdf(
         cls,
         source: str | bytes | PathLike[str],
-        g: float = 9.8,
+        g: float = _paper.G,
         *,
         damping: ArrayLike | None = None,
         locked_joints: LockedJoints = None,

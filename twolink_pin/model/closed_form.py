@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from twolink_pin._validation import as_vector
+from twolink_pin.paper import constants as paper
 
 FloatArray = NDArray[np.float64]
 
@@ -48,11 +49,11 @@ class Params:
         payload: point mass at the tip of link 2 [kg].
     """
 
-    m1: float = 1.0
-    m2: float = 1.0
-    l1: float = 0.3
-    l2: float = 0.3
-    g: float = 9.8
+    m1: float = paper.M1
+    m2: float = paper.M2
+    l1: float = paper.L1
+    l2: float = paper.L2
+    g: float = paper.G
     payload: float = 0.0
 
 

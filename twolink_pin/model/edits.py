@@ -36,6 +36,7 @@ import numpy as np
 
 from twolink_pin.exceptions import InputError, ModelError
 from twolink_pin.model.robots import PAPER, load_robot, source_stamp
+from twolink_pin.paper import constants as paper
 
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.arm import Arm
@@ -307,7 +308,7 @@ def _edited(
     parsed = _parsed(dict(items), argument)
     _check_template([e for e, _ in parsed], robot, argument)
     template = {e.field: (e, v) for e, v in parsed if e.kind == "template"}
-    defaults = {"m1": 1.0, "m2": 1.0, "l1": 0.3, "l2": 0.3, "g": 9.8, "payload": 0.0}
+    defaults = {**paper.params(), "payload": 0.0}
     values = {f: defaults[f] * v if e.scales else v for f, (e, v) in template.items()}
     if robot == PAPER:
         kwargs: dict[str, Any] = values

@@ -32,6 +32,7 @@ import numpy as np
 
 from twolink_pin._validation import FloatArray, as_scalar
 from twolink_pin.exceptions import InputError
+from twolink_pin.paper import constants as paper
 
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.arm import Arm
@@ -150,7 +151,7 @@ def _load(robot: str, locked: tuple[str, ...], g: float | None, stamp: int) -> A
             )
         return Arm.paper() if g is None else Arm.from_params(g=g)
     check_joint_types(path.read_text(encoding="utf-8"), robot, locked)
-    return Arm.from_urdf(path, g=9.8 if g is None else g, locked_joints=list(locked) or None)
+    return Arm.from_urdf(path, g=paper.G if g is None else g, locked_joints=list(locked) or None)
 
 
 def load_robot(

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from twolink_pin._io import atomic_write_bytes
+from twolink_pin._io import atomic_write_bytes, fsync_directory
 from twolink_pin.exceptions import InputError, SessionStoreError
 
 __all__ = [
@@ -28,7 +28,6 @@ __all__ = [
     "VERSION",
     "TrialRecord",
     "TrialWriter",
-    "fsync_dir",
     "is_leftover",
     "is_trial_dir",
     "load_manifest",
@@ -60,15 +59,6 @@ def is_leftover(name: str) -> bool:
 def trial_dirname(index: int) -> str:
     """The directory name of trial ``index`` (``trial_0007``)."""
     return f"trial_{index:04d}"
-
-
-def fsync_dir(path: Path) -> None:
-    with contextlib.suppress(OSError):  # not possible on every platform / file system
-        fd = os.open(path, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
 
 
 def to_json(name: str, value: Any) -> bytes:
@@ -165,7 +155,7 @@ def seal(staging: Path) -> dict[str, str]:
         with open(entry, "rb") as fh:
             files[entry.name] = hashlib.sha256(fh.read()).hexdigest()
             os.fsync(fh.fileno())
-    fsync_dir(staging)
+    fsync_directory(staging)
     return files
 
 

@@ -35,7 +35,7 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-from twolink_pin._io import atomic_write_bytes
+from twolink_pin._io import atomic_write_bytes, fsync_directory
 from twolink_pin.exceptions import InputError, SessionStoreError
 from twolink_pin.session._lock import LOCK_NAME, DirectoryLock
 from twolink_pin.session._store_files import (
@@ -45,7 +45,6 @@ from twolink_pin.session._store_files import (
     VERSION,
     TrialRecord,
     TrialWriter,
-    fsync_dir,
     is_leftover,
     is_trial_dir,
     load_manifest,
@@ -200,7 +199,7 @@ class SessionStore:
             name = entry.name
             if is_leftover(name) or (is_trial_dir(name) and name not in kept):
                 remove_entry(entry, self.directory)
-        fsync_dir(self.directory)
+        fsync_directory(self.directory)
 
     def close(self) -> None:
         """Release the lock (if held). The object can still be read afterwards."""
@@ -350,7 +349,7 @@ class SessionStore:
             if target.exists():  # left by an interrupted commit: never listed in the manifest
                 remove_entry(target, self.directory)
             os.rename(staging, target)
-            fsync_dir(self.directory)
+            fsync_directory(self.directory)
             entry = {"index": index, "dir": target.name, "files": files, "meta": meta_json}
             manifest = dict(self._manifest, trials=[*self._manifest["trials"], entry])
             self._write_manifest(manifest)  # the commit point
@@ -367,7 +366,7 @@ class SessionStore:
 
     def _write_manifest(self, manifest: dict[str, Any]) -> None:
         atomic_write_bytes(self.directory / MANIFEST, to_json("manifest", manifest))
-        fsync_dir(self.directory)
+        fsync_directory(self.directory)
         self._manifest = manifest
 
     def rollback(self, index: int) -> None:
@@ -391,4 +390,4 @@ class SessionStore:
         self._write_manifest(dict(self._manifest, trials=self._manifest["trials"][: index + 1]))
         for name in dropped:
             remove_entry(self.directory / name, self.directory)
-        fsync_dir(self.directory)
+        fsync_directory(self.directory)
