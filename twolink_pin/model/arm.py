@@ -17,7 +17,7 @@ Arrays in and out are 1-D of shape ``(nv,)``; bad shapes or NaN/inf raise
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from os import PathLike
 from pathlib import Path
@@ -28,7 +28,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from twolink_pin._validation import FloatArray, as_vector, check_finite
-from twolink_pin.exceptions import FrameNotFound, ModelError
+from twolink_pin.exceptions import FrameNotFound, InputError, ModelError
 from twolink_pin.model import arm_edits
 from twolink_pin.model.arm_params import params_urdf
 from twolink_pin.model.closed_form import Params
@@ -134,7 +134,7 @@ class Arm:
         *,
         damping: ArrayLike | None = None,
         locked_joints: LockedJoints = None,
-        package_dirs: Sequence[str | PathLike[str]] = (),
+        package_dirs: Sequence[str | PathLike[str]] | str | PathLike[str] | None = (),
     ) -> Arm:
         """Any fixed-base URDF of revolute (or continuous) joints.
 
@@ -153,7 +153,8 @@ class Arm:
             locked_joints: joints to lock (remove), e.g. a gripper's prismatic fingers: a list
                 of names (locked at 0, or the nearest limit; a single string is one name) or a
                 ``{name: position}`` mapping.
-            package_dirs: extra directories to resolve ``package://`` mesh URIs.
+            package_dirs: extra directories to resolve ``package://`` mesh URIs (one path, a
+                sequence of paths, or ``None`` for none).
 
         Raises:
             ModelError: ``source`` is empty, a directory, a missing or unreadable file, or a
@@ -169,6 +170,14 @@ class Arm:
         """
         text, path = read_urdf_source(source)
         built = build_model(text, g, locked_joints, damping)
+        if package_dirs is None:  # as "no extra directories"
+            package_dirs = ()
+        if isinstance(package_dirs, (str, PathLike)):
+            package_dirs = (package_dirs,)
+        if not all(isinstance(p, (str, PathLike)) for p in package_dirs):
+            raise InputError(
+                f"package_dirs: expected directory paths, got {package_dirs!r}", "package_dirs"
+            )
         dirs = [str(p) for p in package_dirs]
         if path is not None:
             dirs += [str(parent) for parent in list(path.parents)[:4]]
@@ -463,18 +472,20 @@ class Arm:
         """
         return arm_edits.with_link(self, link, mass=mass, com=com, inertia=inertia, scale=scale)
 
-    def with_damping(self, values: ArrayLike) -> Arm:
-        """A new arm with joint viscous damping ``values`` [N m s/rad], a scalar for every joint
-        or shape ``(nv,)``, >= 0 (written into the URDF's ``<dynamics damping=...>`` too).
+    def with_damping(self, values: ArrayLike | Mapping[str, float]) -> Arm:
+        """A new arm with joint viscous damping ``values`` [N m s/rad], a scalar for every joint,
+        shape ``(nv,)``, or ``{joint: value}`` (the other joints keep theirs), >= 0 (written
+        into the URDF's ``<dynamics damping=...>`` too).
 
         Raises:
             ModelError: wrong shape, non-finite or negative values (naming the joints).
         """
         return arm_edits.with_damping(self, values)
 
-    def with_armature(self, values: ArrayLike) -> Arm:
-        """A new arm with rotor inertia ``values`` [kg m^2], a scalar for every joint or shape
-        ``(nv,)``, >= 0 (``model.armature``: ``M(q) + diag(values)``; not part of the URDF text).
+    def with_armature(self, values: ArrayLike | Mapping[str, float]) -> Arm:
+        """A new arm with rotor inertia ``values`` [kg m^2], a scalar for every joint, shape
+        ``(nv,)`` or ``{joint: value}`` (the other joints keep theirs), >= 0
+        (``model.armature``: ``M(q) + diag(values)``; not part of the URDF text).
 
         Raises:
             ModelError: wrong shape, non-finite or negative values (naming the joints).

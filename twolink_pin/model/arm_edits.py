@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import warnings
 import xml.etree.ElementTree as ET
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Protocol, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -33,13 +34,25 @@ from twolink_pin.model import dynamic_parameters as dyn
 from twolink_pin.model import urdf_edits as edits
 
 if TYPE_CHECKING:  # pragma: no cover
-    from twolink_pin.model.arm import Arm
+    from twolink_pin.model.arm_like import DescribedArm
+
+    class EditableArm(DescribedArm, Protocol):
+        """An arm the edits can rebuild (:class:`~twolink_pin.Arm` is one)."""
+
+        def rebuilt(
+            self: ArmT, urdf_text: str, *, damping: FloatArray | None = None,
+            armature: FloatArray | None = None,
+        ) -> ArmT: ...  # fmt: skip
+
+
+#: the arm an edit is given and the one it returns (an :class:`~twolink_pin.Arm`)
+ArmT = TypeVar("ArmT", bound="EditableArm")
 
 
 def rebuild(
-    arm: Arm, root: ET.Element, *, damping: FloatArray | None = None,
+    arm: ArmT, root: ET.Element, *, damping: FloatArray | None = None,
     armature: FloatArray | None = None,
-) -> Arm:  # fmt: skip
+) -> ArmT:  # fmt: skip
     """A new arm from the edited ``root``, with ``arm``'s gravity, locked joints, package
     directories and (unless given) damping and armature; the damping is written into the
     URDF's ``<dynamics damping=...>`` where it differs."""
@@ -50,21 +63,34 @@ def rebuild(
         return arm.rebuilt(edits.serialize(root), damping=damp, armature=armature)
 
 
-def with_damping(arm: Arm, values: ArrayLike) -> Arm:
+def with_damping(arm: ArmT, values: ArrayLike | Mapping[str, float]) -> ArmT:
     """See :meth:`Arm.with_damping <twolink_pin.Arm.with_damping>`."""
     damping = _joint_values(arm, "damping", values)
     return rebuild(arm, edits.parse(arm.urdf_text), damping=damping)
 
 
-def with_armature(arm: Arm, values: ArrayLike) -> Arm:
+def with_armature(arm: ArmT, values: ArrayLike | Mapping[str, float]) -> ArmT:
     """See :meth:`Arm.with_armature <twolink_pin.Arm.with_armature>`."""
     armature = _joint_values(arm, "armature", values)
     return rebuild(arm, edits.parse(arm.urdf_text), armature=armature)
 
 
-def _joint_values(arm: Arm, name: str, values: ArrayLike) -> FloatArray:
-    """``values`` as ``(nv,)`` (a scalar applies to every joint), each finite and >= 0."""
-    if np.ndim(values) == 0 and not isinstance(values, str):
+def _joint_values(arm: ArmT, name: str, values: ArrayLike | Mapping[str, float]) -> FloatArray:
+    """``values`` as ``(nv,)`` (a scalar applies to every joint; a dict ``{joint: value}``
+    changes the joints it names, the others keep the arm's), each finite and >= 0."""
+    if isinstance(values, Mapping):
+        current = arm.damping if name == "damping" else arm.armature
+        index = {j: i for i, j in enumerate(arm.joint_names)}
+        for joint, value in values.items():
+            if joint not in index:
+                raise ModelError(
+                    f"{name}: expected joint names from {', '.join(arm.joint_names)}, got "
+                    f"{joint!r}",
+                    argument=name,
+                )
+            current[index[joint]] = float(edits.as_array(f"{name}[{joint!r}]", value, name, ()))
+        values = current
+    elif np.ndim(values) == 0 and not isinstance(values, str):
         values = np.full(arm.nv, values, dtype=float) if np.isrealobj(values) else values
     arr = edits.as_array(name, values, name, (arm.nv,))
     bad = [f"{j!r} {v:g}" for j, v in zip(arm.joint_names, arr, strict=True) if v < 0]
@@ -73,7 +99,7 @@ def _joint_values(arm: Arm, name: str, values: ArrayLike) -> FloatArray:
     return arr
 
 
-def _frame_link(arm: Arm, root: ET.Element, frame: object) -> str:
+def _frame_link(arm: ArmT, root: ET.Element, frame: object) -> str:
     """The URDF link whose frame is ``frame`` (a link, or a joint: its child link)."""
     links, joints = edits.links(root), edits.joints(root)
     if isinstance(frame, str) and frame in links:
@@ -84,10 +110,19 @@ def _frame_link(arm: Arm, root: ET.Element, frame: object) -> str:
     raise FrameNotFound(str(frame), valid)
 
 
+def _blamed(build: Callable[[], ArmT], argument: str) -> ArmT:
+    """``build()``, its :class:`ModelError` (e.g. an ill-conditioned mass matrix) naming the
+    edit's ``argument`` that caused it."""
+    try:
+        return build()
+    except ModelError as exc:
+        raise ModelError(str(exc), exc.element, argument=argument) from None
+
+
 def with_payload(
-    arm: Arm, mass: float, frame: str, offset: ArrayLike = (0.0, 0.0, 0.0),
+    arm: ArmT, mass: float, frame: str, offset: ArrayLike = (0.0, 0.0, 0.0),
     inertia: ArrayLike | None = None,
-) -> Arm:  # fmt: skip
+) -> ArmT:  # fmt: skip
     """See :meth:`Arm.with_payload <twolink_pin.Arm.with_payload>`."""
     mass_ = as_scalar("mass", mass, low=0.0, error=ModelError)
     root = edits.parse(arm.urdf_text)
@@ -99,13 +134,13 @@ def with_payload(
     value = edits.Inertial(mass_, np.zeros(3), tensor)
     edits.check_physical("payload", value)
     edits.add_payload(root, parent, offset_, value)
-    return rebuild(arm, root)
+    return _blamed(lambda: rebuild(arm, root), "mass")
 
 
 def with_link(
-    arm: Arm, link: str, *, mass: float | None = None, com: ArrayLike | None = None,
+    arm: ArmT, link: str, *, mass: float | None = None, com: ArrayLike | None = None,
     inertia: ArrayLike | None = None, scale: float | None = None,
-) -> Arm:  # fmt: skip
+) -> ArmT:  # fmt: skip
     """See :meth:`Arm.with_link <twolink_pin.Arm.with_link>`."""
     root = edits.parse(arm.urdf_text)
     links = edits.links(root)
@@ -127,10 +162,12 @@ def with_link(
     value = edits.Inertial(new_mass, new_com, tensor)
     edits.check_physical(link, value)
     edits.write_inertial(links[link], value)
-    return rebuild(arm, root)
+    given = [n for n, v in (("scale", scale), ("mass", mass), ("inertia", inertia), ("com", com))
+             if v is not None]  # fmt: skip
+    return _blamed(lambda: rebuild(arm, root), given[0])
 
 
-def with_dynamic_parameters(arm: Arm, pi: ArrayLike) -> Arm:
+def with_dynamic_parameters(arm: ArmT, pi: ArrayLike) -> ArmT:
     """See :meth:`Arm.with_dynamic_parameters <twolink_pin.Arm.with_dynamic_parameters>`."""
     root = edits.parse(arm.urdf_text)
     dyn.set_dynamic_parameters(root, arm.model, pi)

@@ -37,6 +37,36 @@ class ArmLike(Protocol):
         ...
 
 
+class DescribedArm(Protocol):
+    """An arm as its parameters describe it (what :func:`~twolink_pin.model.parameter_diff.
+    parameter_diff` and the edits of :mod:`~twolink_pin.model.arm_edits` read):
+    :class:`~twolink_pin.Arm` is one."""
+
+    @property
+    def model(self) -> Any: ...
+
+    @property
+    def urdf_text(self) -> str: ...
+
+    @property
+    def joint_names(self) -> list[str]: ...
+
+    @property
+    def frame_names(self) -> list[str]: ...
+
+    @property
+    def nv(self) -> int: ...
+
+    @property
+    def damping(self) -> FloatArray: ...
+
+    @property
+    def armature(self) -> FloatArray: ...
+
+    @property
+    def gravity_constant(self) -> float: ...
+
+
 class VisualArmLike(Protocol):
     """An arm as the viewer sees it: a Pinocchio model and its visual geometry.
 
