@@ -122,7 +122,9 @@ class LearningLaw(abc.ABC):
         return "plant" if getattr(self, "model_arg", None) is None else "model"
 
     def _input(self, u: object) -> np.ndarray:
-        """A trial input ``(N, m)`` checked (real, finite, of the plant's shape)."""
+        """A trial input ``(N, m)`` checked (real, finite, of the plant's shape); a law not set
+        up yet raises :class:`~ilc.exceptions.NotSetUpError`."""
+        self._require_setup()
         return v.trajectory("u", u, self.n_samples, self.n_inputs)
 
     def _error(self, e: object) -> np.ndarray:
