@@ -93,6 +93,11 @@ class SimulationError(TwoLinkError, RuntimeError):
         self.argument = argument
 
 
+class ExecutorLost(TwoLinkError, RuntimeError):
+    """The executor of a sweep can run nothing more (a Dask scheduler that went away): the sweep
+    ends, its journal keeps the finished runs (resume it to run the others)."""
+
+
 class ViewerError(TwoLinkError, RuntimeError):
     """The live meshcat server did not start, or stopped answering."""
 
@@ -156,6 +161,35 @@ class SessionLockedError(SessionStoreError):
     def __init__(self, message: str, directory: str | None = None, pid: int | None = None) -> None:
         super().__init__(message, directory)
         self.pid = pid
+
+
+class RobotError(TwoLinkError, RuntimeError):
+    """A robot that cannot be reached, configured or driven as asked (its client library
+    missing, a connection refused, homing that does not settle).
+
+    Attributes:
+        argument: the offending argument (e.g. ``"host"``), when there is one.
+    """
+
+    def __init__(self, message: str, argument: str | None = None) -> None:
+        super().__init__(message)
+        self.argument = argument
+
+
+class TrialAborted(RobotError):
+    """A trial stopped on the robot before its end; nothing is learned from it.
+
+    Attributes:
+        cause: why: ``"tracking"`` (the tracking error passed its bound), ``"reflex"`` (the
+            robot's own safety reflex), ``"network"`` (the connection broke), ``"interrupted"``
+            (Ctrl-C or SIGTERM), ``"control"`` (another error the robot reported).
+        sample: the 0-based control cycle (or ILC sample) at which it stopped, when known.
+    """
+
+    def __init__(self, message: str, cause: str, sample: int | None = None) -> None:
+        super().__init__(message)
+        self.cause = cause
+        self.sample = sample
 
 
 class VisualGeometryWarning(TwoLinkWarning):

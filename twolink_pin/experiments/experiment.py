@@ -38,6 +38,7 @@ import numpy as np
 
 from twolink_pin._validation import FloatArray, as_int, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError, ModelWarning
+from twolink_pin.experiments.task_setup import TASK_LAWS, build_task_law, tool_plant
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
@@ -382,7 +383,9 @@ def resolve(
                 true, setup.dt, n, q0=start, feedback=pd, reference=reference,
                 options=effects_options(setup.effects),
             )  # fmt: skip
-        target = plant.output_reference
+            target = plant.output_reference
+            if setup.law.name in TASK_LAWS:  # the tool sensor's readings are the output
+                plant, target = tool_plant(setup, plant)
     with step("law"):
         law = build_law(setup, model, reference, gains)
     u0 = setup.inverse_dynamics(model, reference) if setup.u0 == "model" else None
@@ -397,6 +400,8 @@ def build_law(
 ) -> ilc.LearningLaw:
     """``setup.law`` built on ``model`` from the reference and gains already worked out (the
     set-up is asked for nothing it would compute again)."""
+    if setup.law.name in TASK_LAWS:
+        return build_task_law(setup, model, setup.law.name, setup.law.r_weight)
     start = np.asarray(reference.q[0], dtype=np.float64)
     context = _Context(setup.plant, setup.dt, setup.n_samples, start, gains, setup.feedback)
     return setup.law.build(context, model)

@@ -30,10 +30,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twolink_pin._validation import FloatArray, as_choice, as_int, as_scalar
+from twolink_pin._validation import FloatArray, as_choice, as_int, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError
 from twolink_pin.experiments.law_spec import DEFAULT_GAINS, LAWS, LawSpec
 from twolink_pin.experiments.size_check import check_grid, check_run_size
+from twolink_pin.experiments.task_setup import check_task_fields
 from twolink_pin.model.edits import TEMPLATE_KEYS, apply_edits, check_edits
 from twolink_pin.model.robots import (
     PAPER,
@@ -93,7 +94,7 @@ class ILCSetup:
         trials: maximum number of trials.
         tol: RMS error at which a run has converged [rad].
         u0: first feedforward: ``"zero"``, or ``"model"``, the model arm's inverse dynamics
-            along the reference (computed torque; nonlinear plant only).
+            along the reference (nonlinear plant only), or ``"transfer:DIR,..."`` (below).
         robot: ``"paper"``, an example-robot-data name, a URDF path, or an
             :class:`~twolink_pin.Arm` itself (e.g. one carrying a payload; used as built: no
             locked joints or template edits; defaults as on any robot other than the paper's).
@@ -103,7 +104,15 @@ class ILCSetup:
         reference_file: a waypoint/trajectory CSV or ``.npz`` file for the reference.
         wn: natural frequency of the designed PD loop [rad/s]; ``None``: 10.
         zeta: damping ratio of the designed PD loop [-]; ``None``: 1.
+        gravity_compensated: the robot's controller adds the gravity torque to every command
+            itself (a Franka): the true and the model arm are then the robot without gravity
+            (its model's gravity set to zero), as the robot sees the command; the law, the
+            stand-in and a model feedforward (``u0="model"``) all use them.
         effects: the true arm's effects as text (:mod:`~twolink_pin.sim.effects_spec`); ``""``.
+        tool: the tool frame of a task-space experiment, or ``None``
+            (:mod:`~twolink_pin.experiments.task_setup`).
+        path: the tool path (``circle:radius=R,speed=V[,center=x,y,z]``, ``line:...`` or a CSV
+            file), the reference by IK of the model arm; ``None``: a joint reference.
     """
 
     law: LawSpec = field(default_factory=LawSpec)
@@ -126,7 +135,10 @@ class ILCSetup:
     reference_file: str | None = None
     wn: float | None = None
     zeta: float | None = None
+    gravity_compensated: bool = False
     effects: str = ""
+    tool: str | None = None
+    path: str | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.law, str):  # a law name: its defaults
@@ -145,17 +157,22 @@ class ILCSetup:
                 f"horizon, dt: expected dt > 0 and horizon >= 2 dt, got {self.horizon}, {self.dt}",
                 "dt",
             )
-        if self.u0 not in U0S or (self.u0 == "model" and self.plant == "linear"):
-            raise InputError(
-                f"u0: expected 'zero' or (nonlinear plant only) 'model', got {self.u0!r} on "
-                f"the {self.plant} plant",
-                "u0",
-            )
+        ok = self.u0 in U0S or str(self.u0).startswith("transfer:")
+        if not ok or (self.u0 != "zero" and self.plant == "linear"):
+            raise InputError(f"u0: expected 'zero', or 'model' or 'transfer:DIR,...' (nonlinear "
+                             f"plant only), got {self.u0!r} on the {self.plant} plant",
+                             "u0")  # fmt: skip
         object.__setattr__(self, "trials", as_int("trials", self.trials, minimum=1))
         if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
             raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
         self._check_robot_fields()
         check_effects_text(self.effects, self.plant == "linear")
+        check_task_fields(self)
+        if not isinstance(self.gravity_compensated, bool):
+            raise InputError(
+                f"gravity_compensated: expected True or False, got {self.gravity_compensated!r}",
+                "gravity_compensated",
+            )
 
     def _check_robot_fields(self) -> None:
         if not isinstance(self.robot, str):
@@ -230,7 +247,9 @@ class ILCSetup:
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
             out["law"].pop("adapt", None)
-        out = {k: v for k, v in out.items() if k != "effects" or v}  # none: as before effects
+        if not self.gravity_compensated:  # as before the option existed
+            out.pop("gravity_compensated")
+        out = {k: v for k, v in out.items() if k not in ("effects", "tool", "path") or v}
         out["n_samples"] = self.n_samples
         kp, kd = self.feedback_gains(self.model_arm()) if gains is None else gains
         out["kp"], out["kd"] = np.asarray(kp).tolist(), np.asarray(kd).tolist()
@@ -248,11 +267,23 @@ class ILCSetup:
     # ---------------------------------------------------------------- arms and references
     def model_arm(self) -> Arm:
         """The arm the laws learn with: the robot with :attr:`model_params` applied."""
-        return apply_edits(self.robot, self.model_params, self.locked_joints, "model_params")
+        arm = apply_edits(self.robot, self.model_params, self.locked_joints, "model_params")
+        return self._gravity_off(arm)
+
+    def _gravity_off(self, arm: Arm) -> Arm:
+        """``arm``, without gravity for a gravity-compensated robot (a named robot or an Arm)."""
+        if not self.gravity_compensated or arm.gravity_constant == 0.0:
+            return arm
+        import pinocchio as pin
+
+        out = arm.copy()
+        out.model.gravity = pin.Motion.Zero()
+        return out
 
     def true_arm(self) -> Arm:
         """The arm the plant simulates: the robot with :attr:`true_params` applied."""
-        return apply_edits(self.robot, self.true_params, self.locked_joints, "true_params")
+        arm = apply_edits(self.robot, self.true_params, self.locked_joints, "true_params")
+        return self._gravity_off(arm)
 
     def arms(self) -> tuple[Arm, Arm]:
         """``(true_arm, model_arm)``, each an independent copy.
@@ -296,6 +327,10 @@ class ILCSetup:
         arm = self.model_arm() if model is None else model
         self.check_size(arm.nv)  # before anything of N samples is allocated
         n = self.n_samples
+        if self.path is not None:
+            from twolink_pin.experiments.task_setup import task_reference
+
+            return task_reference(self)
         if self.reference_file is not None:
             ref = read_reference(self.reference_file, arm.joint_names, n, self.dt)
             check_in_limits("reference_file", ref.q, arm)
@@ -434,7 +469,15 @@ class ILCSetup:
         experiment = self.resolve()
         return experiment.plant, experiment.target, experiment.model_arm
 
-    def run(self, callback: Callable[..., None] | None = None) -> ilc.ILCResult:
+    def run(self, callback: Callable[..., None] | None = None, *, u0: Any = None) -> ilc.ILCResult:
         """Resolve and run: :meth:`Experiment.run
-        <twolink_pin.experiments.experiment.Experiment.run>` of :meth:`resolve`."""
-        return self.resolve().run(callback)
+        <twolink_pin.experiments.experiment.Experiment.run>` of :meth:`resolve`; ``u0``: the
+        first input ``(N, nv)`` [N m], which a ``transfer:`` one needs
+        (:func:`twolink_pin.transfer.u0_source.transfer_input`)."""
+        experiment = self.resolve()
+        if u0 is not None:
+            shape = (experiment.n_samples, experiment.model_arm.nv)
+            experiment = replace(experiment, u0=as_matrix("u0", u0, shape))
+        elif self.u0 not in U0S:  # transfer: predicted by the caller
+            raise InputError("u0: a transfer: source needs run(u0=transfer_input(...)[0])", "u0")
+        return experiment.run(callback)

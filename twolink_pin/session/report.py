@@ -26,8 +26,10 @@ def status(session: LearningSession) -> dict[str, Any]:
     dict per recorded trial: ``index``, ``rms_error`` and ``max_error`` [rad], ``source``,
     ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``), ``tolerance`` (the set-up's
     ``tol``: the RMS error [rad] at which the session has converged), ``converged`` (whether a
-    trial reached it), ``converged_at`` (the first trial that did, or ``None``) and ``setup``
-    (the whole set-up).
+    trial reached it), ``converged_at`` (the first trial that did, or ``None``), ``setup``
+    (the whole set-up) and ``u0_source`` (where the first input came from: ``kind`` zero,
+    model, given or transfer, with the transfer's ``directories``, ``parameters``,
+    ``estimates`` and ``report``).
     """
     plan = session.plan
     trials = []
@@ -60,6 +62,9 @@ def status(session: LearningSession) -> dict[str, Any]:
         "converged": bool(reached),
         "converged_at": reached[0] if reached else None,
         "setup": plan.config["setup"],
+        "u0_source": dict(
+            session.store.trials[0].meta.get("u0_source", {"kind": plan.config["setup"].get("u0")})
+        ),
     }
 
 
@@ -79,6 +84,11 @@ def status_lines(info: dict[str, Any]) -> list[str]:
             else "not converged yet"
         ),
     ]
+    source = info.get("u0_source") or {}
+    if source.get("kind") == "transfer":
+        lines.append(f"first input: transfer from {', '.join(source['directories'])}")
+    elif source:
+        lines.append(f"first input: {source.get('kind')}")
     for trial in info["trials"]:
         how = "resampled" if trial["resampled"] else "on the grid"
         tau = "tau logged" if trial["tau_from_log"] else "tau rebuilt"
