@@ -123,3 +123,14 @@ def test_from_urdf_package_dirs_none_or_one_path() -> None:
     with pytest.raises(InputError, match=r"^package_dirs: expected directory paths, got") as e:
         Arm.from_urdf(text, package_dirs=[1])  # type: ignore[list-item]
     assert e.value.argument == "package_dirs"
+
+
+def test_a_rollout_too_large_is_refused_before_it_is_allocated(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv("TWOLINK_ILC_MEMORY_BUDGET", "64M")
+    huge = np.broadcast_to(np.zeros(2), (10**8, 2))  # costs nothing until copied
+    with pytest.raises(InputError, match=r"^U: a rollout of 1 x 100000000 samples on 2 joints "
+                       r"needs about .*, over the memory budget of 64 MiB") as info:  # fmt: skip
+        simulate(ARM, huge, DT)
+    assert info.value.argument == "U"

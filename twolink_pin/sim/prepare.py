@@ -94,6 +94,28 @@ def _float_array(name: str, x: Any) -> FloatArray:
         ) from None
 
 
+#: float64 arrays of ``(B, N + 1, nv)`` a rollout keeps (states, inputs, noise, outputs)
+_ROLLOUT_ARRAYS = 12
+
+
+def _check_rollout_size(shape: tuple[int, ...], nq: int, nv: int) -> None:
+    """Refuse a rollout whose arrays would not fit the memory budget (a broadcast ``U`` of
+    10^8 rows costs nothing until it is copied)."""
+    from twolink_pin.experiments.memory_budget import format_size, memory_budget
+
+    b = int(np.prod(shape[:-2])) if len(shape) > 2 else 1
+    n = int(shape[-2])
+    need = 8.0 * _ROLLOUT_ARRAYS * b * (n + 1) * (nq + nv)
+    budget, source = memory_budget()
+    if need > budget:
+        raise InputError(
+            f"U: a rollout of {b} x {n} samples on {nv} joints needs about {format_size(need)}, "
+            f"over the memory budget of {format_size(budget)} ({source}); simulate fewer or "
+            "shorter trials",
+            "U",
+        )
+
+
 def _per_trial(name: str, x: Any, shape: tuple[int, ...], b: int, batched: bool) -> FloatArray:
     """``x`` of ``shape`` (shared) or, in a batch, ``(B, *shape)``, as a ``(B, *shape)`` array."""
     arr = _float_array(name, x)
@@ -205,6 +227,7 @@ def prepare(
         raise InputError(f"U: expected shape {want[0]} with N >= 1, got shape {u.shape}", "U")
     if batched and u.shape[0] < 1:
         raise InputError(f"U: expected at least one trial (B >= 1), got shape {u.shape}", "U")
+    _check_rollout_size(u.shape, nq, nv)  # before a copy or a mask of U is made
     check_finite("U", u)
     u = _kernel_array(u.reshape(-1, *u.shape[-2:]))
     b, n = u.shape[0], u.shape[1]
