@@ -134,3 +134,11 @@ def test_a_rollout_too_large_is_refused_before_it_is_allocated(
                        r"needs about .*, over the memory budget of 64 MiB") as info:  # fmt: skip
         simulate(ARM, huge, DT)
     assert info.value.argument == "U"
+
+
+def test_a_model_with_no_joint_is_refused() -> None:
+    import pinocchio as pin
+
+    with pytest.raises(InputError, match=r"^arm: expected a model with at least one joint") as e:
+        simulate(pin.Model(), np.zeros((5, 0)), DT)
+    assert e.value.argument == "arm"

@@ -171,6 +171,12 @@ def _check_start(qref: FloatArray, q0: FloatArray, strict: bool) -> None:
 
 def _check_structure(models: Sequence[Any]) -> None:
     first = models[0]
+    if int(first.nv) < 1:  # a model with no joint has nothing to simulate
+        name = "arm" if len(models) == 1 else "arms[0]"
+        raise InputError(
+            f"{name}: expected a model with at least one joint, got nq={first.nq}, nv={first.nv}",
+            name,
+        )
     for i, m in enumerate(models[1:], start=1):
         same = m.nq == first.nq and m.nv == first.nv and list(m.parents) == list(first.parents)
         same = same and all(
