@@ -169,3 +169,31 @@ def test_a_cold_kernel_cache_gets_one_line_on_a_terminal(
     monkeypatch.setattr(sys.stderr, "isatty", lambda: False)  # not a terminal: nothing
     assert main(["run", "--law", "p", "--horizon", "-1"]) == 1
     assert "compiling" not in capsys.readouterr().err
+
+
+def test_paper_locks_its_out_and_no_lock_is_written_through_a_link(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from twolink_pin.experiments.sweep_outputs import sweep_lock
+
+    out = tmp_path / "out"
+    out.mkdir()
+    with sweep_lock(out, "--out", who="another paper run", name=".paper.lock"):
+        assert main(["paper", "--out", str(out), "--quiet", "--no-figures"]) == 1
+    err = _err(capsys)
+    assert f"--out: another paper run is writing into {str(out)!r}" in err
+    assert not (out / "results.json").exists()
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep\n")
+    (out / ".paper.lock").unlink()
+    (out / ".paper.lock").symlink_to(victim)
+    assert main(["paper", "--out", str(out), "--quiet", "--no-figures"]) == 1
+    assert "cannot be opened without following a link" in _err(capsys)
+    assert victim.read_text() == "keep\n"
+    session_lock = tmp_path / "s"
+    assert main(["session", "new", str(session_lock), *NEW]) == 0
+    capsys.readouterr()
+    (session_lock / ".lock").unlink()
+    (session_lock / ".lock").symlink_to(victim)
+    assert main(["session", "simulate", str(session_lock)]) == 1
+    assert "its lock file" in _err(capsys) and victim.read_text() == "keep\n"
