@@ -316,10 +316,9 @@ def _edited(
         else:
             arm = load_robot(robot, locked_joints, values.get("g"))
     except ModelError as exc:  # the edited template is not a valid arm: the edits are to blame
-        if not template:
+        if not template or exc.argument is not None:  # already named (e.g. payload >= 0)
             raise
-        shown = ", ".join(e.text(v) for e, v in template.values())
-        raise ModelError(f"{argument}: {shown}: {exc}", exc.element, argument=argument) from None
+        raise ModelError(str(exc), exc.element, argument=argument) from None
     for edit, value in parsed:
         _check_name(arm, edit, edit.text(value), argument)
     return _apply(arm, parsed, argument)
