@@ -64,7 +64,14 @@ class QFilter(LearningLaw):
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # overflow: checked below
-            self.b, self.a = scipy.signal.butter(self.order, self.cutoff, fs=1.0 / self.dt)
+            try:
+                self.b, self.a = scipy.signal.butter(self.order, self.cutoff, fs=1.0 / self.dt)
+            except ValueError as exc:  # e.g. 5e-324 Hz: the normalized frequency underflows
+                raise ILCValueError(
+                    f"cutoff: expected a frequency the filter can be designed for, got "
+                    f"{self.cutoff:g} Hz ({exc})",
+                    "cutoff",
+                ) from None
         if not (np.all(np.isfinite(self.a)) and np.all(np.isfinite(self.b))):
             raise ILCValueError(
                 f"order: expected an order whose Butterworth coefficients are finite, got "

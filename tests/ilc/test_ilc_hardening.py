@@ -477,3 +477,11 @@ def test_wrappers_and_solvers_are_checked(call: Any, argument: str, message: str
     with pytest.raises(ilc.ILCError, match=message) as info:
         call()
     assert info.value.argument == argument
+
+
+def test_a_q_filter_cutoff_that_underflows_is_named() -> None:
+    law = ilc.QFilter(ilc.PType(0.5), 5e-324)
+    with pytest.raises(ilc.ILCError, match=r"^cutoff: expected a frequency the filter can be "
+                       r"designed for, got 4\.94066e-324 Hz") as info:  # fmt: skip
+        law.setup(siso(), np.zeros((20, 1)))
+    assert info.value.argument == "cutoff"
