@@ -117,3 +117,14 @@ def test_the_same_log_twice_is_refused_unless_allowed(
     with LearningSession.open(work, writable=False) as session:
         assert session.n_trials == 2
         assert np.all(np.isfinite(session.history.rms_error))
+
+
+@pytest.mark.parametrize(
+    "t", [np.array(["0", "1", "2", "3"]), ["0", "1", "2", "3"], [0, 1, 2, 3 + 1j], [0, 1, 2, True]]
+)
+def test_measured_times_must_be_real_numbers(t: object) -> None:
+    from twolink_pin.session.measured import MeasuredTrial
+
+    with pytest.raises(TrialLogError, match=r"^t: expected real numbers \[s\]") as info:
+        MeasuredTrial(t, np.zeros((4, 2)), ("joint1", "joint2"))  # type: ignore[arg-type]
+    assert info.value.argument == "t" and info.value.column == "t"
