@@ -24,6 +24,7 @@ _LAZY: dict[str, str] = {
     "InputError": "twolink_pin.exceptions",
     "FrameNotFound": "twolink_pin.exceptions",
     "SimulationError": "twolink_pin.exceptions",
+    "ExecutorLost": "twolink_pin.exceptions",
     "ViewerError": "twolink_pin.exceptions",
     "TwoLinkWarning": "twolink_pin.exceptions",
     "ModelWarning": "twolink_pin.exceptions",
@@ -44,6 +45,7 @@ _LAZY: dict[str, str] = {
     "Effects": "twolink_pin.sim.effects",
     "Friction": "twolink_pin.sim.effects",
     "InitialStateVariation": "twolink_pin.sim.effects",
+    "JointElasticity": "twolink_pin.sim.effects",
     "LoadDisturbance": "twolink_pin.sim.effects",
     "Quantization": "twolink_pin.sim.effects",
     "TorqueRateLimit": "twolink_pin.sim.effects",
@@ -89,6 +91,7 @@ __all__ = [
     "Arm",
     "ArmPlant",
     "Effects",
+    "ExecutorLost",
     "Experiment",
     "FrameNotFound",
     "Friction",
@@ -97,6 +100,7 @@ __all__ = [
     "IdentificationWarning",
     "InitialStateVariation",
     "InputError",
+    "JointElasticity",
     "LTVModel",
     "LawSpec",
     "LearningSession",
@@ -146,6 +150,7 @@ __all__ = [
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin import exceptions, paper
     from twolink_pin.exceptions import (
+        ExecutorLost,
         FrameNotFound,
         IdentificationWarning,
         InputError,
@@ -181,6 +186,7 @@ if TYPE_CHECKING:  # pragma: no cover
         Effects,
         Friction,
         InitialStateVariation,
+        JointElasticity,
         LoadDisturbance,
         Quantization,
         TorqueRateLimit,

@@ -30,10 +30,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twolink_pin._validation import FloatArray, as_choice, as_int, as_scalar
+from twolink_pin._validation import FloatArray, as_choice, as_int, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError
 from twolink_pin.experiments.law_spec import DEFAULT_GAINS, LAWS, LawSpec
 from twolink_pin.experiments.size_check import check_grid, check_run_size
+from twolink_pin.experiments.task_setup import check_task_fields
 from twolink_pin.model.edits import TEMPLATE_KEYS, apply_edits, check_edits
 from twolink_pin.model.robots import (
     PAPER,
@@ -93,7 +94,7 @@ class ILCSetup:
         trials: maximum number of trials.
         tol: RMS error at which a run has converged [rad].
         u0: first feedforward: ``"zero"``, or ``"model"``, the model arm's inverse dynamics
-            along the reference (computed torque; nonlinear plant only).
+            along the reference (nonlinear plant only), or ``"transfer:DIR,..."`` (below).
         robot: ``"paper"``, an example-robot-data name, a URDF path, or an
             :class:`~twolink_pin.Arm` itself (e.g. one carrying a payload; used as built: no
             locked joints or template edits; defaults as on any robot other than the paper's).
@@ -104,6 +105,10 @@ class ILCSetup:
         wn: natural frequency of the designed PD loop [rad/s]; ``None``: 10.
         zeta: damping ratio of the designed PD loop [-]; ``None``: 1.
         effects: the true arm's effects as text (:mod:`~twolink_pin.sim.effects_spec`); ``""``.
+        tool: the tool frame of a task-space experiment, or ``None``
+            (:mod:`~twolink_pin.experiments.task_setup`).
+        path: the tool path (``circle:radius=R,speed=V[,center=x,y,z]``, ``line:...`` or a CSV
+            file), the reference by IK of the model arm; ``None``: a joint reference.
     """
 
     law: LawSpec = field(default_factory=LawSpec)
@@ -127,6 +132,8 @@ class ILCSetup:
     wn: float | None = None
     zeta: float | None = None
     effects: str = ""
+    tool: str | None = None
+    path: str | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.law, str):  # a law name: its defaults
@@ -145,17 +152,17 @@ class ILCSetup:
                 f"horizon, dt: expected dt > 0 and horizon >= 2 dt, got {self.horizon}, {self.dt}",
                 "dt",
             )
-        if self.u0 not in U0S or (self.u0 == "model" and self.plant == "linear"):
-            raise InputError(
-                f"u0: expected 'zero' or (nonlinear plant only) 'model', got {self.u0!r} on "
-                f"the {self.plant} plant",
-                "u0",
-            )
+        ok = self.u0 in U0S or str(self.u0).startswith("transfer:")
+        if not ok or (self.u0 != "zero" and self.plant == "linear"):
+            raise InputError(f"u0: expected 'zero', or 'model' or 'transfer:DIR,...' (nonlinear "
+                             f"plant only), got {self.u0!r} on the {self.plant} plant",
+                             "u0")  # fmt: skip
         object.__setattr__(self, "trials", as_int("trials", self.trials, minimum=1))
         if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
             raise InputError(f"tol: expected a finite number > 0 [rad], got {self.tol!r}", "tol")
         self._check_robot_fields()
         check_effects_text(self.effects, self.plant == "linear")
+        check_task_fields(self)
 
     def _check_robot_fields(self) -> None:
         if not isinstance(self.robot, str):
@@ -230,7 +237,7 @@ class ILCSetup:
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
             out["law"].pop("adapt", None)
-        out = {k: v for k, v in out.items() if k != "effects" or v}  # none: as before effects
+        out = {k: v for k, v in out.items() if k not in ("effects", "tool", "path") or v}
         out["n_samples"] = self.n_samples
         kp, kd = self.feedback_gains(self.model_arm()) if gains is None else gains
         out["kp"], out["kd"] = np.asarray(kp).tolist(), np.asarray(kd).tolist()
@@ -296,6 +303,10 @@ class ILCSetup:
         arm = self.model_arm() if model is None else model
         self.check_size(arm.nv)  # before anything of N samples is allocated
         n = self.n_samples
+        if self.path is not None:
+            from twolink_pin.experiments.task_setup import task_reference
+
+            return task_reference(self)
         if self.reference_file is not None:
             ref = read_reference(self.reference_file, arm.joint_names, n, self.dt)
             check_in_limits("reference_file", ref.q, arm)
@@ -434,7 +445,15 @@ class ILCSetup:
         experiment = self.resolve()
         return experiment.plant, experiment.target, experiment.model_arm
 
-    def run(self, callback: Callable[..., None] | None = None) -> ilc.ILCResult:
+    def run(self, callback: Callable[..., None] | None = None, *, u0: Any = None) -> ilc.ILCResult:
         """Resolve and run: :meth:`Experiment.run
-        <twolink_pin.experiments.experiment.Experiment.run>` of :meth:`resolve`."""
-        return self.resolve().run(callback)
+        <twolink_pin.experiments.experiment.Experiment.run>` of :meth:`resolve`; ``u0``: the
+        first input ``(N, nv)`` [N m], which a ``transfer:`` one needs
+        (:func:`twolink_pin.transfer.u0_source.transfer_input`)."""
+        experiment = self.resolve()
+        if u0 is not None:
+            shape = (experiment.n_samples, experiment.model_arm.nv)
+            experiment = replace(experiment, u0=as_matrix("u0", u0, shape))
+        elif self.u0 not in U0S:  # transfer: predicted by the caller
+            raise InputError("u0: a transfer: source needs run(u0=transfer_input(...)[0])", "u0")
+        return experiment.run(callback)
