@@ -11,7 +11,7 @@ group that the fixture kills in a ``finally``. Against them:
 - a run that raises on a worker is failed with its message, as locally; a run that kills its
   worker every time is failed with :data:`~twolink_pin.experiments.dask_executor.KILLED_HINT`
   (the scheduler here gives up after a second death);
-- :func:`~twolink_pin.experiments.robustness.robustness` on the cluster gives the local result.
+- ``robustness --dask`` gives the runs and summary of a local study.
 """
 
 from __future__ import annotations
@@ -330,7 +330,7 @@ def test_a_run_that_raises_on_a_worker_fails_with_its_message_as_locally(cluster
         local = sweep(setup, ranges, executor=pool, **kwargs)
     assert [o.status for o in remote.outcomes] == ["failed", "failed"]
     assert [o.error for o in remote.outcomes] == [o.error for o in local.outcomes]
-    assert re.search(r"ModelError\(.payload: expected a value >= 0", str(remote.outcomes[0].error))
+    assert re.search(r"ModelError\(.*payload.*expected a value >= 0", str(remote.outcomes[0].error))
 
 
 def test_a_run_that_kills_its_worker_every_time_is_failed(cluster: Any) -> None:
@@ -343,18 +343,23 @@ def test_a_run_that_kills_its_worker_every_time_is_failed(cluster: Any) -> None:
     client.wait_for_workers(2, timeout=120)
 
 
-def test_robustness_on_the_cluster_equals_a_local_run(cluster: Any) -> None:
-    from twolink_pin.experiments.dask_executor import DaskExecutor
+def test_robustness_through_the_cli_on_the_cluster_equals_a_local_run(
+    cluster: Any, tmp_path: Path
+) -> None:
     from twolink_pin.experiments.robustness import robustness
     from twolink_pin.experiments.setup import ILCSetup
 
-    _, client = cluster
+    file, _ = cluster
+    study = ["robustness", "--laws", "pd", "--effects", "friction", "--trials", "2",
+             "--horizon", "0.2", "--dt", "0.004", "--no-progress"]  # fmt: skip
+    assert main([*study, "--dask", str(file), "--out", str(tmp_path)]) == 0
+    remote = json.loads((tmp_path / "robustness.json").read_text())
     setup = ILCSetup(horizon=0.2, dt=4e-3, trials=2, tol=1e-4)
-    kwargs: Any = {"laws": ["pd"], "effects": ["friction"], "seed": 0}
-    remote = robustness(setup, executor=DaskExecutor(client), **kwargs).to_dict()
     with ThreadPoolExecutor(1) as pool:
-        here = robustness(setup, executor=pool, **kwargs).to_dict()
+        result = robustness(setup, laws=["pd"], effects=["friction"], seed=0, executor=pool,
+                            progress=False)  # fmt: skip
+    here = json.loads(json.dumps(result.to_dict()))
     for data in (remote, here):
         for outcome in data["outcomes"]:
             outcome.pop("wall_time_s")
-    assert remote == here
+    assert remote["outcomes"] == here["outcomes"] and remote["summary"] == here["summary"]

@@ -69,8 +69,8 @@ def _fields(setup: Any) -> list[str]:
     if not isinstance(setup, ILCSetup):
         return []
     names = ["reference_file"] if setup.reference_file is not None else []
-    robot = setup.robot
-    if "/" in robot or "\\" in robot or Path(robot).is_file():
+    robot = setup.robot  # a name, a path, or an Arm (which travels pickled, as it is)
+    if isinstance(robot, str) and ("/" in robot or "\\" in robot or Path(robot).is_file()):
         names.append("robot")
     return names
 
@@ -121,7 +121,7 @@ def _relocated(arg: Any, local: Mapping[str, str]) -> Any:
     if not isinstance(arg, ILCSetup):
         return arg
     robot, reference = arg.robot, arg.reference_file
-    if robot in local:
+    if isinstance(robot, str) and robot in local:
         arg = replace(arg, robot=local[robot])
     if reference is not None and reference in local:
         arg = replace(arg, reference_file=local[reference])
