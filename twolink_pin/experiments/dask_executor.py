@@ -56,7 +56,7 @@ KILLED_HINT = (
     "the run may crash its worker or exhaust its memory"
 )
 #: the Dask config of the workers ``local:N`` starts: no statistical profiler (sampling every
-#: thread's stack every 10 ms, it slowed runs of the paper arm ~1.3-1.5x: docs/sweeps.md)
+#: thread's stack every 10 ms, it slowed runs of the paper arm 1.2-1.7x: docs/sweeps.md)
 NO_PROFILER = {"distributed.worker.profile.enabled": False}
 _INSTALL = "pip install 'twolink-ilc[dask]'"
 
