@@ -47,6 +47,7 @@ import json
 import statistics
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -55,13 +56,18 @@ from twolink_pin.cli._common import (
     add_effects_argument,
     add_out_argument,
     add_setup_arguments,
+    add_tool_arguments,
     check_out_dir,
     check_out_file,
     check_setup_arguments,
+    flag_errors,
     report,
     setup_from_args,
 )
 from twolink_pin.cli._experiment import resolve_experiment
+from twolink_pin.cli._trial_record import TrialRecorder
+from twolink_pin.exceptions import InputError
+from twolink_pin.experiments.task_setup import TASK_LAWS
 
 DEFAULT_OUT = Path("results") / "run"
 
@@ -86,14 +92,23 @@ def add_parser(subparsers: Any) -> None:
     add_out_argument(p, DEFAULT_OUT)
     p.add_argument("--html", type=Path, default=None, metavar="FILE", help="write the replay")
     p.add_argument("--quiet", action="store_true", help="no per-trial lines on stderr")
+    p.add_argument("--save-transfer", action="store_true",
+                   help="also write the best trial for a feedforward model (transfer_trial.npz "
+                   "in --out; read by --u0 transfer:DIR and session new --from DIR)")  # fmt: skip
     add_setup_arguments(p)
     add_effects_argument(p)
+    add_tool_arguments(p)
+    p.add_argument("--save-trials", action="store_true",
+                   help="also write DIR/trials.npz: per trial t, link-side q, motor-side q_motor "
+                   "(and the tool reference with --path)")  # fmt: skip
     p.set_defaults(func=run)
 
 
-def write_replay(path: Path, experiment: Any, result: Any) -> Path:
+def write_replay(path: Path, experiment: Any, result: Any, record: Any = None) -> Path:
     """The HTML replay of every trial (absolute joint angles, the reference as a ghost) of an
-    :class:`~twolink_pin.experiments.experiment.Experiment`."""
+    :class:`~twolink_pin.experiments.experiment.Experiment`; with a tool path (``record``, a
+    :class:`~twolink_pin.cli._trial_record.TrialRecorder` that kept the trials) the link
+    side's joints, and the reference path and the last trial's tool path as lines."""
     import numpy as np
 
     from twolink_pin.viewer.playback import Replay
@@ -101,11 +116,15 @@ def write_replay(path: Path, experiment: Any, result: Any) -> Path:
     setup = experiment.setup
     start = experiment.start
     offset = start if setup.plant == "linear" else np.zeros_like(start)
-    labels = [f"trial {k}: rms {e:.2e} rad" for k, e in enumerate(result.rms_error, start=1)]
-    replay = Replay(
-        experiment.true_arm, result.y + offset, experiment.dt,
-        reference=result.reference + offset, labels=labels,
-    )  # fmt: skip
+    unit = "m" if setup.law.name in TASK_LAWS else "rad"
+    labels = [f"trial {k}: rms {e:.2e} {unit}" for k, e in enumerate(result.rms_error, start=1)]
+    if setup.tool is not None and record is not None:
+        trials = np.array(record.q[: len(labels)])
+        reference, paths = experiment.reference.q, record.paths(len(labels))
+    else:
+        trials, reference, paths = result.y + offset, result.reference + offset, None
+    replay = Replay(experiment.true_arm, trials, experiment.dt, reference=reference,
+                    labels=labels, paths=paths)  # fmt: skip
     return replay.to_html(path, title=f"twolink-ilc run --law {setup.law.name}")
 
 
@@ -140,6 +159,28 @@ def adapt_line(estimate: dict[str, Any], shown: int = 4) -> str:
     return f"adapt after trial {estimate['trial']}: {', '.join(parts)}{more}"
 
 
+def first_input(setup: Any, params: str, flag: str) -> tuple[Any, dict[str, Any]]:
+    """``(u0 or None, u0_source)`` of the set-up's ``u0``: a ``transfer:`` source is fitted
+    (or loaded) and predicted here, before anything runs (errors name ``flag``)."""
+    from twolink_pin.cli._common import parse_list
+    from twolink_pin.transfer.u0_source import (
+        is_transfer,
+        plain_source,
+        transfer_dirs,
+        transfer_input,
+    )
+
+    if not is_transfer(setup.u0):
+        return None, plain_source(setup.u0)
+    with flag_errors(flag):
+        try:
+            return transfer_input(setup, transfer_dirs(setup.u0, flag), parse_list(params))
+        except InputError as exc:
+            if str(exc).startswith(flag):
+                raise
+            raise InputError(f"{flag}: {exc}", flag) from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Handler of ``twolink-ilc run``."""
     from twolink_pin.model.edits import parse_edits
@@ -152,15 +193,21 @@ def run(args: argparse.Namespace) -> int:
     check_out_dir(args.out)
     if args.html is not None:
         check_out_file(args.html)
+    u0, u0_source = first_input(setup, args.transfer_params, "--u0")
     start = time.perf_counter()
     stamps: list[float] = []
+    record = TrialRecorder(setup, true, keep=args.save_trials or args.html is not None)
+    unit = "m" if setup.law.name in TASK_LAWS else "rad"
 
     def progress(trial: Any, max_error: float, rms_error: float) -> None:
         stamps.append(time.perf_counter())
+        tool = record(trial.plant)
         if not args.quiet:
-            print(f"trial {trial.index + 1}: rms {rms_error:.3e} rad, max {max_error:.3e} rad",
-                  file=sys.stderr)  # fmt: skip
+            print(f"trial {trial.index + 1}: rms {rms_error:.3e} {unit}, max {max_error:.3e} "
+                  f"{unit}{tool}", file=sys.stderr)  # fmt: skip
 
+    if u0 is not None:  # the prediction of a transfer: source
+        experiment = replace(experiment, u0=u0)
     result = experiment.run(callback=progress)
     end = time.perf_counter()
     rms = [float(x) for x in result.rms_error]
@@ -176,10 +223,19 @@ def run(args: argparse.Namespace) -> int:
         "robot": setup.robot,
         "joint_names": true.joint_names,
         "parameter_diff": [change.to_dict() for change in true.parameter_diff(model)],
+        "u0_source": u0_source,
     }
+    out.update(record.summary(len(rms)))
+    if args.save_trials:
+        out["trials_file"] = str(record.save(args.out / "trials.npz", len(rms)))
     if setup.law.adapt is not None:
         estimates = getattr(result.extra.get("law"), "estimates", [])
         out["adapt"] = {"parameters": list(setup.law.adapt), "estimates": estimates}
+    if args.save_transfer and rms:
+        from twolink_pin.transfer import save_trial, trial_from_result
+
+        with flag_errors("--save-transfer"):
+            save_trial(args.out, trial_from_result(setup, result, source=str(args.out)))
     path = atomic_write_text(args.out / "results.json", json.dumps(out, indent=2) + "\n")
     name = setup.law.name
     if not rms:
@@ -188,7 +244,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     best = f"best {out['best_rms_error']:.3e} at trial {out['best_trial']}"
     print(f"{name}: {result.status} after {len(rms)} trials; RMS error first -> last "
-          f"{rms[0]:.3e} -> {rms[-1]:.3e} rad (first/last x{out['reduction'] or 0:.3g}; "
+          f"{rms[0]:.3e} -> {rms[-1]:.3e} {unit} (first/last x{out['reduction'] or 0:.3g}; "
           f"{best}); {path}")  # fmt: skip
     if out.get("adapt", {}).get("estimates"):
         print(adapt_line(out["adapt"]["estimates"][-1]))
@@ -196,7 +252,7 @@ def run(args: argparse.Namespace) -> int:
         report("run", f"diverged: {result.reason}")
     if args.html is not None:
         try:
-            html = write_replay(args.html, experiment, result)
+            html = write_replay(args.html, experiment, result, record)
             print(f"replay: {html}")
         except ImportError as exc:  # the viewer or meshcat missing: results stand
             report("run", f"no replay written ({exc})")
