@@ -10,6 +10,7 @@
     twolink-ilc session status DIR [--json] [--plot FILE]
     twolink-ilc session replay DIR --html FILE               # the measured trials in Meshcat
     twolink-ilc session simulate DIR [--true EDITS] [--noise K=V,...] [--seed S]
+    twolink-ilc session run DIR --franka HOST [--trials K] [--realtime enforce|ignore]
     twolink-ilc session verify DIR            # read and check every committed file
     twolink-ilc session rollback DIR K        # back to trial K (later trials deleted)
     twolink-ilc session recover DIR           # rebuild a lost manifest from the trials
@@ -119,6 +120,9 @@ def add_parser(subparsers: Any) -> None:
     sim.add_argument("--no-torque", action="store_true", help="log no tau:<joint> columns")
     sim.set_defaults(func=run_simulate)
 
+    from twolink_pin.cli.session_run import add_run_parser
+
+    add_run_parser(sub)
     ver = sub.add_parser("verify", help="read every committed file and check its checksum")
     ver.add_argument("dir", type=Path, metavar="DIR")
     ver.set_defaults(func=run_verify)

@@ -104,6 +104,10 @@ class ILCSetup:
         reference_file: a waypoint/trajectory CSV or ``.npz`` file for the reference.
         wn: natural frequency of the designed PD loop [rad/s]; ``None``: 10.
         zeta: damping ratio of the designed PD loop [-]; ``None``: 1.
+        gravity_compensated: the robot's controller adds the gravity torque to every command
+            itself (a Franka): the true and the model arm are then the robot without gravity
+            (its model's gravity set to zero), as the robot sees the command; the law, the
+            stand-in and a model feedforward (``u0="model"``) all use them.
         effects: the true arm's effects as text (:mod:`~twolink_pin.sim.effects_spec`); ``""``.
         tool: the tool frame of a task-space experiment, or ``None``
             (:mod:`~twolink_pin.experiments.task_setup`).
@@ -131,6 +135,7 @@ class ILCSetup:
     reference_file: str | None = None
     wn: float | None = None
     zeta: float | None = None
+    gravity_compensated: bool = False
     effects: str = ""
     tool: str | None = None
     path: str | None = None
@@ -163,6 +168,11 @@ class ILCSetup:
         self._check_robot_fields()
         check_effects_text(self.effects, self.plant == "linear")
         check_task_fields(self)
+        if not isinstance(self.gravity_compensated, bool):
+            raise InputError(
+                f"gravity_compensated: expected True or False, got {self.gravity_compensated!r}",
+                "gravity_compensated",
+            )
 
     def _check_robot_fields(self) -> None:
         if not isinstance(self.robot, str):
@@ -237,6 +247,8 @@ class ILCSetup:
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
             out["law"].pop("adapt", None)
+        if not self.gravity_compensated:  # as before the option existed
+            out.pop("gravity_compensated")
         out = {k: v for k, v in out.items() if k not in ("effects", "tool", "path") or v}
         out["n_samples"] = self.n_samples
         kp, kd = self.feedback_gains(self.model_arm()) if gains is None else gains
@@ -255,11 +267,23 @@ class ILCSetup:
     # ---------------------------------------------------------------- arms and references
     def model_arm(self) -> Arm:
         """The arm the laws learn with: the robot with :attr:`model_params` applied."""
-        return apply_edits(self.robot, self.model_params, self.locked_joints, "model_params")
+        arm = apply_edits(self.robot, self.model_params, self.locked_joints, "model_params")
+        return self._gravity_off(arm)
+
+    def _gravity_off(self, arm: Arm) -> Arm:
+        """``arm``, without gravity for a gravity-compensated robot (a named robot or an Arm)."""
+        if not self.gravity_compensated or arm.gravity_constant == 0.0:
+            return arm
+        import pinocchio as pin
+
+        out = arm.copy()
+        out.model.gravity = pin.Motion.Zero()
+        return out
 
     def true_arm(self) -> Arm:
         """The arm the plant simulates: the robot with :attr:`true_params` applied."""
-        return apply_edits(self.robot, self.true_params, self.locked_joints, "true_params")
+        arm = apply_edits(self.robot, self.true_params, self.locked_joints, "true_params")
+        return self._gravity_off(arm)
 
     def arms(self) -> tuple[Arm, Arm]:
         """``(true_arm, model_arm)``, each an independent copy.
