@@ -18,7 +18,7 @@ import numpy as np
 from twolink_pin.model import urdf_edits as edits
 
 if TYPE_CHECKING:  # pragma: no cover
-    from twolink_pin.model.arm import Arm
+    from twolink_pin.model.arm_like import DescribedArm
 
 #: Values differ when ``|a - b| > RTOL * max(|a|, |b|)`` (largest entry of the parameter).
 RTOL = 1e-12
@@ -85,7 +85,7 @@ def _lone_link(root: ET.Element, name: str) -> tuple[str, dict[str, Any]]:
     return ("payload" if leaf and parent.get("type") == "fixed" else "link"), values
 
 
-def parameter_diff(a: Arm, b: Arm) -> list[ParameterChange]:
+def parameter_diff(a: DescribedArm, b: DescribedArm) -> list[ParameterChange]:
     """The parameters in which arm ``a`` differs from arm ``b`` (empty if none).
 
     Args:

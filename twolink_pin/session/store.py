@@ -36,7 +36,7 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-from twolink_pin._io import atomic_write_bytes
+from twolink_pin._io import atomic_write_bytes, fsync_directory
 from twolink_pin.exceptions import InputError, SessionStoreError
 from twolink_pin.session._lock import LOCK_NAME, DirectoryLock
 from twolink_pin.session._recover import (
@@ -51,7 +51,6 @@ from twolink_pin.session._store_files import (
     MANIFEST,
     TrialRecord,
     TrialWriter,
-    fsync_dir,
     is_leftover,
     is_trial_dir,
     load_manifest,
@@ -226,7 +225,7 @@ class SessionStore(VerifiedReads):
     def _clean(self) -> None:
         for entry in leftovers(self.directory, self._manifest):
             remove_entry(entry, self.directory)
-        fsync_dir(self.directory)
+        fsync_directory(self.directory)
 
     def close(self) -> None:
         """Release the lock (if held). The object can still be read afterwards."""
@@ -347,7 +346,7 @@ class SessionStore(VerifiedReads):
             if target.exists():  # left by an interrupted commit: never listed in the manifest
                 remove_entry(target, self.directory)
             os.rename(staging, target)
-            fsync_dir(self.directory)
+            fsync_directory(self.directory)
             manifest = dict(self._manifest, trials=[*self._manifest["trials"], entry])
             manifest.pop("dropped", None)  # what a rollback dropped is gone (see _clean)
             self._write_manifest(manifest)  # the commit point
@@ -362,7 +361,7 @@ class SessionStore(VerifiedReads):
 
     def _write_manifest(self, manifest: dict[str, Any]) -> None:
         atomic_write_bytes(self.directory / MANIFEST, to_json("manifest", manifest))
-        fsync_dir(self.directory)
+        fsync_directory(self.directory)
         self._manifest = manifest
 
     def rollback(self, index: int) -> None:
@@ -387,4 +386,4 @@ class SessionStore(VerifiedReads):
         self._write_manifest(dict(self._manifest, trials=kept, dropped=dropped))
         for name in dropped:
             remove_entry(self.directory / name, self.directory)
-        fsync_dir(self.directory)
+        fsync_directory(self.directory)
