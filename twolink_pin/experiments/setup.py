@@ -159,8 +159,8 @@ class ILCSetup:
             )
         ok = self.u0 in U0S or str(self.u0).startswith("transfer:")
         if not ok or (self.u0 != "zero" and self.plant == "linear"):
-            raise InputError(f"u0: expected 'zero', or 'model' or 'transfer:DIR,...' (nonlinear "
-                             f"plant only), got {self.u0!r} on the {self.plant} plant",
+            raise InputError(f"u0: expected 'zero' or (nonlinear plant only) 'model' or "
+                             f"'transfer:DIR,...', got {self.u0!r} on the {self.plant} plant",
                              "u0")  # fmt: skip
         object.__setattr__(self, "trials", as_int("trials", self.trials, minimum=1))
         if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
