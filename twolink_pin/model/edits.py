@@ -36,6 +36,7 @@ import numpy as np
 
 from twolink_pin.exceptions import InputError, ModelError
 from twolink_pin.model.robots import PAPER, load_robot, source_stamp
+from twolink_pin.paper import constants as paper
 
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.arm import Arm
@@ -307,7 +308,7 @@ def _edited(
     parsed = _parsed(dict(items), argument)
     _check_template([e for e, _ in parsed], robot, argument)
     template = {e.field: (e, v) for e, v in parsed if e.kind == "template"}
-    defaults = {"m1": 1.0, "m2": 1.0, "l1": 0.3, "l2": 0.3, "g": 9.8, "payload": 0.0}
+    defaults = {**paper.params(), "payload": 0.0}
     values = {f: defaults[f] * v if e.scales else v for f, (e, v) in template.items()}
     try:
         if robot == PAPER:
@@ -316,10 +317,9 @@ def _edited(
         else:
             arm = load_robot(robot, locked_joints, values.get("g"))
     except ModelError as exc:  # the edited template is not a valid arm: the edits are to blame
-        if not template:
+        if not template or exc.argument is not None:  # already named (e.g. payload >= 0)
             raise
-        shown = ", ".join(e.text(v) for e, v in template.values())
-        raise ModelError(f"{argument}: {shown}: {exc}", exc.element, argument=argument) from None
+        raise ModelError(str(exc), exc.element, argument=argument) from None
     for edit, value in parsed:
         _check_name(arm, edit, edit.text(value), argument)
     return _apply(arm, parsed, argument)
