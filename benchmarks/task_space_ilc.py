@@ -24,10 +24,9 @@ import numpy as np
 
 import ilc
 from twolink_pin import ArmPlant, Effects, JointElasticity, PDFeedback, RolloutOptions
-from twolink_pin.experiments.law_spec import default_r_weight
 from twolink_pin.experiments.setup import ILCSetup
 from twolink_pin.learning.feedback_design import design_pd
-from twolink_pin.learning.model_based import ModelBasedILC
+from twolink_pin.learning.model_based import ModelBasedILC, default_r_weight
 from twolink_pin.sim.references import array_reference
 from twolink_pin.task.ik import solve_path, tool_positions
 from twolink_pin.task.laws import InverseJacobianILC, TaskSpaceILC
