@@ -59,11 +59,13 @@ def file_format(path: Path, format: str | None) -> str:
     return fmt
 
 
-def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:
+def read_csv_table(path: Path, blank: Sequence[str] = ()) -> tuple[list[str], FloatArray]:
     """The header and the numbers of a CSV table.
 
     Args:
         path: the CSV file.
+        blank: columns whose blank fields mean "no value" and read as NaN (a field ``nan`` or
+            ``inf`` in them is refused, as only a blank says so).
 
     Returns:
         ``(header, data)``: the stripped column names, and a float array of shape
@@ -110,6 +112,7 @@ def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:
                 "path",
                 sample=sample,
             )
+    body = _blanks_as_nan(path, header, body, blank)
     try:
         data = np.array(body, dtype=np.float64).reshape(len(body), len(header))
     except ValueError:
@@ -127,6 +130,30 @@ def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:
                     ) from None
         raise  # pragma: no cover - numpy refused what float() accepts
     return header, data
+
+
+def _blanks_as_nan(
+    path: Path, header: list[str], body: list[list[str]], blank: Sequence[str]
+) -> list[list[str]]:
+    """``body`` with the blank fields of the ``blank`` columns as ``"nan"``; a non-finite
+    number written in them refused (naming the column and the sample)."""
+    columns = [(header.index(c), c) for c in blank if c in header]
+    if not columns:
+        return body
+    for sample, row in enumerate(body):
+        for i, name in columns:
+            field = row[i].strip()
+            if not field:
+                row[i] = "nan"
+            elif _is_number(field) and not np.isfinite(float(field)):
+                raise TrialLogError(
+                    f"{path}: {name}: non-finite value {field[:40]!r} at sample {sample}; "
+                    "expected a number, or a blank where there is no value",
+                    "path",
+                    column=name,
+                    sample=sample,
+                )
+    return body
 
 
 #: bounds checked before a log is parsed: file size [bytes], columns, samples, line length

@@ -61,6 +61,7 @@ from twolink_pin.session.plan import SessionPlan, error_norms
 from twolink_pin.session.recorded_plant import rebuild_torque
 from twolink_pin.session.resample import align_trial
 from twolink_pin.session.store import SessionStore
+from twolink_pin.session.tool_log import tool_meta
 from twolink_pin.session.trial_io import read_trial, write_trial
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -371,6 +372,8 @@ class LearningSession:
             "tau_from_log": aligned.tau is not None,
             "t0": aligned.t0,
         }
+        if aligned.tool is not None:
+            meta.update(tool_meta(self.setup, plan.target, aligned.tool))
         for key, value in (extra_meta or {}).items():
             if key in meta:
                 raise InputError(f"extra_meta: {key!r} is the session's own entry", "extra_meta")
@@ -387,7 +390,8 @@ class LearningSession:
                 write_trial(writer.file(name), trial)
             write_npz(
                 writer.file(ALIGNED),
-                {"t": aligned.t, "q": aligned.q, "v": aligned.v, "tau": tau, "e": e},
+                {"t": aligned.t, "q": aligned.q, "v": aligned.v, "tau": tau, "e": e}
+                | ({} if aligned.tool is None else {"tool": aligned.tool}),
             )
             write_feedforward(writer.file(NEXT_INPUT), next_ff)
         self._next = (index, next_ff)

@@ -2,7 +2,8 @@
 
 Sample times ``t`` [s], joint angles ``q`` [rad], and optionally joint velocities ``v``
 [rad/s] and the total applied joint torques ``tau`` [N m], at any rate and from any start
-time. Files: :mod:`twolink_pin.session.trial_io`; checks and the ILC grid:
+time; optionally a tool sensor's readings ``tool`` [m] at its own times ``tool_t``. Files:
+:mod:`twolink_pin.session.trial_io`; checks and the ILC grid:
 :mod:`twolink_pin.session.resample`.
 """
 
@@ -17,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from twolink_pin._validation import holds_text_or_bool, plain_array
 from twolink_pin.exceptions import InputError, TrialLogError
 from twolink_pin.session._table import check_joints
+from twolink_pin.session.tool_log import tool_arrays
 
 FloatArray = NDArray[np.float64]
 
@@ -74,6 +76,10 @@ class MeasuredTrial:
         v: joint velocities [rad/s], shape ``(K, n)``, or ``None`` when not logged.
         tau: total applied joint torques [N m], shape ``(K, n)``, or ``None``.
         source: where the log came from (a file name), used in error messages.
+        tool: a tool sensor's readings of the tool position [m], shape ``(M, 3)`` (x, y, z),
+            or ``None`` (:mod:`~twolink_pin.session.tool_log`).
+        tool_t: the readings' times [s], shape ``(M,)``, at the sensor's own rate; default
+            ``t`` (one reading per sample).
     """
 
     t: FloatArray
@@ -82,6 +88,8 @@ class MeasuredTrial:
     v: FloatArray | None = None
     tau: FloatArray | None = None
     source: str = ""
+    tool: FloatArray | None = None
+    tool_t: FloatArray | None = None
 
     def __post_init__(self) -> None:
         names = self.joint_names
@@ -109,6 +117,9 @@ class MeasuredTrial:
         object.__setattr__(self, "q", _signal("q", self.q, shape))
         object.__setattr__(self, "v", _signal("v", self.v, shape))
         object.__setattr__(self, "tau", _signal("tau", self.tau, shape))
+        tool, tool_t = tool_arrays(t, self.tool, self.tool_t)
+        object.__setattr__(self, "tool", tool)
+        object.__setattr__(self, "tool_t", tool_t)
 
     @property
     def n_samples(self) -> int:
@@ -142,5 +153,6 @@ class MeasuredTrial:
             return None if a is None else a[:, order]
 
         return MeasuredTrial(
-            self.t, self.q[:, order], names, pick(self.v), pick(self.tau), self.source
-        )
+            self.t, self.q[:, order], names, pick(self.v), pick(self.tau), self.source,
+            self.tool, self.tool_t,
+        )  # fmt: skip

@@ -23,6 +23,8 @@ then resamples:
   each grid time (a Savitzky-Golay derivative on the raw, possibly uneven, timestamps; see
   :func:`smooth_derivative`).
 - **Torque.** The log's ``tau`` interpolated like ``q``, or ``None``.
+- **Tool.** A tool sensor's readings (``x``, ``y``, ``z``: :mod:`~twolink_pin.session.tool_log`)
+  checked like ``q`` and interpolated from their own times, or ``None``.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from scipy.interpolate import CubicSpline, PchipInterpolator
 from twolink_pin._validation import as_scalar, as_vector
 from twolink_pin.exceptions import InputError, TrialLogError
 from twolink_pin.session.measured import MeasuredTrial
+from twolink_pin.session.tool_log import align_tool, validate_tool
 
 FloatArray = NDArray[np.float64]
 
@@ -61,6 +64,7 @@ class AlignedTrial:
         t0: the log time of grid sample 0 [s].
         resampled: false when the log was on the grid and its samples were taken as they are.
         v_from_log: true when ``v`` comes from the log, false when it is a smoothed derivative.
+        tool: a tool sensor's readings on the grid [m], shape ``(N, 3)``, or ``None``.
     """
 
     t: FloatArray
@@ -71,6 +75,7 @@ class AlignedTrial:
     t0: float
     resampled: bool
     v_from_log: bool
+    tool: FloatArray | None = None
 
 
 def _where(trial: MeasuredTrial) -> str:
@@ -126,6 +131,7 @@ def validate_trial(
                 column=column,
                 sample=k,
             )
+    validate_tool(trial, where)
     if q_limits is not None:
         _check_limits(trial, q_limits)
     if t.size < 2:
@@ -336,4 +342,6 @@ def align_trial(
     else:
         v = smooth_derivative(t, trial.q, te, points=velocity_points)
     tau = None if trial.tau is None else resample(trial.tau)
-    return AlignedTrial(grid, q, v, tau, trial.joint_names, start, not on_grid, trial.v is not None)
+    tool = align_tool(trial, te, where, lambda ts, y, at: _interpolate(ts, y, at, method))
+    return AlignedTrial(grid, q, v, tau, trial.joint_names, start, not on_grid,
+                        trial.v is not None, tool)  # fmt: skip

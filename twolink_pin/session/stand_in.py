@@ -50,6 +50,8 @@ class StandInRobot:
         seed: the noise seed; trial ``k`` draws from ``SeedSequence([seed, k])``.
         log_velocity: write ``v:<joint>`` columns.
         log_torque: write ``tau:<joint>`` columns (the total applied torque).
+        tool: a tool frame: also log an ideal tool sensor's readings at the ILC rate (columns
+            ``x``, ``y``, ``z`` [m], the link side's frame position), or ``None``.
     """
 
     def __init__(
@@ -61,8 +63,10 @@ class StandInRobot:
         seed: int = 0,
         log_velocity: bool = True,
         log_torque: bool = True,
+        tool: str | None = None,
     ) -> None:
         self.arm, self.feedback, self.options = arm, feedback, as_options(options)
+        self.tool = tool
         self.seed = int(seed)
         self.log_velocity, self.log_torque = bool(log_velocity), bool(log_torque)
 
@@ -76,13 +80,15 @@ class StandInRobot:
             session: the session.
             arm: the true arm; default the set-up's true arm.
             noise: a :class:`~twolink_pin.Noise` added to the session's rollout options.
-            **kwargs: :class:`StandInRobot`'s other keyword arguments (seed, log_torque, ...).
+            **kwargs: :class:`StandInRobot`'s other keyword arguments (seed, log_torque, ...;
+                ``tool`` defaults to the set-up's tool frame).
         """
         plan = session.plan
         true = plan.setup.arms()[0] if arm is None else arm
         options = kwargs.pop("options", None) or plan.options
         if noise is not None:
             options = dataclasses.replace(options, noise=noise)
+        kwargs.setdefault("tool", plan.setup.tool)
         return cls(true, plan.feedback, options=options, **kwargs)
 
     def run(self, ff: Feedforward, trial: int = 0) -> MeasuredTrial:
@@ -97,6 +103,7 @@ class StandInRobot:
         """
         from twolink_pin.learning.arm_plant import ArmPlant
         from twolink_pin.sim.references import Reference
+        from twolink_pin.task.ik import tool_positions
 
         names = tuple(self.arm.joint_names)
         n = ff.t.shape[0]
@@ -120,6 +127,7 @@ class StandInRobot:
             result.v_meas[:n] if self.log_velocity else None,
             result.tau[:n] if self.log_torque else None,
             "stand-in",
+            None if self.tool is None else tool_positions(self.arm.model, self.tool, result.q[:n]),
         )  # fmt: skip
 
     def run_file(

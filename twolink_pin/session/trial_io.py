@@ -7,9 +7,12 @@ logged while it ran one trial: times ``t`` [s], angles ``q`` [rad], optionally v
 Files (docs/sessions.md has examples):
 
 - CSV (``.csv``): a header ``t``, ``q:<joint>``, optional ``v:<joint>``, optional
-  ``tau:<joint>`` with the URDF's joint names, columns in any order, then one line per sample.
+  ``tau:<joint>`` with the URDF's joint names, optional ``x``, ``y``, ``z`` (a tool sensor's
+  readings [m], blank on the rows without one: :mod:`~twolink_pin.session.tool_log`), columns
+  in any order, then one line per sample.
 - ``.npz``: arrays ``t`` ``(K,)``, ``q`` ``(K, n)``, optional ``v``, ``tau`` ``(K, n)``, and
-  ``joint_names`` ``(n,)`` (strings), the columns in that order.
+  ``joint_names`` ``(n,)`` (strings), the columns in that order; optional ``tool`` ``(M, 3)``
+  and ``tool_t`` ``(M,)``.
 - ROS 2 bag (a bag directory, or its ``.db3``/``.mcap`` file): ``sensor_msgs/msg/JointState``
   messages, read with the optional ``rosbags`` library (``pip install 'twolink-ilc[ros]'``);
   see :mod:`twolink_pin.session.rosbag_io`.
@@ -24,16 +27,26 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from twolink_pin.exceptions import InputError, TrialLogError
 from twolink_pin.session._table import (
     as_path,
+    file_format,
     joint_columns,
     read_csv_table,
     read_npz,
+    write_npz,
     write_signals,
 )
 from twolink_pin.session.measured import MeasuredTrial
 from twolink_pin.session.rosbag_io import BAG_SUFFIXES, read_trial_bag
+from twolink_pin.session.tool_log import (
+    TOOL_COLUMNS,
+    csv_with_tool,
+    split_tool_columns,
+    write_csv_text,
+)
 
 __all__ = ["MeasuredTrial", "read_trial", "read_trial_csv", "read_trial_npz", "write_trial"]
 
@@ -57,20 +70,22 @@ def read_trial_csv(
             missing or extra joints, or a field that is not a number.
     """
     p = as_path(path)
-    header, data = read_csv_table(p)
+    header, data = read_csv_table(p, blank=TOOL_COLUMNS)
     if "t" not in header:
         raise TrialLogError(
             f"{p}: expected a column 't' (time [s]), got {header}", "path", column="t"
         )
-    others = [name for name in header if name != "t"]
+    tool, tool_t = split_tool_columns(p, header, data[:, header.index("t")], data)
+    others = [name for name in header if name != "t" and name not in TOOL_COLUMNS]
     index = [header.index(name) for name in others]
     names, cols = joint_columns(p, others, _KINDS, joint_names)
     arrays: dict[str, Any] = {
         kind: None if c is None else data[:, [index[i] for i in c]] for kind, c in cols.items()
     }
     return MeasuredTrial(
-        data[:, header.index("t")], arrays["q"], names, arrays["v"], arrays["tau"], str(p)
-    )
+        data[:, header.index("t")], arrays["q"], names, arrays["v"], arrays["tau"], str(p),
+        tool, tool_t,
+    )  # fmt: skip
 
 
 def read_trial_npz(
@@ -91,7 +106,7 @@ def read_trial_npz(
             other keys, arrays of the wrong shape, or missing or extra joints.
     """
     p = as_path(path)
-    arrays = read_npz(p, ("t", "q", "v", "tau", "joint_names"))
+    arrays = read_npz(p, ("t", "q", "v", "tau", "joint_names", "tool", "tool_t"))
     for key in ("t", "q", "joint_names"):
         if key not in arrays:
             raise TrialLogError(
@@ -110,6 +125,8 @@ def read_trial_npz(
             arrays.get("v"),
             arrays.get("tau"),
             str(p),
+            arrays.get("tool"),
+            arrays.get("tool_t"),
         )
     except TrialLogError as exc:
         raise TrialLogError(f"{p}: {exc}", "path", column=exc.column) from None
@@ -178,4 +195,14 @@ def write_trial(
     """
     signals = [("q", trial.q), ("v", trial.v), ("tau", trial.tau)]
     present = [(kind, arr) for kind, arr in signals if arr is not None]
-    return write_signals(as_path(path), format, trial.t, present, trial.joint_names)
+    p = as_path(path)
+    if trial.tool is None or trial.tool_t is None:
+        return write_signals(p, format, trial.t, present, trial.joint_names)
+    if file_format(p, format) == "npz":
+        arrays: dict[str, Any] = {"t": trial.t, **dict(present), "tool": trial.tool,
+                                  "tool_t": trial.tool_t}  # fmt: skip
+        arrays["joint_names"] = np.array(trial.joint_names, dtype=np.str_)
+        return write_npz(p, arrays)
+    header = ["t"] + [f"{kind}:{j}" for kind, _ in present for j in trial.joint_names]
+    data = np.column_stack([trial.t, *[arr for _, arr in present]])
+    return write_csv_text(p, csv_with_tool(header, data, trial))
