@@ -37,7 +37,7 @@ def _log(directory: Path) -> tuple[MeasuredTrial, object]:
     rows = np.r_[np.arange(0, measured.n_samples - 1, EVERY), measured.n_samples - 1]
     tool = tool_positions(true.model, "tool0", measured.q[rows])
     trial = MeasuredTrial(measured.t, measured.q, measured.joint_names, measured.v,
-                          measured.tau, "robot", tool, measured.t[rows])  # fmt: skip
+                          measured.tau, "robot", tool, measured.t[rows], "tool0")  # fmt: skip
     return trial, true
 
 
@@ -49,7 +49,7 @@ def test_tool_columns_at_another_rate_are_resampled_stored_and_reported(
     trial, true = _log(directory)
     log = write_trial(tmp_path / "log.csv", trial)
     lines = log.read_text().splitlines()
-    assert lines[0].endswith(",x,y,z") and lines[2].endswith(",,,")  # no reading on row 1
+    assert lines[0].endswith(",x:tool0,y:tool0,z:tool0") and lines[2].endswith(",,,")
     again = read_trial(log)
     np.testing.assert_array_equal(again.tool_t, trial.tool_t)
     np.testing.assert_array_equal(again.tool, trial.tool)
@@ -70,7 +70,7 @@ def test_tool_columns_at_another_rate_are_resampled_stored_and_reported(
     capsys.readouterr()
     assert main(["session", "status", str(directory), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)["trials"][0]
-    assert info["tool_from_log"] is True
+    assert info["tool_from_log"] is True and info["tool_frame"] == "tool0"
     assert info["tool_rms_mm"] == pytest.approx(record.meta["tool_rms_mm"], rel=1e-12)
 
 
@@ -79,7 +79,7 @@ def test_simulate_with_a_tool_frame_logs_the_tool(tmp_path: Path) -> None:
     LearningSession.create(directory, SETUP).close()
     assert main(["session", "simulate", str(directory), "--log", str(tmp_path / "l.csv")]) == 0
     header = (tmp_path / "l.csv").read_text().splitlines()[0].split(",")
-    assert header[-3:] == ["x", "y", "z"]
+    assert header[-3:] == ["x:tool0", "y:tool0", "z:tool0"]
     with LearningSession.open(directory, writable=False) as session:
         meta = session.store.trials[1].meta
         history = session.history
@@ -91,7 +91,19 @@ def test_simulate_with_a_tool_frame_logs_the_tool(tmp_path: Path) -> None:
     assert meta["tool_rms_mm"] == pytest.approx(np.sqrt(np.mean(dist**2)) * 1e3, rel=1e-6)
 
 
-def test_a_log_without_a_tool_frame_stores_the_readings_only(tmp_path: Path) -> None:
+def test_a_log_of_another_frame_is_refused(tmp_path: Path) -> None:
+    directory = tmp_path / "s"
+    LearningSession.create(directory, SETUP).close()
+    trial, _ = _log(directory)
+    other = MeasuredTrial(trial.t, trial.q, trial.joint_names, trial.v, trial.tau, "robot",
+                          trial.tool, trial.tool_t, "wrist_3_link")  # fmt: skip
+    with LearningSession.open(directory) as session:
+        with pytest.raises(TrialLogError, match=r"x:wrist_3_link: the log's tool sensor reads"):
+            session.record(other)
+        assert session.n_trials == 0
+
+
+def test_a_log_without_a_tool_path_stores_the_readings_only(tmp_path: Path) -> None:
     setup = ILCSetup(horizon=0.2, dt=0.002)
     with LearningSession.create(tmp_path / "s", setup) as session:
         measured = StandInRobot.for_session(session).run(session.next_input(), 1)
@@ -102,24 +114,23 @@ def test_a_log_without_a_tool_frame_stores_the_readings_only(tmp_path: Path) -> 
         assert meta["tool_from_log"] is True and "tool_rms_mm" not in meta
 
 
-HEAD = "t,q:joint1,q:joint2"
+HEAD, XYZ = "t,q:joint1,q:joint2", "x:tcp,y:tcp,z:tcp"
+BAD_TOOL_COLUMNS = [
+    (XYZ, ["0,0,0,1,2,3", "0.1,0,0,nan,2,3"], r"x:tcp: non-finite value 'nan' at sample 1",
+     "x:tcp"),
+    (XYZ, ["0,0,0,1,2,inf"], r"z:tcp: non-finite value 'inf' at sample 0", "z:tcp"),
+    ("x:tcp,y:tcp", ["0,0,0,1,2"], r"z:tcp: a tool sensor's log has columns x:tcp, y:tcp", "z:tcp"),
+    (XYZ, ["0,0,0,1,a lot,3"], r"y:tcp: expected a number at sample 0", "y:tcp"),
+    (XYZ, ["0,0,0,1,2,"], r"z:tcp: blank at sample 0 where the row's other tool", "z:tcp"),
+    ("x,y,z", ["0,0,0,1,2,3"], r"x: expected a tool column x:<frame>", "x"),
+    ("x:a,y:a,z:a,x:b", ["0,0,0,1,2,3,4"], r"x:b: tool columns of two frames", "x:b"),
+]  # fmt: skip
 
 
 @pytest.mark.parametrize(
     ("columns", "rows", "match", "column"),
-    [
-        (
-            "x,y,z",
-            ["0,0,0,1,2,3", "0.1,0,0,nan,2,3"],
-            r"x: non-finite value 'nan' at sample 1",
-            "x",
-        ),
-        ("x,y,z", ["0,0,0,1,2,inf"], r"z: non-finite value 'inf' at sample 0", "z"),
-        ("x,y", ["0,0,0,1,2"], r"z: a tool sensor's log has columns x, y and z", "z"),
-        ("x,y,z", ["0,0,0,1,a lot,3"], r"y: expected a number at sample 0", "y"),
-        ("x,y,z", ["0,0,0,1,2,"], r"z: blank at sample 0 where the row's other tool", "z"),
-    ],
-    ids=["nan", "inf", "only-x-and-y", "text", "partly-blank"],
+    BAD_TOOL_COLUMNS,
+    ids=["nan", "inf", "only-x-and-y", "text", "partly-blank", "no-frame", "two-frames"],
 )
 def test_bad_tool_columns_are_refused_naming_the_column(
     tmp_path: Path, columns: str, rows: list[str], match: str, column: str
@@ -137,10 +148,10 @@ def test_bad_tool_readings_are_refused_on_alignment() -> None:
     tool = np.zeros((10, 3))
     tool[4, 1] = np.nan
     bad = MeasuredTrial(t, q, ("a", "b"), tool=tool, tool_t=t[::5])
-    with pytest.raises(TrialLogError, match=r"y: non-finite value nan at tool reading 4"):
+    with pytest.raises(TrialLogError, match=r"y:tool: non-finite value nan at tool reading 4"):
         align_trial(bad, 0.01, 50)
     short = MeasuredTrial(t, q, ("a", "b"), tool=np.zeros((5, 3)), tool_t=t[:25:5])
-    with pytest.raises(TrialLogError, match=r"x: the tool readings cover t=0 to 0.2 s"):
+    with pytest.raises(TrialLogError, match=r"x:tool: the tool readings cover t=0 to 0.2 s"):
         align_trial(short, 0.01, 50)
     with pytest.raises(TrialLogError, match=r"tool: expected shape \(M, 3\)"):
         MeasuredTrial(t, q, ("a", "b"), tool=np.zeros((50, 2)))

@@ -17,7 +17,7 @@ import csv
 import io
 import os
 import zipfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -59,13 +59,15 @@ def file_format(path: Path, format: str | None) -> str:
     return fmt
 
 
-def read_csv_table(path: Path, blank: Sequence[str] = ()) -> tuple[list[str], FloatArray]:
+def read_csv_table(
+    path: Path, blank: Callable[[str], bool] | None = None
+) -> tuple[list[str], FloatArray]:
     """The header and the numbers of a CSV table.
 
     Args:
         path: the CSV file.
-        blank: columns whose blank fields mean "no value" and read as NaN (a field ``nan`` or
-            ``inf`` in them is refused, as only a blank says so).
+        blank: which columns (by name) may have blank fields, meaning "no value", read as NaN
+            (a field ``nan`` or ``inf`` in them is refused, as only a blank says so).
 
     Returns:
         ``(header, data)``: the stripped column names, and a float array of shape
@@ -133,11 +135,11 @@ def read_csv_table(path: Path, blank: Sequence[str] = ()) -> tuple[list[str], Fl
 
 
 def _blanks_as_nan(
-    path: Path, header: list[str], body: list[list[str]], blank: Sequence[str]
+    path: Path, header: list[str], body: list[list[str]], blank: Callable[[str], bool] | None
 ) -> list[list[str]]:
     """``body`` with the blank fields of the ``blank`` columns as ``"nan"``; a non-finite
     number written in them refused (naming the column and the sample)."""
-    columns = [(header.index(c), c) for c in blank if c in header]
+    columns = [] if blank is None else [(i, c) for i, c in enumerate(header) if blank(c)]
     if not columns:
         return body
     for sample, row in enumerate(body):

@@ -373,7 +373,7 @@ class LearningSession:
             "t0": aligned.t0,
         }
         if aligned.tool is not None:
-            meta.update(tool_meta(self.setup, plan.target, aligned.tool))
+            meta.update(tool_meta(self.setup, plan.target, aligned.tool, trial.tool_frame))
         for key, value in (extra_meta or {}).items():
             if key in meta:
                 raise InputError(f"extra_meta: {key!r} is the session's own entry", "extra_meta")

@@ -80,6 +80,7 @@ class MeasuredTrial:
             or ``None`` (:mod:`~twolink_pin.session.tool_log`).
         tool_t: the readings' times [s], shape ``(M,)``, at the sensor's own rate; default
             ``t`` (one reading per sample).
+        tool_frame: the frame the sensor reads (the CSV columns' ``x:<frame>``), or ``None``.
     """
 
     t: FloatArray
@@ -90,6 +91,7 @@ class MeasuredTrial:
     source: str = ""
     tool: FloatArray | None = None
     tool_t: FloatArray | None = None
+    tool_frame: str | None = None
 
     def __post_init__(self) -> None:
         names = self.joint_names
@@ -120,6 +122,12 @@ class MeasuredTrial:
         tool, tool_t = tool_arrays(t, self.tool, self.tool_t)
         object.__setattr__(self, "tool", tool)
         object.__setattr__(self, "tool_t", tool_t)
+        frame = self.tool_frame
+        if frame is not None and (not isinstance(frame, str) or not frame or tool is None):
+            raise InputError(
+                f"tool_frame: expected a frame name with tool readings, got {frame!r}",
+                "tool_frame",
+            )
 
     @property
     def n_samples(self) -> int:
@@ -154,5 +162,5 @@ class MeasuredTrial:
 
         return MeasuredTrial(
             self.t, self.q[:, order], names, pick(self.v), pick(self.tau), self.source,
-            self.tool, self.tool_t,
+            self.tool, self.tool_t, self.tool_frame,
         )  # fmt: skip

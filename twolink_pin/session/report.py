@@ -18,8 +18,8 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["plot_errors", "status", "status_lines", "write_replay"]
 
 
-#: a trial's tool-sensor entries, reported when its log had x, y, z columns
-_TOOL_KEYS = ("tool_from_log", "tool_rms_mm", "tool_max_mm")
+#: a trial's tool-sensor entries, reported when its log had x:, y:, z: columns
+_TOOL_KEYS = ("tool_from_log", "tool_frame", "tool_rms_mm", "tool_max_mm")
 
 
 def status(session: LearningSession) -> dict[str, Any]:
@@ -28,9 +28,10 @@ def status(session: LearningSession) -> dict[str, Any]:
     Keys: ``directory``, ``robot``, ``law``, ``joint_names``, ``n_samples``, ``dt`` [s],
     ``horizon`` [s], ``feedback_mode``, ``trials_recorded``, ``next_trial``, ``trials`` (one
     dict per recorded trial: ``index``, ``rms_error`` and ``max_error`` [rad], ``source``,
-    ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``; with a tool sensor's ``x``,
-    ``y``, ``z`` columns also ``tool_from_log`` and, for a set-up with a tool frame,
-    ``tool_rms_mm`` and ``tool_max_mm``), ``tolerance`` (the set-up's
+    ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``; with a tool sensor's
+    ``x:<frame>``, ``y:<frame>``, ``z:<frame>`` columns also ``tool_from_log``, ``tool_frame``
+    and, for a set-up with a tool path, ``tool_rms_mm`` and ``tool_max_mm``), ``tolerance``
+    (the set-up's
     ``tol``: the RMS error [rad] at which the session has converged), ``converged`` (whether a
     trial reached it), ``converged_at`` (the first trial that did, or ``None``), ``setup``
     (the whole set-up) and ``u0_source`` (where the first input came from: ``kind`` zero,

@@ -23,7 +23,7 @@ then resamples:
   each grid time (a Savitzky-Golay derivative on the raw, possibly uneven, timestamps; see
   :func:`smooth_derivative`).
 - **Torque.** The log's ``tau`` interpolated like ``q``, or ``None``.
-- **Tool.** A tool sensor's readings (``x``, ``y``, ``z``: :mod:`~twolink_pin.session.tool_log`)
+- **Tool.** A tool sensor's readings (``x:<frame>``, ...: :mod:`~twolink_pin.session.tool_log`)
   checked like ``q`` and interpolated from their own times, or ``None``.
 """
 

@@ -51,7 +51,8 @@ class StandInRobot:
         log_velocity: write ``v:<joint>`` columns.
         log_torque: write ``tau:<joint>`` columns (the total applied torque).
         tool: a tool frame: also log an ideal tool sensor's readings at the ILC rate (columns
-            ``x``, ``y``, ``z`` [m], the link side's frame position), or ``None``.
+            ``x:<frame>``, ``y:<frame>``, ``z:<frame>`` [m], the link side's frame position),
+            or ``None``.
     """
 
     def __init__(
@@ -128,6 +129,7 @@ class StandInRobot:
             result.tau[:n] if self.log_torque else None,
             "stand-in",
             None if self.tool is None else tool_positions(self.arm.model, self.tool, result.q[:n]),
+            tool_frame=self.tool,
         )  # fmt: skip
 
     def run_file(

@@ -3,11 +3,13 @@
 A laser tracker or a camera (:class:`~twolink_pin.task.sensor.ToolSensor` in the simulator)
 reads the tool at its own rate, not the encoders'. In a log:
 
-- CSV: columns ``x``, ``y``, ``z`` (all three or none) beside ``t`` and the joints' columns. A
-  row whose three tool fields are blank has no reading (the sensor is slower than the
-  encoders); a reading's time is its row's ``t``. A tool field that is ``nan`` or ``inf``, text,
-  or blank while the row's other tool fields are not, is refused naming the column.
-- ``.npz``: arrays ``tool`` ``(M, 3)`` and ``tool_t`` ``(M,)`` (the readings' times [s]).
+- CSV: columns ``x:<frame>``, ``y:<frame>``, ``z:<frame>`` (all three, one frame, e.g.
+  ``x:tool0``) beside ``t`` and the joints' columns. A row whose three tool fields are blank
+  has no reading (the sensor is slower than the encoders); a reading's time is its row's ``t``.
+  A tool field that is ``nan`` or ``inf``, text, or blank while the row's other tool fields are
+  not, is refused naming the column.
+- ``.npz``: arrays ``tool`` ``(M, 3)``, ``tool_t`` ``(M,)`` (the readings' times [s]) and
+  optionally ``tool_frame`` (a string).
 
 Readings are checked (finite, time increasing) and put on the ILC grid like the joints
 (:func:`~twolink_pin.session.resample.align_trial`: the same ``t0``, the same interpolation on
@@ -32,37 +34,67 @@ if TYPE_CHECKING:  # pragma: no cover
 
 FloatArray = NDArray[np.float64]
 
-#: the tool position's CSV columns [m]
-TOOL_COLUMNS = ("x", "y", "z")
+#: the tool position's CSV column kinds (``x:<frame>``) [m]
+TOOL_KINDS = ("x", "y", "z")
+#: the frame name written when a trial does not give one
+DEFAULT_FRAME = "tool"
+
+
+def is_tool_column(name: str) -> bool:
+    """Whether a CSV column is a tool reading (``x:<frame>``, ``y:...``, ``z:...``)."""
+    return name.partition(":")[0] in TOOL_KINDS
 
 
 def split_tool_columns(
     path: Path, header: Sequence[str], t: FloatArray, data: FloatArray
-) -> tuple[FloatArray | None, FloatArray | None]:
-    """``(tool (M, 3), tool_t (M,))`` of a CSV log's ``x``, ``y``, ``z`` columns (blank fields
-    read as NaN by :func:`~twolink_pin.session._table.read_csv_table`), or ``(None, None)``.
+) -> tuple[FloatArray | None, FloatArray | None, str | None]:
+    """``(tool (M, 3), tool_t (M,), frame)`` of a CSV log's ``x:<frame>``, ``y:<frame>``,
+    ``z:<frame>`` columns (blank fields read as NaN by
+    :func:`~twolink_pin.session._table.read_csv_table`), or ``(None, None, None)``.
 
     Raises:
-        TrialLogError: one or two of the columns only, or a row with some tool fields blank
-            and others not (naming the column and the sample).
+        TrialLogError: a tool column without a frame, two frames, one or two of the columns
+            only, or a row with some tool fields blank and others not (naming the column and
+            the sample).
     """
-    present = [c for c in TOOL_COLUMNS if c in header]
-    if not present:
-        return None, None
-    missing = [c for c in TOOL_COLUMNS if c not in header]
+    columns = [name for name in header if is_tool_column(name)]
+    if not columns:
+        return None, None, None
+    frames = []
+    for name in columns:
+        frame = name.partition(":")[2]
+        if not frame:
+            raise TrialLogError(
+                f"{path}: {name}: expected a tool column x:<frame>, y:<frame> or z:<frame> "
+                "(e.g. x:tool0)",
+                "path",
+                column=name,
+            )
+        if frame not in frames:
+            frames.append(frame)
+    if len(frames) > 1:
+        raise TrialLogError(
+            f"{path}: x:{frames[1]}: tool columns of two frames ({', '.join(frames)}); expected "
+            "one tool sensor's x, y, z",
+            "path",
+            column=f"x:{frames[1]}",
+        )
+    frame = frames[0]
+    wanted = [f"{kind}:{frame}" for kind in TOOL_KINDS]
+    missing = [c for c in wanted if c not in columns]
     if missing:
         raise TrialLogError(
-            f"{path}: {missing[0]}: a tool sensor's log has columns x, y and z (the tool "
-            f"position [m]); got {', '.join(present)} without {', '.join(missing)}",
+            f"{path}: {missing[0]}: a tool sensor's log has columns {', '.join(wanted)} (the "
+            f"tool position [m]); got {', '.join(columns)} without {', '.join(missing)}",
             "path",
             column=missing[0],
         )
-    tool = data[:, [list(header).index(c) for c in TOOL_COLUMNS]]
+    tool = data[:, [list(header).index(c) for c in wanted]]
     blank = np.isnan(tool)
     partial = blank.any(axis=1) & ~blank.all(axis=1)
     if partial.any():
         k = int(np.argmax(partial))
-        column = TOOL_COLUMNS[int(np.argmax(blank[k]))]
+        column = wanted[int(np.argmax(blank[k]))]
         raise TrialLogError(
             f"{path}: {column}: blank at sample {k} where the row's other tool columns have a "
             "reading; expected x, y and z all given or all blank (no reading)",
@@ -71,7 +103,7 @@ def split_tool_columns(
             sample=k,
         )
     rows = ~blank.all(axis=1)
-    return np.array(tool[rows]), np.array(t[rows])
+    return np.array(tool[rows]), np.array(t[rows]), frame
 
 
 def tool_arrays(
@@ -122,7 +154,8 @@ def validate_tool(trial: MeasuredTrial, where: str) -> None:
         bad = ~np.isfinite(arr)
         if bad.any():
             k, j = (int(i) for i in np.argwhere(bad)[0])
-            column = "tool_t" if name == "tool_t" else TOOL_COLUMNS[j]
+            frame = trial.tool_frame or DEFAULT_FRAME
+            column = "tool_t" if name == "tool_t" else f"{TOOL_KINDS[j]}:{frame}"
             raise TrialLogError(
                 f"{where}{column}: non-finite value {arr[k, j]} at tool reading {k}",
                 "trial",
@@ -155,19 +188,20 @@ def align_tool(
     if trial.tool is None or trial.tool_t is None:
         return None
     t = trial.tool_t
+    column = f"x:{trial.tool_frame or DEFAULT_FRAME}"
     if t.shape[0] < 4:
         raise TrialLogError(
-            f"{where}x: the tool sensor has {t.shape[0]} readings, at least 4 are needed",
+            f"{where}{column}: the tool sensor has {t.shape[0]} readings, at least 4 are needed",
             "trial",
-            column="x",
+            column=column,
         )
     slack = 0.5 * float(np.median(np.diff(t)))
     if t[0] > te[0] + slack or t[-1] < te[-1] - slack:
         raise TrialLogError(
-            f"{where}x: the tool readings cover t={t[0]:.9g} to {t[-1]:.9g} s, the grid needs "
-            f"{te[0]:.9g} to {te[-1]:.9g} s",
+            f"{where}{column}: the tool readings cover t={t[0]:.9g} to {t[-1]:.9g} s, the grid "
+            f"needs {te[0]:.9g} to {te[-1]:.9g} s",
             "trial",
-            column="x",
+            column=column,
         )
     n = te.shape[0]
     if t.shape[0] >= n and bool(np.all(np.abs(t[:n] - te) <= 1e-6 * (te[1] - te[0] if n > 1
@@ -196,7 +230,8 @@ def csv_with_tool(header: Sequence[str], data: FloatArray, trial: MeasuredTrial)
     tool = np.full((trial.n_samples, 3), np.nan)
     tool[rows] = trial.tool
     out = io.StringIO()
-    out.write(",".join([*header, *TOOL_COLUMNS]) + "\n")
+    frame = trial.tool_frame or DEFAULT_FRAME
+    out.write(",".join([*header, *(f"{kind}:{frame}" for kind in TOOL_KINDS)]) + "\n")
     for row, reading in zip(np.asarray(data).tolist(), tool.tolist(), strict=True):
         fields = [repr(v) for v in row] + ["" if np.isnan(v) else repr(v) for v in reading]
         out.write(",".join(fields) + "\n")
@@ -225,10 +260,28 @@ def tool_errors_mm(reference: FloatArray, tool: FloatArray) -> tuple[float, floa
     return float(np.sqrt(np.mean(dist**2))), float(np.max(dist))
 
 
-def tool_meta(setup: Any, target: FloatArray, tool: FloatArray) -> dict[str, Any]:
-    """A trial's manifest entries for its aligned tool readings ``(N, 3)`` [m]:
-    ``tool_from_log``, and ``tool_rms_mm``, ``tool_max_mm`` when the set-up has a tool frame."""
+def tool_meta(
+    setup: Any, target: FloatArray, tool: FloatArray, frame: str | None
+) -> dict[str, Any]:
+    """A trial's manifest entries for its aligned tool readings ``(N, 3)`` [m] of ``frame``:
+    ``tool_from_log``, ``tool_frame``, and ``tool_rms_mm``, ``tool_max_mm`` when the set-up
+    has a tool path.
+
+    Raises:
+        TrialLogError: the readings are of another frame than the set-up's tool.
+    """
     meta: dict[str, Any] = {"tool_from_log": True}
+    if frame is not None:
+        meta["tool_frame"] = frame
+    tool_frame = getattr(setup, "tool", None)
+    if frame is not None and tool_frame is not None and frame != tool_frame:
+        raise TrialLogError(
+            f"x:{frame}: the log's tool sensor reads frame {frame!r}, the session's tool path "
+            f"is of {tool_frame!r}; expected columns x:{tool_frame}, y:{tool_frame}, "
+            f"z:{tool_frame}",
+            "trial",
+            column=f"x:{frame}",
+        )
     reference = tool_reference(setup, target)
     if reference is not None:
         meta["tool_rms_mm"], meta["tool_max_mm"] = tool_errors_mm(reference, tool)

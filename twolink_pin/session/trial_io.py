@@ -7,12 +7,13 @@ logged while it ran one trial: times ``t`` [s], angles ``q`` [rad], optionally v
 Files (docs/sessions.md has examples):
 
 - CSV (``.csv``): a header ``t``, ``q:<joint>``, optional ``v:<joint>``, optional
-  ``tau:<joint>`` with the URDF's joint names, optional ``x``, ``y``, ``z`` (a tool sensor's
-  readings [m], blank on the rows without one: :mod:`~twolink_pin.session.tool_log`), columns
+  ``tau:<joint>`` with the URDF's joint names, optional ``x:<frame>``, ``y:<frame>``,
+  ``z:<frame>`` (a tool sensor's readings [m], blank on the rows without one:
+  :mod:`~twolink_pin.session.tool_log`), columns
   in any order, then one line per sample.
 - ``.npz``: arrays ``t`` ``(K,)``, ``q`` ``(K, n)``, optional ``v``, ``tau`` ``(K, n)``, and
-  ``joint_names`` ``(n,)`` (strings), the columns in that order; optional ``tool`` ``(M, 3)``
-  and ``tool_t`` ``(M,)``.
+  ``joint_names`` ``(n,)`` (strings), the columns in that order; optional ``tool`` ``(M, 3)``,
+  ``tool_t`` ``(M,)`` and ``tool_frame``.
 - ROS 2 bag (a bag directory, or its ``.db3``/``.mcap`` file): ``sensor_msgs/msg/JointState``
   messages, read with the optional ``rosbags`` library (``pip install 'twolink-ilc[ros]'``);
   see :mod:`twolink_pin.session.rosbag_io`.
@@ -42,8 +43,8 @@ from twolink_pin.session._table import (
 from twolink_pin.session.measured import MeasuredTrial
 from twolink_pin.session.rosbag_io import BAG_SUFFIXES, read_trial_bag
 from twolink_pin.session.tool_log import (
-    TOOL_COLUMNS,
     csv_with_tool,
+    is_tool_column,
     split_tool_columns,
     write_csv_text,
 )
@@ -70,13 +71,13 @@ def read_trial_csv(
             missing or extra joints, or a field that is not a number.
     """
     p = as_path(path)
-    header, data = read_csv_table(p, blank=TOOL_COLUMNS)
+    header, data = read_csv_table(p, blank=is_tool_column)
     if "t" not in header:
         raise TrialLogError(
             f"{p}: expected a column 't' (time [s]), got {header}", "path", column="t"
         )
-    tool, tool_t = split_tool_columns(p, header, data[:, header.index("t")], data)
-    others = [name for name in header if name != "t" and name not in TOOL_COLUMNS]
+    tool, tool_t, frame = split_tool_columns(p, header, data[:, header.index("t")], data)
+    others = [name for name in header if name != "t" and not is_tool_column(name)]
     index = [header.index(name) for name in others]
     names, cols = joint_columns(p, others, _KINDS, joint_names)
     arrays: dict[str, Any] = {
@@ -84,7 +85,7 @@ def read_trial_csv(
     }
     return MeasuredTrial(
         data[:, header.index("t")], arrays["q"], names, arrays["v"], arrays["tau"], str(p),
-        tool, tool_t,
+        tool, tool_t, frame,
     )  # fmt: skip
 
 
@@ -106,7 +107,7 @@ def read_trial_npz(
             other keys, arrays of the wrong shape, or missing or extra joints.
     """
     p = as_path(path)
-    arrays = read_npz(p, ("t", "q", "v", "tau", "joint_names", "tool", "tool_t"))
+    arrays = read_npz(p, ("t", "q", "v", "tau", "joint_names", "tool", "tool_t", "tool_frame"))
     for key in ("t", "q", "joint_names"):
         if key not in arrays:
             raise TrialLogError(
@@ -127,6 +128,7 @@ def read_trial_npz(
             str(p),
             arrays.get("tool"),
             arrays.get("tool_t"),
+            None if "tool_frame" not in arrays else str(arrays["tool_frame"]),
         )
     except TrialLogError as exc:
         raise TrialLogError(f"{p}: {exc}", "path", column=exc.column) from None
@@ -201,6 +203,8 @@ def write_trial(
     if file_format(p, format) == "npz":
         arrays: dict[str, Any] = {"t": trial.t, **dict(present), "tool": trial.tool,
                                   "tool_t": trial.tool_t}  # fmt: skip
+        if trial.tool_frame is not None:
+            arrays["tool_frame"] = np.array(trial.tool_frame, dtype=np.str_)
         arrays["joint_names"] = np.array(trial.joint_names, dtype=np.str_)
         return write_npz(p, arrays)
     header = ["t"] + [f"{kind}:{j}" for kind, _ in present for j in trial.joint_names]
