@@ -2,8 +2,8 @@
 
 The import graph counts every import, also those inside functions (a lazy import is still a
 dependency): a cycle means two modules each need the other, i.e. one concept split in two.
-Imports under ``if TYPE_CHECKING:`` are left out: they exist for annotations only and never run
-(``model.arm_edits`` names the ``Arm`` it returns that way, while ``Arm`` inherits its edits).
+Imports under ``if TYPE_CHECKING:`` count too (issue 17): a type named across a cycle is still
+one concept split in two; a protocol of what is needed breaks it (``model.arm_like``).
 """
 
 from __future__ import annotations
@@ -36,17 +36,7 @@ def _imports(module: str, path: Path, known: set[str]) -> set[str]:
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     found: set[str] = set()
     tree = ast.parse(path.read_text(encoding="utf-8"))
-    typing_only = {
-        id(inner)
-        for node in ast.walk(tree)
-        if isinstance(node, ast.If)
-        and ast.unparse(node.test) in ("TYPE_CHECKING", "typing.TYPE_CHECKING")
-        for stmt in node.body
-        for inner in ast.walk(stmt)
-    }
     for node in ast.walk(tree):
-        if id(node) in typing_only:
-            continue
         targets: list[str] = []
         if isinstance(node, ast.Import):
             targets = [alias.name for alias in node.names]

@@ -28,25 +28,87 @@ Example::
 from __future__ import annotations
 
 import contextlib
+import warnings
 from collections.abc import Callable, Mapping
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from twolink_pin._validation import FloatArray, as_int, as_matrix, as_scalar
-from twolink_pin.exceptions import InputError
+from twolink_pin.exceptions import InputError, ModelWarning
 from twolink_pin.experiments.task_setup import TASK_LAWS, build_task_law, tool_plant
 
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
     from twolink_pin.experiments.law_spec import LawSpec
-    from twolink_pin.experiments.setup import ILCSetup
     from twolink_pin.model.arm import Arm
     from twolink_pin.sim.references import Reference
 
-__all__ = ["Experiment", "build_law", "linear_loop", "resolve"]
+__all__ = ["Experiment", "SetupLike", "build_law", "linear_loop", "resolve"]
+
+
+class SetupLike(Protocol):
+    """What :func:`resolve` asks of a set-up (:class:`~twolink_pin.ILCSetup` is one): its
+    parameters, and how it makes each part from the ones before."""
+
+    @property
+    def plant(self) -> str: ...
+
+    @property
+    def dt(self) -> float: ...
+
+    @property
+    def trials(self) -> int: ...
+
+    @property
+    def tol(self) -> float: ...
+
+    @property
+    def feedback(self) -> bool: ...
+
+    @property
+    def u0(self) -> str: ...
+
+    @property
+    def effects(self) -> str: ...
+
+    @property
+    def law(self) -> LawSpec: ...
+
+    @property
+    def n_samples(self) -> int: ...
+
+    def model_arm(self) -> Arm: ...
+
+    def true_arm(self) -> Arm: ...
+
+    def check_size(self, nv: int, names: Mapping[str, str] | None = None) -> float: ...
+
+    def make_reference(self, model: Arm | None = None) -> Reference: ...
+
+    def feedback_gains(
+        self, model: Arm, reference: Reference | None = None
+    ) -> tuple[FloatArray, FloatArray]: ...
+
+    def feedback_matrix(
+        self, model: Arm, gains: tuple[FloatArray, FloatArray] | None = None
+    ) -> FloatArray: ...
+
+    def linear_model(
+        self, arm: Arm, model: Arm | None = None, *, reference: Reference | None = None,
+        gains: tuple[FloatArray, FloatArray] | None = None,
+    ) -> ilc.LinearPlant: ...  # fmt: skip
+
+    def check_feedback(
+        self, arm: Arm, samples: int = 9, *, model: Arm | None = None,
+        reference: Reference | None = None, gains: tuple[FloatArray, FloatArray] | None = None,
+        linear: ilc.LinearPlant | None = None,
+    ) -> float: ...  # fmt: skip
+
+    def inverse_dynamics(self, arm: Arm, reference: Reference | None = None) -> np.ndarray: ...
+
 
 #: ``stage(name)``: a context manager around one step of :func:`resolve` (e.g. one that names
 #: the CLI flag of an error); the names are those of :data:`STAGES`
@@ -86,7 +148,7 @@ class Experiment:
     u0: FloatArray | None = None
     trials: int = 10
     tol: float = 1e-6
-    setup: ILCSetup | None = None
+    setup: SetupLike | None = None
 
     @property
     def dt(self) -> float:
@@ -254,7 +316,7 @@ class _Context:
 
 
 def resolve(
-    setup: ILCSetup,
+    setup: SetupLike,
     *,
     stage: Stage | None = None,
     names: Mapping[str, str] | None = None,
@@ -314,7 +376,9 @@ def resolve(
         from twolink_pin.sim.effects_spec import effects_options
 
         pd = PDFeedback(*gains) if setup.feedback else None
-        with step("plant"):  # the plant's options (effects) checked against the true arm
+        with step("plant"), warnings.catch_warnings():  # the options checked on the true arm
+            if setup.u0 == "model":  # no fall without feedback: the first input holds it
+                warnings.simplefilter("ignore", ModelWarning)
             plant = ArmPlant(
                 true, setup.dt, n, q0=start, feedback=pd, reference=reference,
                 options=effects_options(setup.effects),
@@ -332,7 +396,7 @@ def resolve(
 
 
 def build_law(
-    setup: ILCSetup, model: Arm, reference: Reference, gains: tuple[FloatArray, FloatArray]
+    setup: SetupLike, model: Arm, reference: Reference, gains: tuple[FloatArray, FloatArray]
 ) -> ilc.LearningLaw:
     """``setup.law`` built on ``model`` from the reference and gains already worked out (the
     set-up is asked for nothing it would compute again)."""
