@@ -21,7 +21,7 @@ from __future__ import annotations
 import io
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,8 +29,8 @@ from numpy.typing import NDArray
 from twolink_pin._io import atomic_write_text
 from twolink_pin.exceptions import InputError, TrialLogError
 
-if TYPE_CHECKING:  # pragma: no cover
-    from twolink_pin.session.measured import MeasuredTrial
+#: a :class:`~twolink_pin.session.measured.MeasuredTrial` (which imports this module)
+MeasuredTrial = Any
 
 FloatArray = NDArray[np.float64]
 
