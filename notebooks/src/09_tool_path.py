@@ -158,7 +158,8 @@ print(f"wrote {html} ({html.stat().st_size / 1e6:.1f} MB)")
 replay.inline(height=420)
 
 # %% [markdown]
-# Measured at 1 ms on the full set-up (circle r = 5 cm, 100 mm/s and 250 mm/s, UR5 and Panda:
-# `python benchmarks/task_space_ilc.py --trials 10`, `docs/task-space.md`): the task-space law
-# ends near 0.001 mm tool RMS within 10 trials; the joint-space law on the motor encoders
-# stalls near 1 mm (Panda 0.94 mm, UR5 1.47 mm), the sag behind the springs it cannot see.
+# This notebook without `TWOLINK_FAST` (r = 5 cm at 100 mm/s, 4 s at 1 ms, 10 trials) printed:
+# the task-space law 39.6, 2.30, 0.154, 0.0125 mm, ..., 0.0010 mm at trial 10; the joint-space
+# law on the motor encoders 39.6, 2.08, 1.49, 1.47, 1.47 mm, then growing to 10.8 mm at trial
+# 10 (its rigid model excites the springs it does not know). The same runs at 250 mm/s and on
+# the Panda: `python benchmarks/task_space_ilc.py --trials 10` (`docs/task-space.md`).

@@ -72,6 +72,8 @@ def test_tool_columns_at_another_rate_are_resampled_stored_and_reported(
     info = json.loads(capsys.readouterr().out)["trials"][0]
     assert info["tool_from_log"] is True and info["tool_frame"] == "tool0"
     assert info["tool_rms_mm"] == pytest.approx(record.meta["tool_rms_mm"], rel=1e-12)
+    assert main(["session", "status", str(directory)]) == 0
+    assert f"tool rms {record.meta['tool_rms_mm']:.4f} mm" in capsys.readouterr().out
 
 
 def test_simulate_with_a_tool_frame_logs_the_tool(tmp_path: Path) -> None:

@@ -100,9 +100,12 @@ def status_lines(info: dict[str, Any]) -> list[str]:
     for trial in info["trials"]:
         how = "resampled" if trial["resampled"] else "on the grid"
         tau = "tau logged" if trial["tau_from_log"] else "tau rebuilt"
+        tool = (f"; tool rms {trial['tool_rms_mm']:.4f} mm, max {trial['tool_max_mm']:.4f} mm"
+                if "tool_rms_mm" in trial else "")  # fmt: skip
         lines.append(
             f"trial {trial['index']}: rms {trial['rms_error']:.3e} rad, max "
             f"{trial['max_error']:.3e} rad ({how}, {tau}; {Path(str(trial['source'])).name})"
+            + tool
         )
     return lines
 
