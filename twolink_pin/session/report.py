@@ -104,8 +104,7 @@ def status_lines(info: dict[str, Any]) -> list[str]:
                 if "tool_rms_mm" in trial else "")  # fmt: skip
         lines.append(
             f"trial {trial['index']}: rms {trial['rms_error']:.3e} rad, max "
-            f"{trial['max_error']:.3e} rad ({how}, {tau}; {Path(str(trial['source'])).name})"
-            + tool
+            f"{trial['max_error']:.3e} rad ({how}, {tau}; {Path(str(trial['source'])).name})" + tool
         )
     return lines
 
