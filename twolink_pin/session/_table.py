@@ -17,7 +17,7 @@ import csv
 import io
 import os
 import zipfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -59,11 +59,15 @@ def file_format(path: Path, format: str | None) -> str:
     return fmt
 
 
-def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:
+def read_csv_table(
+    path: Path, blank: Callable[[str], bool] | None = None
+) -> tuple[list[str], FloatArray]:
     """The header and the numbers of a CSV table.
 
     Args:
         path: the CSV file.
+        blank: which columns (by name) may have blank fields, meaning "no value", read as NaN
+            (a field ``nan`` or ``inf`` in them is refused, as only a blank says so).
 
     Returns:
         ``(header, data)``: the stripped column names, and a float array of shape
@@ -110,6 +114,7 @@ def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:
                 "path",
                 sample=sample,
             )
+    body = _blanks_as_nan(path, header, body, blank)
     try:
         data = np.array(body, dtype=np.float64).reshape(len(body), len(header))
     except ValueError:
@@ -127,6 +132,30 @@ def read_csv_table(path: Path) -> tuple[list[str], FloatArray]:
                     ) from None
         raise  # pragma: no cover - numpy refused what float() accepts
     return header, data
+
+
+def _blanks_as_nan(
+    path: Path, header: list[str], body: list[list[str]], blank: Callable[[str], bool] | None
+) -> list[list[str]]:
+    """``body`` with the blank fields of the ``blank`` columns as ``"nan"``; a non-finite
+    number written in them refused (naming the column and the sample)."""
+    columns = [] if blank is None else [(i, c) for i, c in enumerate(header) if blank(c)]
+    if not columns:
+        return body
+    for sample, row in enumerate(body):
+        for i, name in columns:
+            field = row[i].strip()
+            if not field:
+                row[i] = "nan"
+            elif _is_number(field) and not np.isfinite(float(field)):
+                raise TrialLogError(
+                    f"{path}: {name}: non-finite value {field[:40]!r} at sample {sample}; "
+                    "expected a number, or a blank where there is no value",
+                    "path",
+                    column=name,
+                    sample=sample,
+                )
+    return body
 
 
 #: bounds checked before a log is parsed: file size [bytes], columns, samples, line length
