@@ -19,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import json
+import math
 import os
 import re
 import signal
@@ -182,6 +183,23 @@ def _comparable(path: Path) -> dict[str, Any]:
     return data  # type: ignore[no-any-return]
 
 
+def _same(a: Any, b: Any, where: str = "sweep.json") -> None:
+    """``a == b`` field by field, numbers to 1e-9 relative: a worker whose kernels were compiled
+    afresh (fast math) and one that loaded numba's cache can differ in the last bits."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), f"{where}: keys {sorted(a)} != {sorted(b)}"
+        for key in a:
+            _same(a[key], b[key], f"{where}.{key}")
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), f"{where}: {len(a)} items != {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _same(x, y, f"{where}[{i}]")
+    elif isinstance(a, float) and isinstance(b, float):
+        assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-300), f"{where}: {a} != {b}"
+    else:
+        assert a == b, f"{where}: {a!r} != {b!r}"
+
+
 @pytest.fixture(scope="module")
 def local(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The local pool's sweep (run before any cluster or client exists)."""
@@ -228,7 +246,7 @@ def test_cli_sweep_on_the_cluster_equals_the_local_pool(
     assert re.search(
         r"dask: scheduler tcp://127\.0\.0\.1:\d+, 2 worker threads", capsys.readouterr().err
     )
-    assert _comparable(tmp_path / "sweep.json") == _comparable(reference)
+    _same(_comparable(tmp_path / "sweep.json"), _comparable(reference))
     assert (tmp_path / "table.txt").read_bytes() == (reference.parent / "table.txt").read_bytes()
 
 
@@ -252,7 +270,7 @@ def test_a_worker_killed_mid_sweep_costs_only_its_runs(
     assert killed, "no worker was running a task when the sweep had 2 runs"
     journal = [json.loads(line) for line in (tmp_path / "runs.jsonl").read_text().splitlines()]
     assert len(journal) == 1 + RUNS and all(run["status"] != "failed" for run in journal[1:])
-    assert _comparable(tmp_path / "sweep.json") == _comparable(reference)
+    _same(_comparable(tmp_path / "sweep.json"), _comparable(reference))
     client.wait_for_workers(2, timeout=120)  # the nanny restarts it, for the tests after
 
 
@@ -283,7 +301,7 @@ def test_a_32_arm_ur5_sweep_with_a_worker_killed_equals_the_local_pool(
     assert main([*UR5, "--dask", str(file), "--out", str(out)]) == 0
     watcher.join(timeout=10)
     assert killed
-    assert _comparable(out / "sweep.json") == _comparable(tmp_path / "local" / "sweep.json")
+    _same(_comparable(out / "sweep.json"), _comparable(tmp_path / "local" / "sweep.json"))
     client.wait_for_workers(2, timeout=120)
 
 
@@ -313,7 +331,7 @@ def test_a_scheduler_killed_mid_sweep_ends_it_and_resume_completes(
     other, _ = cluster
     assert main([*SWEEP, "--dask", str(other), "--out", str(out), "--resume"]) == 0
     assert f"resumed: {len(journal) - 1} of {RUNS} runs" in capsys.readouterr().err
-    assert _comparable(out / "sweep.json") == _comparable(reference)
+    _same(_comparable(out / "sweep.json"), _comparable(reference))
 
 
 def test_a_run_that_raises_on_a_worker_fails_with_its_message_as_locally(cluster: Any) -> None:
@@ -362,4 +380,5 @@ def test_robustness_through_the_cli_on_the_cluster_equals_a_local_run(
     for data in (remote, here):
         for outcome in data["outcomes"]:
             outcome.pop("wall_time_s")
-    assert remote["outcomes"] == here["outcomes"] and remote["summary"] == here["summary"]
+    _same(remote["outcomes"], here["outcomes"], "outcomes")
+    _same(remote["summary"], here["summary"], "summary")
