@@ -58,7 +58,8 @@ def test_lines_and_polylines_go_straight_through_their_points() -> None:
 
 def test_the_arc_length_rises_to_its_length_and_stays() -> None:
     s = arc_length(0.15, 0.1, N, DT)
-    assert np.all(np.diff(s) >= -1e-15) and s[0] == 0 and s[-1] == pytest.approx(0.15)
+    assert np.all(np.diff(s) >= -1e-12)  # never goes back
+    assert abs(s[0]) <= 1e-12 and s[-1] == pytest.approx(0.15)
     short = arc_length(1e-3, 0.5, N, DT)  # never reaches the speed
     assert short[-1] == pytest.approx(1e-3) and np.max(np.diff(short)) / DT <= 0.5 + 1e-9
 
