@@ -194,8 +194,14 @@ class DaskExecutor(Executor):
         except KilledWorker as exc:
             done.set_exception(RuntimeError(KILLED_HINT.format(n=int(exc.args[2]) + 1)))
         except BaseException as exc:  # the run's own error, as a local pool gives it
-            if not done.done():
-                done.set_exception(exc)
+            if not done.done():  # unless the connection went (the run never ended: resume it)
+                done.set_exception(self._lost() if self._connection_lost(exc) else exc)
+
+    def _connection_lost(self, exc: BaseException) -> bool:
+        """Whether ``exc`` of a task says the scheduler went, not the run failed."""
+        from distributed.comm.core import CommClosedError
+
+        return isinstance(exc, CommClosedError) or self._client.status != "running"
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         """Cancel the tasks not finished if ``cancel_futures``; the client stays open."""

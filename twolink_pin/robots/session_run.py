@@ -27,6 +27,11 @@ __all__ = ["ROBOT_LOG", "RobotTrial", "run_session_trials"]
 
 #: The file of a trial that holds its robot log.
 ROBOT_LOG = "robot_log.npz"
+#: the longest stretch of missed control cycles a robot trial may hold, in sample periods, before
+#: it is refused: the robot holds its last command through them, the runner logs each one
+#: (``RobotLog.missed``), and the session's resampling interpolates over them; an external log's
+#: limit is 5 (a busy client against franky-sim misses a few in a row)
+ROBOT_MAX_GAP = 50.0
 
 
 @dataclass(frozen=True)
@@ -83,6 +88,7 @@ def run_session_trials(
             measured,
             attachments={ROBOT_LOG: log.to_npz_bytes()},
             extra_meta={"robot": log.summary()},
+            max_gap=ROBOT_MAX_GAP,
         )
         result = RobotTrial(outcome, log)
         done.append(result)

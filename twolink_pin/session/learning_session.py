@@ -288,6 +288,7 @@ class LearningSession:
         attachments: Mapping[str, bytes] | None = None,
         extra_meta: Mapping[str, Any] | None = None,
         allow_repeat: bool = False,
+        max_gap: float | None = None,
     ) -> TrialOutcome:
         """Learn from one measured trial: check and align it, compute the next input, commit.
 
@@ -304,6 +305,9 @@ class LearningSession:
             allow_repeat: record a log file equal (SHA-256) to an earlier trial's; refused by
                 default, as the same file given twice is a mistake far more often than a
                 robot that logged the same bytes twice.
+            max_gap: the largest step between log timestamps accepted, in sample periods;
+                default the session's (5). A robot runner that logs its missed cycles itself
+                passes a larger one (:mod:`twolink_pin.robots.session_run`).
 
         Returns:
             The trial's :class:`~twolink_pin.session.history.TrialOutcome`.
@@ -330,7 +334,8 @@ class LearningSession:
             self._refuse_repeat(raw, measured)
         aligned = align_trial(
             trial, plan.dt, plan.n_samples, plan.joint_names, t0=t0,
-            method=plan.align["method"], max_gap=plan.align["max_gap"],
+            method=plan.align["method"],
+            max_gap=plan.align["max_gap"] if max_gap is None else max_gap,
             q_limits=plan.q_limits(), velocity_points=plan.align["velocity_points"],
         )  # fmt: skip
         ff = self.next_input()
