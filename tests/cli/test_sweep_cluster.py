@@ -238,6 +238,16 @@ def _when_journal_has(journal: Path, runs: int, act: Callable[[], None]) -> thre
     return thread
 
 
+def _kill_a_busy_worker(client: Any, killed: list[str]) -> None:
+    """SIGKILL one worker that is running a task, and note its address in ``killed``."""
+    pids = client.run(os.getpid)
+    for worker, keys in client.processing().items():
+        if keys and worker in pids:
+            os.kill(pids[worker], signal.SIGKILL)
+            killed.append(worker)
+            return
+
+
 def test_cli_sweep_on_the_cluster_equals_the_local_pool(
     cluster: Any, reference: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -256,15 +266,9 @@ def test_a_worker_killed_mid_sweep_costs_only_its_runs(
     file, client = cluster
     killed: list[str] = []
 
-    def kill_a_busy_worker() -> None:
-        pids = client.run(os.getpid)
-        for worker, keys in client.processing().items():
-            if keys and worker in pids:
-                os.kill(pids[worker], signal.SIGKILL)
-                killed.append(worker)
-                return
-
-    watcher = _when_journal_has(tmp_path / "runs.jsonl", 2, kill_a_busy_worker)
+    watcher = _when_journal_has(
+        tmp_path / "runs.jsonl", 2, lambda: _kill_a_busy_worker(client, killed)
+    )
     assert main([*SWEEP, "--dask", str(file), "--out", str(tmp_path)]) == 0
     watcher.join(timeout=10)
     assert killed, "no worker was running a task when the sweep had 2 runs"
@@ -288,16 +292,8 @@ def test_a_32_arm_ur5_sweep_with_a_worker_killed_equals_the_local_pool(
     assert main([*UR5, "--workers", "2", "--out", str(tmp_path / "local")]) == 0
     killed: list[str] = []
 
-    def kill_a_busy_worker() -> None:
-        pids = client.run(os.getpid)
-        for worker, keys in client.processing().items():
-            if keys and worker in pids:
-                os.kill(pids[worker], signal.SIGKILL)
-                killed.append(worker)
-                return
-
     out = tmp_path / "cluster"
-    watcher = _when_journal_has(out / "runs.jsonl", 20, kill_a_busy_worker)
+    watcher = _when_journal_has(out / "runs.jsonl", 20, lambda: _kill_a_busy_worker(client, killed))
     assert main([*UR5, "--dask", str(file), "--out", str(out)]) == 0
     watcher.join(timeout=10)
     assert killed

@@ -19,12 +19,12 @@ import io
 import json
 import os
 import shutil
-import signal
 import stat
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
+from blocking import alarm
 
 from twolink_pin import ILCSetup, LearningSession
 from twolink_pin.cli import main
@@ -264,23 +264,9 @@ def _cases(root: Path) -> Iterator[tuple[str, Callable[[Path], None], str]]:
     yield "stray:fifo_in_trial", lambda d: os.mkfifo(d / "trial_0002" / "pipe"), VERIFIES
 
 
-@contextlib.contextmanager
-def _alarm(seconds: int) -> Iterator[None]:
-    def fail(*_: object) -> None:
-        raise TimeoutError(f"blocked for {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, fail)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
-
-
 def _run(argv: list[str]) -> tuple[int, str]:
     err = io.StringIO()
-    with _alarm(60), contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+    with alarm(60), contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
         rc = main(["session", *argv])
     return rc, err.getvalue()
 

@@ -4,14 +4,12 @@ same log recorded twice."""
 
 from __future__ import annotations
 
-import contextlib
 import os
-import signal
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+from blocking import alarm
 
 from twolink_pin import ILCSetup, LearningSession
 from twolink_pin.cli import main
@@ -21,20 +19,6 @@ from twolink_pin.session.stand_in import StandInRobot
 from twolink_pin.session.trial_io import read_trial, read_trial_csv, write_trial
 
 SETUP = ILCSetup(horizon=0.1, dt=2e-3, trials=5, true_params={"m1": 1.3})
-
-
-@contextlib.contextmanager
-def _alarm(seconds: int) -> Iterator[None]:
-    def fail(*_: object) -> None:
-        raise TimeoutError(f"blocked for {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, fail)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def test_table_bounds_are_checked_before_parsing(tmp_path: Path) -> None:
@@ -65,11 +49,11 @@ def test_table_bounds_are_checked_before_parsing(tmp_path: Path) -> None:
 def test_a_fifo_or_a_device_is_refused_not_read(tmp_path: Path, suffix: str) -> None:
     fifo = tmp_path / f"log{suffix}"
     os.mkfifo(fifo)
-    with _alarm(30), pytest.raises(TrialLogError, match=r"is a FIFO, not a regular file"):
+    with alarm(30), pytest.raises(TrialLogError, match=r"is a FIFO, not a regular file"):
         read_trial(fifo, ("joint1",))
     zero = tmp_path / f"zero{suffix}"
     zero.symlink_to("/dev/zero")
-    with _alarm(30), pytest.raises(TrialLogError, match=r"is a character device, not a regular"):
+    with alarm(30), pytest.raises(TrialLogError, match=r"is a character device, not a regular"):
         read_trial(zero, ("joint1",))
 
 
