@@ -26,6 +26,7 @@ import contextlib
 import hashlib
 import os
 import tempfile
+import time
 import uuid
 from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import Executor, Future
@@ -40,6 +41,7 @@ __all__ = [
     "KILLED_HINT",
     "NO_PROFILER",
     "PER_THREAD",
+    "THREADS_REFRESH_S",
     "DaskExecutor",
     "call_with_files",
     "dask_executor",
@@ -50,6 +52,10 @@ __all__ = [
 CONNECT_TIMEOUT_S = 10.0
 #: runs in flight per worker thread (:attr:`DaskExecutor.window`)
 PER_THREAD = 4
+#: how long :attr:`DaskExecutor.threads` trusts its last count of worker threads [s] (asking
+#: the scheduler is a round trip: asked before every submission it took a third of a sweep's
+#: time on a loopback cluster, docs/sweeps.md)
+THREADS_REFRESH_S = 1.0
 #: the error of a run whose workers kept dying (Dask's ``KilledWorker``)
 KILLED_HINT = (
     "the worker running it died {n} times (more than distributed.scheduler.allowed-failures); "
@@ -144,12 +150,18 @@ class DaskExecutor(Executor):
         self._client = client
         self.address = str(client.scheduler.address)
         self._pending: set[Any] = set()
+        self._threads: tuple[float, int] | None = None  # (when counted, count)
 
     @property
     def threads(self) -> int:
-        """Threads of the cluster's workers now (at least 1)."""
-        workers = self._client.scheduler_info().get("workers", {})
-        return max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
+        """Threads of the cluster's workers (at least 1), counted at most every
+        :data:`THREADS_REFRESH_S` (a worker that joins mid-sweep is used from then on)."""
+        now = time.monotonic()
+        if self._threads is None or now - self._threads[0] > THREADS_REFRESH_S:
+            workers = self._client.scheduler_info().get("workers", {})
+            count = max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
+            self._threads = (now, count)
+        return self._threads[1]
 
     @property
     def window(self) -> int:
