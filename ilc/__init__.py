@@ -13,7 +13,8 @@ Interface in brief (read the module docstrings for details):
 - laws: :class:`PType`, :class:`DType` (the paper's), :class:`PDType`, :class:`QFilter` (wraps
   any law), :class:`NormOptimal`, :class:`Gradient`, :class:`ModelInverse`; model-based ones take
   ``model=`` (a :class:`LinearPlant`) and default to the plant when it is linear.
-  :func:`norm_optimal_step` is the Riccati (LTV-capable) norm-optimal update.
+  :func:`norm_optimal_step` is the (LTV-capable) norm-optimal update, its back end chosen by
+  ``method=`` (compiled Riccati, NumPy Riccati or lifted).
 - :class:`ConstrainedNormOptimal` adds input amplitude/rate limits (a sparse QP;
   :func:`constrained_norm_optimal_step` is its LTI/LTV step); :class:`DecreasingGain` and
   :class:`TrialAveraging` wrap any law against measurement noise (:class:`NoisyPlant` adds it).
@@ -51,10 +52,10 @@ from ilc.model_inverse import ModelInverse
 from ilc.noise import NoiseCovariance, noise_covariance
 from ilc.noisy_plant import NoisyPlant
 from ilc.norm_optimal import NormOptimal
+from ilc.optimal_step import norm_optimal_step
 from ilc.pd import DType, PDType, PType
 from ilc.plant import Plant, influence_mask, plant_relative_degree
 from ilc.qfilter import QFilter
-from ilc.riccati import norm_optimal_step
 from ilc.runner import ILCResult, run
 from ilc.tuning import GainChoice, pick_gain
 

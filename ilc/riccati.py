@@ -21,7 +21,9 @@ with ``epsilon = e_k``, which equals the lifted ``||e_k - G du||_Q^2 + ||du||_R^
 
 O(N n^3) time and O(N n (n + m)) memory: no N x N matrix is formed. The backward sweep for
 ``P_j``, ``K_j`` does not depend on the error, so :func:`norm_optimal_gains` runs it once and
-:func:`norm_optimal_apply` does the two O(N n^2) passes of each update.
+:func:`norm_optimal_apply` does the two O(N n^2) passes of each update. This is the NumPy back end
+(``method="riccati"``) of :func:`ilc.norm_optimal_step`; its compiled twin is
+:mod:`ilc._riccati_numba` (``method="numba"``).
 
 Time-varying (LTV) models, e.g. a linearization along a trajectory, pass per-sample matrices
 ``A_j`` ``(N, n, n)``, ``B_j`` ``(N, n, m)``, ``C_j`` ``(N, p, n)`` (any of them; the others
@@ -37,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from ilc import _validate as v
-from ilc.exceptions import ILCValueError, NonFiniteError, ShapeError
+from ilc.exceptions import ILCValueError, ShapeError
 
 
 def _sequence(name: str, mat: Any, n: int, rows: int | None, cols: int | None) -> np.ndarray:
@@ -60,10 +62,11 @@ def _sequence(name: str, mat: Any, n: int, rows: int | None, cols: int | None) -
     return np.broadcast_to(arr, (n, *shape)) if arr.ndim == 2 else arr
 
 
-def _model(
+def check_model(
     A: Any, B: Any, C: Any, Q: Any, R: Any, n: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The checked model ``(A_j, B_j, C_j)`` as ``(N, ., .)`` sequences, and ``Q``, ``R``."""
+    """The checked model ``(A_j, B_j, C_j)`` as ``(N, ., .)`` sequences, and ``Q``, ``R``
+    (the shapes and weights :func:`norm_optimal_gains` and :func:`ilc.norm_optimal_step` take)."""
     a = v.finite_array("A", A)
     nx = a.shape[-1] if a.ndim in (2, 3) else 0  # the state count; shapes checked next
     a = _sequence("A", a, n, nx, nx)
@@ -127,7 +130,7 @@ def norm_optimal_gains(
             definite, or ``R`` so small against ``B_j^T P_{j+1} B_j`` that ``S_j`` is singular.
     """
     n = v.as_int("n_samples", n_samples, minimum=1)
-    a, b, c, Q, R = _model(A, B, C, Q, R, n)
+    a, b, c, Q, R = check_model(A, B, C, Q, R, n)
     nx, m = b.shape[1], b.shape[2]
     k_all = np.empty((n, m, nx))
     f_all = np.empty((n, m, nx))
@@ -175,64 +178,3 @@ def norm_optimal_apply(gains: RiccatiGains, e: np.ndarray) -> np.ndarray:
         du[j] = ff[j] - k[j] @ z
         z = a[j] @ z + b[j] @ du[j]
     return du
-
-
-def norm_optimal_step(
-    A: np.ndarray,
-    B: np.ndarray,
-    C: np.ndarray,
-    Q: np.ndarray,
-    R: np.ndarray,
-    e: np.ndarray,
-) -> np.ndarray:
-    """The norm-optimal input change for error ``e`` on a (possibly time-varying) model.
-
-    :func:`norm_optimal_gains` then :func:`norm_optimal_apply`; a law calling it every trial
-    on the same model should keep the gains instead.
-
-    Args:
-        A, B, C, Q, R: the model (LTI or per sample) and weights, as in
-            :func:`norm_optimal_gains`.
-        e: last trial's error ``(N, p)``; its length is the horizon N.
-
-    Returns:
-        ``du`` ``(N, m)`` minimising ``||e - G du||_Q^2 + ||du||_R^2``.
-
-    Raises:
-        ShapeError: a matrix or ``e`` of the wrong shape (a sequence not of length N included).
-        NonFiniteError: NaN/inf in an argument, or a model or error so large that the sweep or
-            the step overflows (naming ``A``, or ``e`` when only the step does).
-        ILCValueError: ``Q`` not symmetric positive semi-definite, ``R`` not symmetric positive
-            definite.
-    """
-    e = v.finite_array("e", e, ndim=2)
-    if e.shape[0] == 0:
-        raise ShapeError(f"e: expected at least one sample (N >= 1), got shape {e.shape}", "e")
-    with np.errstate(all="ignore"):  # overflow is checked below and reported as an error
-        gains = norm_optimal_gains(A, B, C, Q, R, e.shape[0])
-        if e.shape[1] != gains.CtQ.shape[2]:
-            raise ShapeError(
-                f"e: expected shape ({e.shape[0]}, {gains.CtQ.shape[2]}) (N, p), got {e.shape}",
-                "e",
-            )
-        finite = all(np.all(np.isfinite(x)) for x in (gains.K, gains.F, gains.Acl_T))
-        du = norm_optimal_apply(gains, e) if finite else None
-    if du is None:
-        raise NonFiniteError(
-            f"A: expected a model whose Riccati sweep stays finite, got NaN/inf gains from A, B, "
-            f"C with entries up to {_peak(A, B, C):.3g} over N = {e.shape[0]} samples; rescale "
-            f"the model (or Q, R) or shorten the horizon",
-            "A",
-        )
-    if not np.all(np.isfinite(du)):
-        raise NonFiniteError(
-            f"e: expected an error the finite Riccati gains map to a finite step, got NaN/inf "
-            f"from e with entries up to {float(np.abs(e).max()):.3g}; rescale e or the model",
-            "e",
-        )
-    return du
-
-
-def _peak(*mats: Any) -> float:
-    """Largest magnitude over some finite arrays (already checked)."""
-    return max(float(np.abs(np.asarray(x, dtype=float)).max(initial=0.0)) for x in mats)

@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ilc.riccati import norm_optimal_step
+from ilc import norm_optimal_step
 from twolink_pin import Arm
 from twolink_pin.exceptions import InputError
 from twolink_pin.learning.ltv import feedback_matrix, linearize_along, linearize_trial

@@ -67,7 +67,7 @@ def test_bad_set_ups_are_named() -> None:
         ModelBasedILC("paper")
     with pytest.raises(InputError, match=r"step: expected a number in \(0, 1\]"):
         ModelBasedILC(Arm.paper(), step=1.5)
-    with pytest.raises(InputError, match="method: expected 'riccati' or 'lifted'"):
+    with pytest.raises(InputError, match="method: expected 'auto', 'numba', 'riccati' or 'lifted'"):
         ModelBasedILC(Arm.paper(), method="dense")  # type: ignore[arg-type]
     lin = ilc.LinearPlant(np.eye(2) * 0.5, np.eye(2), np.eye(2), 0.1, 10, discrete=True)
     with pytest.raises(InputError, match="plant: the model-based law needs an arm plant"):
@@ -119,9 +119,6 @@ def test_pd_with_q_filter_cuts_the_rms_error_30x_within_30_trials_without_diverg
 
 
 def test_compiled_riccati_equals_ilc_riccati() -> None:
-    from ilc.riccati import norm_optimal_step as numpy_step
-    from twolink_pin.learning._riccati_numba import masked_riccati_step
-
     plant = _short_plant(n=80)
     y = plant.simulate(np.zeros((80, 2)))
     ltv = trial_ltv(Arm.paper(), plant)
@@ -130,8 +127,8 @@ def test_compiled_riccati_equals_ilc_riccati() -> None:
     mask[40, 1] = False
     q, r = np.diag([1.0, 2.0]), np.diag([1e-7, 3e-7])
     c_t = mask[:, :, None] * ltv.C[None]
-    expected = numpy_step(ltv.A, ltv.B, c_t, q, r, e * mask)
-    got = masked_riccati_step(ltv.A, ltv.B, ltv.C, mask, q, r, e)
+    expected = ilc.norm_optimal_step(ltv.A, ltv.B, c_t, q, r, e * mask, method="riccati")
+    got = ilc.norm_optimal_step(ltv.A, ltv.B, ltv.C, q, r, e, mask=mask, method="numba")
     assert np.abs(got - expected).max() <= 1e-9 * np.abs(expected).max()
 
 

@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ilc.optimal_step import lifted_matrix
 from twolink_pin._validation import as_choice, as_int, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError
 from twolink_pin.model.arm_like import ArmOrModel, arm_parts
@@ -134,24 +135,16 @@ class LTVModel:
         :math:`O(N^2)`: meant for short horizons and tests; long horizons use the Riccati path
         (:func:`twolink_pin.learning.model_based.ltv_norm_optimal_step`).
 
-        :meth:`ilc.LinearPlant.lifted` builds the same matrix for a time-*invariant* model (it
-        is block Toeplitz there, filled from the Markov parameters); here every block depends on
-        its sample, and :mod:`ilc` cannot take an LTV model (nor import this package), so the
-        two constructions stay separate. A test holds them equal for constant matrices.
+        It is :func:`ilc.optimal_step.lifted_matrix` of the model (the lifted back end of
+        :func:`ilc.norm_optimal_step`); :meth:`ilc.LinearPlant.lifted` builds the same matrix for
+        a time-*invariant* model from its Markov parameters (a test holds them equal for
+        constant matrices).
 
         Returns:
             Shape ``(N * ny, N * nu)``.
         """
-        n, nx, nu, ny = self.n_samples, self.nx, self.nu, self.ny
-        # Column block j holds the propagated effect of input j; stepping all blocks at once
-        # costs one (nx, nx) @ (nx, N nu) product per sample.
-        prop = np.zeros((nx, n * nu))
-        g = np.zeros((n * ny, n * nu))
-        for t in range(n):
-            g[t * ny : (t + 1) * ny] = self.C @ prop
-            prop = self.A[t] @ prop
-            prop[:, t * nu : (t + 1) * nu] = self.B[t]
-        return g
+        c = np.broadcast_to(self.C, (self.n_samples, *self.C.shape))
+        return lifted_matrix(self.A, self.B, c)
 
 
 def _gain_vector(name: str, value: ArrayLike, n: int) -> FloatArray:

@@ -14,28 +14,27 @@ a change of the feedforward to a change of the joint angles. The next input is t
         \lVert e_k - G_k \delta u \rVert_Q^2 + \lVert \delta u \rVert_R^2
       = u_k + (G_k^\top Q G_k + R)^{-1} G_k^\top Q e_k,
 
-a damped Gauss-Newton step on the tracking error. ``method="riccati"`` solves it by the
-backward Riccati recursion of :func:`ilc.riccati.norm_optimal_step` in :math:`O(N)` time and
-memory (the default, any horizon; run by its compiled twin
-:mod:`twolink_pin.learning._riccati_numba`); ``method="lifted"`` forms :math:`G_k` (:math:`O(N^2)`
-memory, for short horizons and tests). Both give the same step to rounding.
-:func:`ltv_norm_optimal_step` is the step alone, on an :class:`~twolink_pin.learning.ltv.LTVModel`
-(named apart from :func:`ilc.norm_optimal_step`, which takes the (A, B, C) matrices, constant
-or per sample, and weights directly).
+a damped Gauss-Newton step on the tracking error, solved by :func:`ilc.norm_optimal_step`, whose
+``method=`` picks the back end: ``"auto"`` (default) and ``"numba"`` the compiled backward Riccati
+recursion (:math:`O(N)` time and memory, any horizon), ``"riccati"`` the same recursion in NumPy,
+``"lifted"`` the closed form with :math:`G_k` formed (:math:`O(N^2)` memory, for short horizons
+and tests). All give the same step to rounding. :func:`ltv_norm_optimal_step` is that step on an
+:class:`~twolink_pin.learning.ltv.LTVModel`, with this package's weights and errors.
 """
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any, Literal, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ilc.exceptions import NonFiniteError
 from ilc.law import LearningLaw, Trial
+from ilc.optimal_step import LIFTED_MAX_SAMPLES, STEP_METHODS, StepMethod, norm_optimal_step
 from ilc.plant import Plant
-from ilc.riccati import norm_optimal_step as riccati_step
 from twolink_pin._validation import as_choice, as_weight
 from twolink_pin.exceptions import InputError
 from twolink_pin.learning.adaptive import AdaptiveModel
@@ -48,12 +47,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.learning.arm_plant import ArmPlant
 
 FloatArray = NDArray[np.float64]
-#: how the norm-optimal step is solved: backward Riccati recursion, or the lifted matrix
-StepMethod = Literal["riccati", "lifted"]
-STEP_METHODS: tuple[StepMethod, ...] = ("riccati", "lifted")
-
-#: Longest horizon [samples] for which ``method="lifted"`` is accepted (G is (N ny, N nu)).
-MAX_LIFTED_SAMPLES = 2000
 #: Input-change weight of the model-based law on the paper's arm [1/(N m)^2] ...
 R_WEIGHT = 1e-8
 #: ... whose mean diagonal inertia at the start, ``M(q0)`` of ``Arm.paper()``, is this [kg m^2].
@@ -94,7 +87,7 @@ def ltv_norm_optimal_step(
     r_weight: ArrayLike = 1e-8,
     *,
     mask: ArrayLike | None = None,
-    method: StepMethod = "riccati",
+    method: StepMethod = "auto",
 ) -> FloatArray:
     r"""The input change :math:`\delta u = (G^\top Q G + R)^{-1} G^\top Q e` on an LTV model.
 
@@ -106,10 +99,12 @@ def ltv_norm_optimal_step(
             ``(nu, nu)``, positive definite.
         mask: ``(N, ny)`` bool, the output samples counted in the cost (default all); samples no
             input can influence should be left out.
-        method: ``"riccati"`` (O(N)) or ``"lifted"`` (O(N^2) memory, N <= 2000).
+        method: the back end of :func:`ilc.norm_optimal_step`: ``"auto"`` (default, compiled),
+            ``"numba"``, ``"riccati"`` (NumPy) or ``"lifted"`` (O(N^2) memory, N <= 2000).
 
     Returns:
-        :math:`\delta u`, shape ``(N, nu)`` [N m].
+        :math:`\delta u`, shape ``(N, nu)`` [N m]; NaN where the step overflows (``ilc.run``
+        then reports the run as diverged).
 
     Raises:
         InputError: bad shapes, weights that are not PSD / PD, or an unknown method.
@@ -124,26 +119,16 @@ def ltv_norm_optimal_step(
     if m.shape != (n, ny):
         raise InputError(f"mask: expected shape ({n}, {ny}), got {m.shape}", "mask")
     as_choice("method", method, STEP_METHODS)
-    if method == "riccati":
-        try:
-            from twolink_pin.learning._riccati_numba import masked_riccati_step
-        except ImportError:  # pragma: no cover - numba is a dependency; NumPy twin otherwise
-            # the masked cost (D_t (e_t - C z_t))^T Q (...), D_t = diag(mask_t): C_t = D_t C
-            c_t = m[:, :, None] * ltv.C[None]
-            return riccati_step(ltv.A, ltv.B, c_t, q, r, e * m)
-        return masked_riccati_step(ltv.A, ltv.B, ltv.C, m, q, r, e)
-    qt = m[:, :, None] * q[None] * m[:, None, :]  # Q_t = D_t Q D_t
-    if n > MAX_LIFTED_SAMPLES:
+    if method == "lifted" and n > LIFTED_MAX_SAMPLES:
         raise InputError(
             f"method: 'lifted' forms a ({n * ny}, {n * nu}) matrix; expected N <= "
-            f"{MAX_LIFTED_SAMPLES}, got N = {n} (use method='riccati')",
+            f"{LIFTED_MAX_SAMPLES}, got N = {n} (use method='auto')",
             "method",
         )
-    g = ltv.lifted()
-    gq = g.T.reshape(n * nu, n, ny)
-    gtq = np.einsum("atj,tjk->atk", gq, qt).reshape(n * nu, n * ny)
-    lhs = gtq @ g + np.kron(np.eye(n), r)
-    return np.linalg.solve(lhs, gtq @ e.reshape(-1)).reshape(n, nu)
+    try:
+        return norm_optimal_step(ltv.A, ltv.B, ltv.C, q, r, e, mask=m, method=method)
+    except NonFiniteError:  # the model or error overflowed: the law's update diverges
+        return np.full((n, nu), np.nan)
 
 
 class ModelBasedILC(LearningLaw):
@@ -160,7 +145,9 @@ class ModelBasedILC(LearningLaw):
             smaller is faster and less robust to model error. ``None`` (the default):
             :func:`default_r_weight` of the model arm at the plant's start, set in
             :meth:`setup` (the weight scaled with the arm's inertia).
-        method: ``"riccati"`` (O(N), default) or ``"lifted"`` (short horizons).
+        method: the step's back end (:func:`ilc.norm_optimal_step`): ``"auto"`` (default, the
+            compiled Riccati recursion), ``"numba"``, ``"riccati"`` (NumPy) or ``"lifted"``
+            (short horizons).
         step: factor on the norm-optimal step, in ``(0, 1]`` [-].
         lag: an actuator lag the model assumes, time constants [s] (scalar or ``(nv,)``), or
             ``None`` (the default: the rigid model arm alone); see
@@ -184,7 +171,7 @@ class ModelBasedILC(LearningLaw):
         *,
         q_weight: ArrayLike = 1.0,
         r_weight: ArrayLike | None = None,
-        method: StepMethod = "riccati",
+        method: StepMethod = "auto",
         step: float = 1.0,
         lag: ArrayLike | None = None,
         delay: int = 0,

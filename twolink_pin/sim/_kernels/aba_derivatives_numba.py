@@ -42,17 +42,16 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ilc._cholesky_numba import cholesky, solve
 from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE, REPRODUCIBLE_NO_ALLOC
 from twolink_pin.sim._kernels.packed_model import JOINT_RECORD as _JR
 from twolink_pin.sim._kernels.spatial_numba import (
-    cholesky,
     cross_force,
     cross_motion,
     dot,
     inertia_times,
     rate_times,
     row6,
-    solve,
     sum_up,
 )
 

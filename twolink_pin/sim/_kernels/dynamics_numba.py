@@ -12,9 +12,10 @@ frames with Pinocchio's conventions (spatial vectors linear part first), then so
 .. math::
     (M(q) + \\operatorname{diag}(a))\\,\\ddot q = \\tau - D\\,\\dot q - b(q, \\dot q)
 
-by Cholesky, with armature :math:`a` and viscous damping :math:`D`. This is what ``pin.aba`` of
-the same model returns (``pin.aba`` uses the armature, not the damping), to rounding; the tests
-hold it to 1e-12.
+by Cholesky (the shared :mod:`ilc._cholesky_numba`, compiled with FMA contraction only: the
+factor does not take this kernel's fast math), with armature :math:`a` and viscous damping
+:math:`D`. This is what ``pin.aba`` of the same model returns (``pin.aba`` uses the armature,
+not the damping), to rounding; the tests hold it to 1e-12.
 
 Rollout. ``N`` samples of length ``dt``, each split into ``substeps`` RK4 steps. The commanded
 torque is held over the sample (zero-order hold) in ``sampled`` feedback mode; in
@@ -30,6 +31,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ilc._cholesky_numba import cholesky, solve_vector
 from twolink_pin.sim._kernels.numba_flags import FAST_NO_ALLOC
 from twolink_pin.sim._kernels.packed_model import JOINT_RECORD as _JR
 
@@ -166,7 +168,10 @@ def forward_dynamics(ints: Any, params: Any, q: Any, v: Any, tau: Any, work: Any
         for cc in range(nv):
             mass_matrix[r, cc] = 0.0
     _backward_pass(ints, params, tau, v, work)
-    _cholesky_solve(mass_matrix, rhs, qdd)
+    cholesky(mass_matrix)
+    for r in range(nv):
+        qdd[r] = rhs[r]
+    solve_vector(mass_matrix, qdd)
 
 
 @njit(**FAST_NO_ALLOC)
@@ -259,30 +264,3 @@ def _backward_pass(ints: Any, params: Any, tau: Any, v: Any, work: Any) -> None:
                 if cc == r:
                     val += 2.0 * pdot + m * pp
                 ic[par, cc, r] += val
-
-
-@njit(**FAST_NO_ALLOC)
-def _cholesky_solve(a: Any, b: Any, x: Any) -> None:
-    """Solve ``a x = b`` for symmetric positive definite ``a`` (overwritten by its factor)."""
-    n = b.shape[0]
-    for j in range(n):
-        d = a[j, j]
-        for k in range(j):
-            d -= a[j, k] * a[j, k]
-        d = math.sqrt(d) if d > 0.0 else math.nan
-        a[j, j] = d
-        for i in range(j + 1, n):
-            s = a[i, j]
-            for k in range(j):
-                s -= a[i, k] * a[j, k]
-            a[i, j] = s / d
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= a[i, k] * x[k]
-        x[i] = s / a[i, i]
-    for i in range(n - 1, -1, -1):
-        s = x[i]
-        for k in range(i + 1, n):
-            s -= a[k, i] * x[k]
-        x[i] = s / a[i, i]

@@ -1,7 +1,7 @@
 r"""Spatial algebra for the compiled dynamics derivatives (numba), on 6-tuples in Pinocchio's
 order (linear part first): an inertia or an inertia rate times a motion, the motion and force
-cross products, dot products, subtree sums, the small Cholesky factor and solve, and the small
-matrix product :func:`matmul` (BLAS from 4 x 4 up, loops below, where BLAS's call costs more).
+cross products, dot products, subtree sums, and the small matrix product :func:`matmul` (BLAS
+from 4 x 4 up, loops below, where BLAS's call costs more).
 
 An inertia about the world origin is 10 numbers ``(m, h, I_o)`` (mass, first moment
 :math:`h = m c`, rotational inertia :math:`I_o` as ``xx yy zz xy xz yz``):
@@ -13,7 +13,6 @@ I_o [\omega] - (v h^T + h v^T) + 2 (v \cdot h) 1`.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -100,45 +99,6 @@ def sum_up(ints: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cove
         if par >= 0:
             for r in range(start, stop):
                 x[par, r] += x[k, r]
-
-
-@njit(**REPRODUCIBLE_NO_ALLOC)
-def cholesky(a: Any) -> None:  # pragma: no cover - compiled
-    """The lower Cholesky factor of the SPD ``a``, in place (its upper part is left as is)."""
-    n = a.shape[0]
-    for j in range(n):
-        d = a[j, j]
-        for k in range(j):
-            d -= a[j, k] * a[j, k]
-        d = math.sqrt(d) if d > 0.0 else math.nan
-        a[j, j] = d
-        for i in range(j + 1, n):
-            s = a[i, j]
-            for k in range(j):
-                s -= a[i, k] * a[j, k]
-            a[i, j] = s / d
-
-
-@njit(**REPRODUCIBLE_NO_ALLOC)
-def solve(factor: Any, x: Any, start: int, stop: int) -> None:  # pragma: no cover - compiled
-    """Columns ``start:stop`` of ``x`` overwritten by ``M^-1 x``, ``factor`` M's Cholesky factor."""
-    n = factor.shape[0]
-    for i in range(n):
-        for p in range(i):
-            f = factor[i, p]
-            for c in range(start, stop):
-                x[i, c] -= f * x[p, c]
-        d = 1.0 / factor[i, i]
-        for c in range(start, stop):
-            x[i, c] *= d
-    for i in range(n - 1, -1, -1):
-        for p in range(i + 1, n):
-            f = factor[p, i]
-            for c in range(start, stop):
-                x[i, c] -= f * x[p, c]
-        d = 1.0 / factor[i, i]
-        for c in range(start, stop):
-            x[i, c] *= d
 
 
 #: below this many multiply-adds a matrix product runs in loops, above it by BLAS (``np.dot``)

@@ -1,56 +1,27 @@
-r"""A compiled (numba) twin of :func:`ilc.riccati.norm_optimal_step` for LTV models.
+r"""The compiled (numba) back end of :func:`ilc.norm_optimal_step` (``method="numba"``).
 
-The same backward Riccati recursion and forward pass (see :mod:`ilc.riccati` for the
-equations), with the masked output weight of
-:func:`twolink_pin.learning.model_based.ltv_norm_optimal_step`:
-output sample ``t`` enters the cost through ``C_t = D_t C``, ``D_t = diag(mask_t)``. The Python
-loop costs tens of microseconds per sample in NumPy call overhead; compiled with explicit loops
-and a small Cholesky solve (``S_t`` is symmetric positive definite), a sample of the two-link
-arm costs well under a microsecond, so the step no longer dominates a model-based update.
-Beyond the two-link arm's state (``nx > 4``) the backward pass's matrix products go to BLAS
-(``np.dot`` inside numba: 3-4x faster than loops at 6-7 joints) in an equivalent form with fewer
-products, :math:`\tilde P = P - P B L`, :math:`P \leftarrow C_t^T Q C_t + A^T \tilde P A`, with
-:math:`L = S^{-1} (P B)^T` applied to :math:`A z` (:math:`K = L A`). Imported lazily (numba is
-loaded on the first call; the kernel is cached on disk). Tests hold it equal to
-:func:`ilc.riccati.norm_optimal_step` and to the lifted solution.
+The backward Riccati recursion and forward pass of :mod:`ilc.riccati` (see it for the
+equations), with a masked output weight: output sample ``t`` enters the cost through ``C_t = D_t
+C``, ``D_t = diag(mask_t)``. The NumPy loop costs tens of microseconds per sample in call
+overhead; compiled with explicit loops and the shared small Cholesky solve
+(:mod:`ilc._cholesky_numba`; ``S_t`` is symmetric positive definite), a sample of the two-link
+arm costs well under a microsecond, so the step no longer dominates a model-based update. Beyond
+the two-link arm's state (``nx > 4``) the backward pass's matrix products go to BLAS (``np.dot``
+inside numba: 3-4x faster than loops at 6-7 joints) in an equivalent form with fewer products,
+:math:`\tilde P = P - P B L`, :math:`P \leftarrow C_t^T Q C_t + A^T \tilde P A`, with :math:`L =
+S^{-1} (P B)^T` applied to :math:`A z` (:math:`K = L A`). Imported lazily by
+:mod:`ilc.optimal_step` (numba is loaded on the first call; the kernel is cached on disk). It
+checks nothing: the entry point does.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True)
-def _cholesky_solve(s: Any, x: Any, factor: Any) -> None:  # pragma: no cover - compiled
-    """``x`` overwritten by ``s^-1 x`` for a small SPD ``s`` (its Cholesky factor in ``factor``);
-    row-oriented, so the inner loops run along the rows of ``x``."""
-    m, cols = s.shape[0], x.shape[1]
-    for i in range(m):
-        for k in range(i + 1):
-            acc = s[i, k]
-            for p in range(k):
-                acc -= factor[i, p] * factor[k, p]
-            factor[i, k] = math.sqrt(acc) if i == k else acc / factor[k, k]
-    for i in range(m):  # forward: L y = x
-        for p in range(i):
-            f = factor[i, p]
-            for c in range(cols):
-                x[i, c] -= f * x[p, c]
-        d = 1.0 / factor[i, i]
-        for c in range(cols):
-            x[i, c] *= d
-    for i in range(m - 1, -1, -1):  # backward: L^T z = y
-        for p in range(i + 1, m):
-            f = factor[p, i]
-            for c in range(cols):
-                x[i, c] -= f * x[p, c]
-        d = 1.0 / factor[i, i]
-        for c in range(cols):
-            x[i, c] *= d
+from ilc._cholesky_numba import cholesky, solve
 
 
 @njit(cache=True)
@@ -90,7 +61,6 @@ def _backward_loops(
     sm = np.empty((nu, nu))
     rhs = np.empty((nu, nx + 1))
     sol = np.empty((nu, nx + 1))
-    chol = np.zeros((nu, nu))
     acl = np.empty((nx, nx))
     t = np.empty((nx, nx))
     s_new = np.empty(nx)
@@ -120,7 +90,8 @@ def _backward_loops(
                 acc += bj[m, i] * s[m]
             rhs[i, nx] = acc
         sol[:, :] = rhs
-        _cholesky_solve(sm, sol, chol)
+        cholesky(sm)
+        solve(sm, sol, 0, nx + 1)
         for i in range(nu):
             for k in range(nx):
                 gains[j, i, k] = sol[i, k]
@@ -182,7 +153,6 @@ def _backward_blas(
     sol = np.empty((nu, nx + 1))  # [(P B)^T | B^T s], then S^-1 of it: [L | ff]
     pbt = np.empty((nu, nx))  # (P B)^T = B^T P
     sm = np.empty((nu, nu))
-    chol = np.zeros((nu, nu))
     t = np.empty((nx, nx))
     corr = np.empty((nx, nx))
     s_t = np.empty(nx)
@@ -204,7 +174,8 @@ def _backward_blas(
                 sm[i, k] += r[i, k]
             for k in range(nx):
                 sol[i, k] = pbt[i, k]
-        _cholesky_solve(sm, sol, chol)
+        cholesky(sm)
+        solve(sm, sol, 0, nx + 1)
         for i in range(nu):
             for k in range(nx):
                 gains[j, i, k] = sol[i, k]
