@@ -11,6 +11,12 @@ the bound, ends the run with status ``"diverged"``; non-finite trials are not re
 returned arrays are always finite. Floating-point warnings inside the plant and the law are
 suppressed during the run (divergence is reported through the status instead).
 
+The stop rule is ``stop`` with tolerance ``tol``: ``tol`` always bounds the error measure that
+``stop`` names, ``"max"`` (``max |e|``, the paper's rule) or ``"rms"``. ``twolink_pin``'s
+``ILCSetup(tol=)`` and the CLI's ``--tol`` bound the RMS: the rule ``"rms"``, whose default
+tolerance is the same there and here (:data:`TOLERANCES`). ``run`` called without ``stop``
+still uses ``"max"`` but warns (:class:`DeprecationWarning`): the default will become ``"rms"``.
+
 Trial numbers in :attr:`ILCResult.reason` are 1-based, like :attr:`ILCResult.n_trials`: "trial k"
 is the k-th trial run (``Trial.index`` is ``k - 1``).
 """
@@ -34,6 +40,11 @@ from ilc.plant import Plant, as_plant, influence_mask, initial_output, plant_rel
 LAW_HINT = " (a learning law such as ilc.PType(0.5), with setup(plant, reference) and update())"
 
 STOP_RULES = ("max", "rms")
+#: the default ``tol`` of each stop rule (output units): the paper's 0.05 rad on ``max |e|``,
+#: and on the RMS that of ``twolink_pin``'s ``ILCSetup`` and the CLI's ``--tol``
+TOLERANCES = {"max": 0.05, "rms": 1e-6}
+#: the stop rule of a run called without ``stop`` (deprecated: it will become ``"rms"``)
+DEPRECATED_DEFAULT_STOP = "max"
 STATUSES = ("converged", "max_trials", "diverged")
 
 
@@ -119,9 +130,9 @@ def run(
     law: LearningLaw,
     u0: Any = None,
     max_trials: int = 100,
-    tol: float = 0.05,
+    tol: float | None = None,
     *,
-    stop: str = "max",
+    stop: str | None = None,
     samples: Any = "influenceable",
     divergence_factor: float = 1e6,
     divergence_bound: float | None = None,
@@ -137,8 +148,12 @@ def run(
         law: a :class:`ilc.LearningLaw`; ``law.setup(plant, reference)`` is called first.
         u0: first input ``(N, m)``, zeros by default.
         max_trials: trials at most, >= 1.
-        tol: stop-rule tolerance, > 0 (output units; the paper's 0.05 rad).
-        stop: ``"max"`` (``max |e| < tol``, the paper's) or ``"rms"``.
+        tol: stop-rule tolerance on the measure ``stop`` names, > 0 (output units); None: the
+            rule's default in :data:`TOLERANCES` (0.05 for ``"max"``, the paper's rad; 1e-6 for
+            ``"rms"``, as ``ILCSetup`` and the CLI's ``--tol``).
+        stop: ``"max"`` (``max |e| < tol``, the paper's) or ``"rms"`` (``RMS(e) < tol``).
+            Not given: ``"max"`` with a :class:`DeprecationWarning` (the default will become
+            ``"rms"``, the meaning ``tol`` has in ``ILCSetup`` and the CLI); pass it.
         samples: ``"influenceable"`` (default), ``"all"`` or an ``(N, p)`` bool mask.
         divergence_factor: diverged when the error measure exceeds this times the first trial's.
         divergence_bound: absolute bound instead (output units).
@@ -170,8 +185,17 @@ def run(
     r = v.trajectory("reference", reference, n, p)
     u = np.zeros((n, m)) if u0 is None else v.trajectory("u0", u0, n, m)
     max_trials = v.as_int("max_trials", max_trials, minimum=1)
-    tol = v.positive("tol", tol)
+    if stop is None:
+        warnings.warn(
+            "ilc.run: stop not given; it means 'max' (max |e| < tol) now and will mean 'rms' "
+            "(RMS(e) < tol, as tol in ILCSetup and --tol); pass stop='max' (the paper's rule) "
+            "or stop='rms'",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        stop = DEPRECATED_DEFAULT_STOP
     stop = v.as_choice("stop", stop, STOP_RULES)
+    tol = v.positive("tol", TOLERANCES[stop] if tol is None else tol)
     divergence_factor = v.positive("divergence_factor", divergence_factor)
     if divergence_bound is not None:
         divergence_bound = v.positive("divergence_bound", divergence_bound)

@@ -86,7 +86,7 @@ def test_every_law_keeps_the_law_contract(name: str, make: Callable[[], ilc.Lear
     with pytest.raises(ilc.NotSetUpError, match="setup"):
         law.update(u, np.zeros((N, 1)), None)  # type: ignore[arg-type]
     reference = np.sin(np.linspace(0.0, np.pi, N))[:, None] * 0.1
-    result = ilc.run(plant, reference, law, max_trials=4, tol=1e-12, warn_initial=False)
+    result = ilc.run(plant, reference, law, max_trials=4, tol=1e-12, warn_initial=False, stop="max")
     assert result.u.shape == (result.n_trials, N, 1) and np.all(np.isfinite(result.u))
     assert result.rms_error[-1] < result.rms_error[0], name  # it learns on an easy plant
 
@@ -100,7 +100,9 @@ def test_the_model_based_laws_keep_the_law_contract_on_the_arm() -> None:
         target = np.tile([-np.pi / 2 + 0.05, 0.05], (N, 1))
         with pytest.raises(ilc.NotSetUpError, match="setup"):
             law.update(np.zeros((N, 2)), np.zeros((N, 2)), None)  # type: ignore[arg-type]
-        result = ilc.run(plant, target, law, max_trials=3, tol=1e-12, warn_initial=False)
+        result = ilc.run(
+            plant, target, law, max_trials=3, tol=1e-12, warn_initial=False, stop="max"
+        )
         assert np.all(np.isfinite(result.u)) and result.rms_error[-1] < result.rms_error[0]
 
 

@@ -93,7 +93,9 @@ max_trials = 30 if FAST else 200
 runs = {}
 for name, law in laws.items():
     analysis = ilc.analyze(plant, law, reference, tol=paper.TOL, max_trials=10_000)
-    result = ilc.run(plant, reference, law, u0=u0, max_trials=max_trials, warn_initial=False)
+    result = ilc.run(
+        plant, reference, law, u0=u0, max_trials=max_trials, warn_initial=False, stop="max"
+    )
     runs[name] = result
     print(
         f"{name:26s} predicted: rho = {analysis.spectral_radius:.5f}, "

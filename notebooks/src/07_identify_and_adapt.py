@@ -160,7 +160,7 @@ def run(adapt):
 
     start = time.perf_counter()
     out = ilc.run(plant, plant.output_reference, law, None, max_trials=TRIALS, tol=1e-12,
-                  callback=callback)  # fmt: skip
+                  callback=callback, stop="max")  # fmt: skip
     print(f"{adapt or 'fixed'}: {time.perf_counter() - start:.1f} s")
     return {"true": np.array(true_rms), "measured": out.rms_error, "estimates": law.estimates}
 

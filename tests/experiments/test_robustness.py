@@ -76,7 +76,7 @@ def test_done_when_friction_lag_delay_100x() -> None:
         reference=plant.reference, options=options,
     )  # fmt: skip
     law = ModelBasedILC(model, r_weight=default_r_weight(model, plant.q0))
-    res = ilc.run(true, ref, law, max_trials=10, tol=1e-300)
+    res = ilc.run(true, ref, law, max_trials=10, tol=1e-300, stop="max")
     assert res.rms_error[0] / res.rms_error[-1] >= 100.0
 
 

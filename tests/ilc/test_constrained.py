@@ -51,9 +51,9 @@ def test_loose_limits_give_the_unconstrained_step() -> None:
 
 def test_loose_limits_run_equals_norm_optimal_run() -> None:
     plant, r = _plant(), _reference()
-    free = ilc.run(plant, r, ilc.NormOptimal(1.0, 1e-3), max_trials=6, tol=1e-9)
+    free = ilc.run(plant, r, ilc.NormOptimal(1.0, 1e-3), max_trials=6, tol=1e-9, stop="max")
     law = ilc.ConstrainedNormOptimal(1.0, 1e-3, -1e3, 1e3, 1e3)
-    lim = ilc.run(plant, r, law, max_trials=6, tol=1e-9)
+    lim = ilc.run(plant, r, law, max_trials=6, tol=1e-9, stop="max")
     assert lim.n_trials == free.n_trials == 6
     assert np.abs(lim.u - free.u).max() <= 1e-6
     assert law.last_info is not None and law.last_info.qp.warm_started
@@ -73,18 +73,22 @@ def test_ltv_step_with_loose_limits_equals_the_riccati_ltv_step() -> None:
 
 def test_feedthrough_is_handled_like_the_lifted_norm_optimal() -> None:
     plant, r = _plant(d=True), _reference()
-    free = ilc.run(plant, r, ilc.NormOptimal(1.0, 1e-3, method="lifted"), max_trials=3, tol=1e-9)
-    lim = ilc.run(plant, r, ilc.ConstrainedNormOptimal(1.0, 1e-3, -1e3, 1e3), max_trials=3)
+    free = ilc.run(
+        plant, r, ilc.NormOptimal(1.0, 1e-3, method="lifted"), max_trials=3, tol=1e-9, stop="max"
+    )
+    lim = ilc.run(
+        plant, r, ilc.ConstrainedNormOptimal(1.0, 1e-3, -1e3, 1e3), max_trials=3, stop="max"
+    )
     assert np.abs(lim.u - free.u[: lim.n_trials]).max() <= 1e-6
 
 
 def test_binding_limits_hold_on_every_trial() -> None:
     plant, r = _plant(), _reference()
-    free = ilc.run(plant, r, ilc.NormOptimal(1.0, 1e-3), max_trials=8, tol=1e-9)
+    free = ilc.run(plant, r, ilc.NormOptimal(1.0, 1e-3), max_trials=8, tol=1e-9, stop="max")
     peak = np.abs(free.u).max(axis=(0, 1))
     rate = np.abs(np.diff(free.u, axis=1)).max()
     law = ilc.ConstrainedNormOptimal(1.0, 1e-3, -0.6 * peak, 0.6 * peak, 0.5 * rate)
-    res = ilc.run(plant, r, law, max_trials=8, tol=1e-9)
+    res = ilc.run(plant, r, law, max_trials=8, tol=1e-9, stop="max")
     limits = ilc.input_limits(-0.6 * peak, 0.6 * peak, 0.5 * rate, 2)
     assert res.n_trials == 8
     assert max(limits.violation(u) for u in res.u) <= 1e-9
@@ -190,7 +194,13 @@ def test_bad_limits_raise_typed_errors_naming_the_argument(
     with pytest.raises(error, match=match):
         ilc.constrained_norm_optimal_step(plant.Ad, plant.Bd, plant.C, e, u, 1.0, 1.0, **kwargs)
     with pytest.raises(error, match=match):
-        ilc.run(plant, _reference(), ilc.ConstrainedNormOptimal(1.0, 1.0, **kwargs), max_trials=2)
+        ilc.run(
+            plant,
+            _reference(),
+            ilc.ConstrainedNormOptimal(1.0, 1.0, **kwargs),
+            max_trials=2,
+            stop="max",
+        )
 
 
 def test_bad_arrays_raise_typed_errors_naming_the_argument() -> None:
@@ -213,7 +223,7 @@ def test_a_first_input_outside_the_limits_is_refused() -> None:
     plant = _plant()
     law = ilc.ConstrainedNormOptimal(1.0, 1e-3, -0.5, 0.5)
     with pytest.raises(ilc.ILCValueError, match=r"^u0:") as info:
-        ilc.run(plant, _reference(), law, u0=np.ones((N, 2)), max_trials=3)
+        ilc.run(plant, _reference(), law, u0=np.ones((N, 2)), max_trials=3, stop="max")
     assert info.value.argument == "u0"
 
 
@@ -240,7 +250,7 @@ def test_a_solver_failure_is_an_ilc_error(how: str) -> None:
         )
     law = ilc.ConstrainedNormOptimal(1.0, 1e-3, -0.5, 0.5, solver=_FailingSolver(how))
     with pytest.raises(ilc.QPSolveError, match="after trial 1"):
-        ilc.run(plant, _reference(), law, max_trials=3)
+        ilc.run(plant, _reference(), law, max_trials=3, stop="max")
 
 
 def test_on_failure_diverge_reports_a_diverged_run() -> None:
@@ -248,7 +258,7 @@ def test_on_failure_diverge_reports_a_diverged_run() -> None:
     law = ilc.ConstrainedNormOptimal(
         1.0, 1e-3, -0.5, 0.5, solver=_FailingSolver("raise"), on_failure="diverge"
     )
-    res = ilc.run(plant, _reference(), law, max_trials=3)
+    res = ilc.run(plant, _reference(), law, max_trials=3, stop="max")
     assert res.status == "diverged" and res.n_trials == 1
     assert "exploded" in law.failure
 

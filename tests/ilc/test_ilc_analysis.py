@@ -37,7 +37,7 @@ def _run(
 ) -> ilc.ILCResult:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ilc.InitialOutputWarning)
-        return ilc.run(plant, r, law, **kw)  # type: ignore[arg-type]
+        return ilc.run(plant, r, law, **kw, stop="max")  # type: ignore[arg-type]
 
 
 CASES = [

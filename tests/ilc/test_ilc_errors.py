@@ -42,55 +42,55 @@ R2 = np.zeros((20, 2))
 CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     (
         "reference length",
-        lambda: ilc.run(siso(), np.zeros((19, 1)), ilc.PType(1.0)),
+        lambda: ilc.run(siso(), np.zeros((19, 1)), ilc.PType(1.0), stop="max"),
         ShapeError,
         r"reference: expected shape \(20, 1\) \(n_samples, width\), got \(19, 1\)",
     ),
     (
         "reference outputs",
-        lambda: ilc.run(siso(), R2, ilc.PType(1.0)),
+        lambda: ilc.run(siso(), R2, ilc.PType(1.0), stop="max"),
         ShapeError,
         r"reference: expected shape \(20, 1\).*got \(20, 2\)",
     ),
     (
         "reference nan",
-        lambda: ilc.run(siso(), np.full((20, 1), np.nan), ilc.PType(1.0)),
+        lambda: ilc.run(siso(), np.full((20, 1), np.nan), ilc.PType(1.0), stop="max"),
         NonFiniteError,
         r"reference: expected finite values, got 20 NaN/inf of 20",
     ),
     (
         "u0 shape",
-        lambda: ilc.run(mimo(), R2, ilc.PType(1.0), u0=np.zeros((20, 1))),
+        lambda: ilc.run(mimo(), R2, ilc.PType(1.0), u0=np.zeros((20, 1)), stop="max"),
         ShapeError,
         r"u0: expected shape \(20, 2\).*got \(20, 1\)",
     ),
     (
         "u0 inf",
-        lambda: ilc.run(siso(), R1, ilc.PType(1.0), u0=np.full(20, np.inf)),
+        lambda: ilc.run(siso(), R1, ilc.PType(1.0), u0=np.full(20, np.inf), stop="max"),
         NonFiniteError,
         r"u0: expected finite values",
     ),
     (
         "tol zero",
-        lambda: ilc.run(siso(), R1, ilc.PType(1.0), tol=0.0),
+        lambda: ilc.run(siso(), R1, ilc.PType(1.0), tol=0.0, stop="max"),
         ILCValueError,
         r"tol: expected a finite number > 0, got 0.0",
     ),
     (
         "tol negative",
-        lambda: ilc.run(siso(), R1, ilc.PType(1.0), tol=-1),
+        lambda: ilc.run(siso(), R1, ilc.PType(1.0), tol=-1, stop="max"),
         ILCValueError,
         r"tol: expected a finite number > 0, got -1",
     ),
     (
         "max_trials",
-        lambda: ilc.run(siso(), R1, ilc.PType(1.0), max_trials=0),
+        lambda: ilc.run(siso(), R1, ilc.PType(1.0), max_trials=0, stop="max"),
         ILCValueError,
         r"max_trials: expected an integer >= 1, got 0",
     ),
     (
         "max_trials float",
-        lambda: ilc.run(siso(), R1, ilc.PType(1.0), max_trials=2.5),  # type: ignore[arg-type]
+        lambda: ilc.run(siso(), R1, ilc.PType(1.0), max_trials=2.5, stop="max"),  # type: ignore[arg-type]
         ILCValueError,
         r"max_trials: expected an integer >= 1, got 2.5",
     ),
@@ -102,19 +102,19 @@ CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     ),
     (
         "samples",
-        lambda: ilc.run(siso(), R1, ilc.PType(1.0), samples=np.ones((20, 2), bool)),
+        lambda: ilc.run(siso(), R1, ilc.PType(1.0), samples=np.ones((20, 2), bool), stop="max"),
         ShapeError,
         r"samples: expected 'influenceable', 'all' or a bool array of shape \(20, 1\)",
     ),
     (
         "samples none",
-        lambda: ilc.run(siso(), R1, ilc.PType(1.0), samples=np.zeros((20, 1), bool)),
+        lambda: ilc.run(siso(), R1, ilc.PType(1.0), samples=np.zeros((20, 1), bool), stop="max"),
         ILCValueError,
         r"samples: expected at least one sample",
     ),
     (
         "plant dt",
-        lambda: ilc.run(BadDtPlant(), np.zeros(5), ilc.PType(1.0)),
+        lambda: ilc.run(BadDtPlant(), np.zeros(5), ilc.PType(1.0), stop="max"),
         ILCValueError,
         r"dt: expected a finite number > 0, got 0.0",
     ),
@@ -168,7 +168,7 @@ CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     ),
     (
         "gain shape",
-        lambda: ilc.run(mimo(), R2, ilc.PType(np.ones((3, 2)))),
+        lambda: ilc.run(mimo(), R2, ilc.PType(np.ones((3, 2))), stop="max"),
         ShapeError,
         r"gain: expected a scalar or shape \(2, 2\) \(n_inputs, n_outputs\), got \(3, 2\)",
     ),
@@ -192,7 +192,7 @@ CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     ),
     (
         "pd kd shape",
-        lambda: ilc.run(mimo(), R2, ilc.PDType(1.0, np.ones((2, 3)))),
+        lambda: ilc.run(mimo(), R2, ilc.PDType(1.0, np.ones((2, 3))), stop="max"),
         ShapeError,
         r"kd: expected a scalar or shape \(2, 2\).*got \(2, 3\)",
     ),
@@ -210,13 +210,13 @@ CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     ),
     (
         "q shape",
-        lambda: ilc.run(mimo(), R2, ilc.NormOptimal(q=np.eye(3))),
+        lambda: ilc.run(mimo(), R2, ilc.NormOptimal(q=np.eye(3)), stop="max"),
         ShapeError,
         r"q: expected a scalar, shape \(2,\) or \(2, 2\), got \(3, 3\)",
     ),
     (
         "r negative",
-        lambda: ilc.run(siso(), R1, ilc.NormOptimal(r=-1.0)),
+        lambda: ilc.run(siso(), R1, ilc.NormOptimal(r=-1.0), stop="max"),
         ILCValueError,
         r"r: expected a positive weight, got -1.0",
     ),
@@ -228,7 +228,7 @@ CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     ),
     (
         "model size",
-        lambda: ilc.run(mimo(), R2, ilc.NormOptimal(model=siso())),
+        lambda: ilc.run(mimo(), R2, ilc.NormOptimal(model=siso()), stop="max"),
         ShapeError,
         r"model: expected \(n_inputs, n_outputs\) = \(2, 2\) as the plant, got \(1, 1\)",
     ),
@@ -238,6 +238,7 @@ CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
             siso(),
             R1,
             ilc.Gradient(model=ilc.LinearPlant([[0.5]], [[1.0]], [[1.0]], 0.2, 20, discrete=True)),
+            stop="max",
         ),
         ILCValueError,
         r"model: expected dt = 0.1 \[s\], got 0.2",
@@ -250,7 +251,7 @@ CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     ),
     (
         "cutoff",
-        lambda: ilc.run(siso(), R1, ilc.QFilter(ilc.PType(1.0), cutoff=6.0)),
+        lambda: ilc.run(siso(), R1, ilc.QFilter(ilc.PType(1.0), cutoff=6.0), stop="max"),
         ILCValueError,
         r"cutoff: expected a frequency below the Nyquist 5 Hz, got 6",
     ),
@@ -274,7 +275,7 @@ CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     ),
     (
         "DType gain shape",
-        lambda: ilc.run(mimo(), R2, ilc.DType(np.ones((3, 2)))),
+        lambda: ilc.run(mimo(), R2, ilc.DType(np.ones((3, 2))), stop="max"),
         ShapeError,
         r"^gain: expected a scalar or shape \(2, 2\)",
     ),
@@ -363,5 +364,5 @@ def test_bad_input(name: str, call: Callable[[], Any], exc: type[Exception], mat
 
 def test_error_carries_the_argument_name() -> None:
     with pytest.raises(ShapeError) as info:
-        ilc.run(siso(), np.zeros((3, 1)), ilc.PType(1.0))
+        ilc.run(siso(), np.zeros((3, 1)), ilc.PType(1.0), stop="max")
     assert info.value.argument == "reference"

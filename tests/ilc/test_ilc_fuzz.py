@@ -153,6 +153,7 @@ def nos(**kw: Any) -> np.ndarray:
 def run_quiet(plant: Any, reference: Any, law: Any, **kw: Any) -> ilc.ILCResult:
     kw.setdefault("warn_initial", False)
     kw.setdefault("max_trials", 20)
+    kw.setdefault("stop", "max")
     return ilc.run(plant, reference, law, **kw)
 
 
@@ -337,7 +338,7 @@ def extreme_plant_calls(seed: int) -> list[tuple[str, Callable[[], Any]]]:
 
     return [
         ("LinearPlant", plant),
-        ("run", lambda: ilc.run(plant(), ref, law(), max_trials=5, warn_initial=False)),
+        ("run", lambda: ilc.run(plant(), ref, law(), max_trials=5, warn_initial=False, stop="max")),
         ("analyze", lambda: ilc.analyze(plant(), law(), ref, max_trials=20)),
         ("pick_gain", lambda: ilc.pick_gain(plant(), kind)),
         ("norm_optimal_step", step),

@@ -180,7 +180,7 @@ def test_markov_parameters_of_an_impossible_count_is_named() -> None:
 def test_a_diverging_run_leaks_no_warning() -> None:
     """Was "overflow encountered in matmul" from the relative degree (outside the quiet block)."""
     plant = ilc.LinearPlant(1e200 * np.eye(2), np.eye(2), np.eye(2), 0.1, 20, discrete=True)
-    res = ilc.run(plant, np.ones((20, 2)), ilc.PType(0.5), warn_initial=False)
+    res = ilc.run(plant, np.ones((20, 2)), ilc.PType(0.5), warn_initial=False, stop="max")
     assert res.status == "diverged" and np.all(np.isfinite(res.y))
 
 
@@ -200,14 +200,14 @@ class CountingPlant:
 WRONG_TYPES: list[tuple[str, Callable[[], Any], str, str]] = [
     (
         "run plant None",
-        lambda: ilc.run(None, R1, ilc.PType(0.5)),  # type: ignore[arg-type]
+        lambda: ilc.run(None, R1, ilc.PType(0.5), stop="max"),  # type: ignore[arg-type]
         "plant",
         r"^plant: expected an ilc.Plant \(n_samples, n_inputs, n_outputs, dt and simulate\(u\) "
         r"-> y\), got NoneType without n_samples, n_inputs, n_outputs, dt, simulate\(\)",
     ),
     (
         "run law str",
-        lambda: ilc.run(siso(), R1, "x"),  # type: ignore[arg-type]
+        lambda: ilc.run(siso(), R1, "x", stop="max"),  # type: ignore[arg-type]
         "law",
         r"^law: expected a LearningLaw, got str \(a learning law such as ilc.PType\(0.5\)",
     ),
@@ -231,19 +231,23 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any], str, str]] = [
     ),
     (
         "plant dt NaN",
-        lambda: ilc.run(type("P", (CountingPlant,), {"dt": float("nan")})(), R1, ilc.PType(0.5)),
+        lambda: ilc.run(
+            type("P", (CountingPlant,), {"dt": float("nan")})(), R1, ilc.PType(0.5), stop="max"
+        ),
         "plant",
         r"^plant.dt: expected a finite number > 0, got nan",
     ),
     (
         "plant n_samples float",
-        lambda: ilc.run(type("P", (CountingPlant,), {"n_samples": 20.5})(), R1, ilc.PType(0.5)),
+        lambda: ilc.run(
+            type("P", (CountingPlant,), {"n_samples": 20.5})(), R1, ilc.PType(0.5), stop="max"
+        ),
         "plant",
         r"^plant.n_samples: expected an integer >= 1, got 20.5",
     ),
     (
         "catch str",
-        lambda: ilc.run(siso(), R1, ilc.PType(0.5), catch="x"),  # type: ignore[arg-type]
+        lambda: ilc.run(siso(), R1, ilc.PType(0.5), catch="x", stop="max"),  # type: ignore[arg-type]
         "catch",
         r"^catch: expected a tuple of exception classes",
     ),
@@ -255,13 +259,13 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any], str, str]] = [
     ),
     (
         "warn_initial array",
-        lambda: ilc.run(siso(), R1, ilc.PType(0.5), warn_initial=np.array([1, 2])),  # type: ignore[arg-type]
+        lambda: ilc.run(siso(), R1, ilc.PType(0.5), warn_initial=np.array([1, 2]), stop="max"),  # type: ignore[arg-type]
         "warn_initial",
         r"^warn_initial: expected True or False",
     ),
     (
         "samples ragged",
-        lambda: ilc.run(siso(), R1, ilc.PType(0.5), samples=[[1.0, 2.0], [3.0]]),
+        lambda: ilc.run(siso(), R1, ilc.PType(0.5), samples=[[1.0, 2.0], [3.0]], stop="max"),
         "samples",
         r"^samples: expected 'influenceable', 'all' or a bool array of shape \(20, 1\)",
     ),
@@ -285,7 +289,7 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any], str, str]] = [
     ),
     (
         "tol bool",
-        lambda: ilc.run(siso(), R1, ilc.PType(0.5), tol=True),
+        lambda: ilc.run(siso(), R1, ilc.PType(0.5), tol=True, stop="max"),
         "tol",
         r"^tol: expected a positive number, got True",
     ),
@@ -297,7 +301,7 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any], str, str]] = [
     ),
     (
         "trials_to str",
-        lambda: ilc.run(siso(), R1, ilc.PType(0.5), warn_initial=False).trials_to("x"),  # type: ignore[arg-type]
+        lambda: ilc.run(siso(), R1, ilc.PType(0.5), warn_initial=False, stop="max").trials_to("x"),  # type: ignore[arg-type]
         "tol",
         r"^tol: expected a positive number, got 'x'",
     ),
@@ -310,7 +314,11 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any], str, str]] = [
     (
         "QFilter order overflows",
         lambda: ilc.run(
-            siso(1600), np.ones(1600), ilc.QFilter(ilc.PType(0.5), 1.0, 500), warn_initial=False
+            siso(1600),
+            np.ones(1600),
+            ilc.QFilter(ilc.PType(0.5), 1.0, 500),
+            warn_initial=False,
+            stop="max",
         ),
         "order",
         r"^order: expected an order whose Butterworth coefficients are finite, got 500",
@@ -327,6 +335,7 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any], str, str]] = [
             type("P", (CountingPlant,), {"simulate": lambda self, u: u * (1 + 1j)})(),
             R1,
             ilc.PType(0.5),
+            stop="max",
         ),
         "plant",
         r"^plant.simulate\(u\): expected a real numeric array, got complex values",
@@ -337,6 +346,7 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any], str, str]] = [
             type("P", (CountingPlant,), {"initial_output": lambda self: np.zeros(3)})(),
             R1,
             ilc.PType(0.5),
+            stop="max",
         ),
         "plant",
         r"^plant.initial_output\(\): expected shape \(1,\), got \(3,\)",
@@ -348,6 +358,7 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any], str, str]] = [
             R1,
             ilc.Gradient(),
             warn_initial=False,
+            stop="max",
         ),
         "plant",
         r"^plant: expected a lifted model with \|\|G\|\|_2\^2 in the floating-point range",
@@ -370,7 +381,7 @@ def test_a_callback_that_is_not_callable_fails_before_the_first_trial() -> None:
     """Was ``TypeError: 'int' object is not callable`` after trial 1."""
     plant = CountingPlant()
     raises(
-        lambda: ilc.run(plant, R1, ilc.PType(0.5), callback=5),  # type: ignore[arg-type]
+        lambda: ilc.run(plant, R1, ilc.PType(0.5), callback=5, stop="max"),  # type: ignore[arg-type]
         ilc.ILCValueError,
         r"^callback: expected a callable callback\(trial, max_error, rms_error\) or None, got int",
         "callback",
@@ -383,8 +394,8 @@ Z = 0.5 + 0.5j
 COMPLEX: list[tuple[str, Callable[[], Any], str]] = [
     ("LinearPlant A", lambda: ilc.LinearPlant(np.array([[Z]]), [[1]], [[1]], 0.1, 20), "A"),
     ("LinearPlant x0", lambda: ilc.LinearPlant([[0.5]], [[1]], [[1]], 0.1, 20, x0=[Z]), "x0"),
-    ("reference", lambda: ilc.run(siso(), R1 * Z, ilc.PType(0.5)), "reference"),
-    ("u0", lambda: ilc.run(siso(), R1, ilc.PType(0.5), u0=R1 * Z), "u0"),
+    ("reference", lambda: ilc.run(siso(), R1 * Z, ilc.PType(0.5), stop="max"), "reference"),
+    ("u0", lambda: ilc.run(siso(), R1, ilc.PType(0.5), u0=R1 * Z, stop="max"), "u0"),
     ("simulate u", lambda: siso().simulate(R1 * Z), "u"),
     ("frequency_response w", lambda: siso().frequency_response(np.array([Z])), "w"),
     ("gain", lambda: ilc.PType(np.complex128(Z)), "gain"),
@@ -406,7 +417,7 @@ def test_complex_arrays_are_refused_not_cast(
 
 def test_complex_scalars_are_refused() -> None:
     raises(
-        lambda: ilc.run(siso(), R1, ilc.PType(0.5), tol=np.complex128(0.1)),
+        lambda: ilc.run(siso(), R1, ilc.PType(0.5), tol=np.complex128(0.1), stop="max"),
         ilc.ILCValueError,
         r"^tol: expected a positive number, got np.complex128",
         "tol",

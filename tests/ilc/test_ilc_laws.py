@@ -67,6 +67,7 @@ def test_paper_literal_dtype_learns_nothing_from_a_step_from_rest() -> None:
         ilc.DType(0.5, lead=0, exclude_uninfluenceable=False),
         max_trials=5,
         warn_initial=False,
+        stop="max",
     )
     assert res.status == "max_trials"
     np.testing.assert_array_equal(res.u, 0.0)
@@ -75,7 +76,9 @@ def test_paper_literal_dtype_learns_nothing_from_a_step_from_rest() -> None:
 def test_dtype_with_lead_and_exclusion_learns_a_step() -> None:
     plant = first_order(40)
     choice = ilc.pick_gain(plant, "D")
-    res = ilc.run(plant, np.ones((40, 1)), choice.law, max_trials=200, warn_initial=False)
+    res = ilc.run(
+        plant, np.ones((40, 1)), choice.law, max_trials=200, warn_initial=False, stop="max"
+    )
     assert res.converged
     assert np.all(np.diff(np.linalg.norm(res.e[:, 1:, 0], axis=1)) < 1e-12)
 
@@ -93,7 +96,7 @@ def test_dtype_with_lead_and_exclusion_learns_a_step() -> None:
 def test_laws_converge_on_siso(law_factory: object) -> None:
     plant = first_order(60)
     r = smooth_reference(60, 1, 0.1)
-    res = ilc.run(plant, r, law_factory(), max_trials=300, tol=1e-3)  # type: ignore[operator]
+    res = ilc.run(plant, r, law_factory(), max_trials=300, tol=1e-3, stop="max")  # type: ignore[operator]
     assert res.converged, res.reason
     assert res.max_error[-1] < 1e-3
 
@@ -112,7 +115,7 @@ def test_model_based_laws_converge_on_mimo(seed: int, law_factory: object) -> No
     plant = mimo(seed)
     r = smooth_reference(50, 2, 0.05)
     law = law_factory()  # type: ignore[operator]
-    res = ilc.run(plant, r, law, max_trials=1000, tol=1e-2)
+    res = ilc.run(plant, r, law, max_trials=1000, tol=1e-2, stop="max")
     fresh = law_factory()  # type: ignore[operator]
     predicted = ilc.analyze(plant, fresh, r, tol=1e-2, max_trials=1000).predicted_trials
     assert res.trials_to_converge == predicted, res.reason
@@ -124,7 +127,9 @@ def test_model_based_laws_converge_on_mimo(seed: int, law_factory: object) -> No
 
 def test_non_minimum_phase_plant_has_unlearnable_directions() -> None:
     plant = mimo(0)
-    res = ilc.run(plant, smooth_reference(50, 2, 0.05), ilc.NormOptimal(), max_trials=50, tol=1e-2)
+    res = ilc.run(
+        plant, smooth_reference(50, 2, 0.05), ilc.NormOptimal(), max_trials=50, tol=1e-2, stop="max"
+    )
     a = ilc.analyze(plant, ilc.NormOptimal())
     assert res.status == "max_trials"
     assert a.monotonic_norm == pytest.approx(1.0, abs=1e-9)  # a mode that never contracts
@@ -138,7 +143,7 @@ def test_picked_p_gain_converges_monotonically_on_mimo_when_it_exists() -> None:
         assert exc.best_norm >= 1.0
         return
     r = smooth_reference(50, 2, 0.05)
-    res = ilc.run(plant, r, choice.law, max_trials=3000, tol=1e-2)
+    res = ilc.run(plant, r, choice.law, max_trials=3000, tol=1e-2, stop="max")
     norms = np.linalg.norm(res.e[:, res.mask], axis=1)
     assert np.all(np.diff(norms) <= 1e-12)
 
@@ -167,7 +172,9 @@ def test_qfilter_is_zero_phase_and_wraps() -> None:
 def test_qfilter_run_stays_bounded_and_smooth() -> None:
     plant = first_order(200)
     r = smooth_reference(200, 1, 0.1)
-    res = ilc.run(plant, r, ilc.QFilter(ilc.PType(0.5), cutoff=2.0), max_trials=50, tol=1e-9)
+    res = ilc.run(
+        plant, r, ilc.QFilter(ilc.PType(0.5), cutoff=2.0), max_trials=50, tol=1e-9, stop="max"
+    )
     assert res.status == "max_trials"
     assert res.rms_error[-1] < 0.1 * res.rms_error[0]
 
@@ -204,8 +211,8 @@ def test_model_free_adjoint_equals_the_model_adjoint() -> None:
 def test_model_free_matches_gradient_without_a_model() -> None:
     plant = mimo(3)
     r = smooth_reference(50, 2, 0.05)
-    free = ilc.run(plant, r, ilc.ModelFree(), max_trials=300, tol=1e-2)
-    grad = ilc.run(plant, r, ilc.Gradient(), max_trials=300, tol=1e-2)
+    free = ilc.run(plant, r, ilc.ModelFree(), max_trials=300, tol=1e-2, stop="max")
+    grad = ilc.run(plant, r, ilc.Gradient(), max_trials=300, tol=1e-2, stop="max")
     assert free.converged and grad.converged
     assert abs(free.n_trials - grad.n_trials) <= 1
     norms = np.linalg.norm(free.e[:, free.mask], axis=1)

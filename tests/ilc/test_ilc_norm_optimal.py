@@ -76,7 +76,7 @@ def test_default_norm_optimal_tracks_eq8_step_within_10_trials() -> None:
     plant = eq8()
     r = np.ones((81, 2))  # unit step on both links from rest
     with pytest.warns(ilc.InitialOutputWarning, match=r"reference\[0\]"):
-        res = ilc.run(plant, r, ilc.NormOptimal(), max_trials=10, tol=paper.TOL)
+        res = ilc.run(plant, r, ilc.NormOptimal(), max_trials=10, tol=paper.TOL, stop="max")
     assert res.converged, res.reason
     assert res.n_trials <= 10
     assert np.all(np.diff(res.rms_error) < 0)
@@ -88,7 +88,9 @@ def test_norm_optimal_with_a_wrong_model_still_learns_eq8() -> None:
     model = ilc.LinearPlant(a, 1.2 * b, c, paper.DT_S, paper.N_SAMPLES)  # 20 % input gain error
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ilc.InitialOutputWarning)
-        res = ilc.run(eq8(), np.ones((81, 2)), ilc.NormOptimal(model=model), max_trials=30)
+        res = ilc.run(
+            eq8(), np.ones((81, 2)), ilc.NormOptimal(model=model), max_trials=30, stop="max"
+        )
     assert res.converged, res.reason
 
 
@@ -119,7 +121,7 @@ def test_feedthrough_plant_uses_the_lifted_method_and_all_samples() -> None:
     assert plant.relative_degree == (0,)
     assert ilc.influence_mask(plant).all()
     law = ilc.NormOptimal()
-    res = ilc.run(plant, np.ones((30, 1)), law, max_trials=20, tol=1e-3)
+    res = ilc.run(plant, np.ones((30, 1)), law, max_trials=20, tol=1e-3, stop="max")
     assert law.used_method == "lifted" and res.converged
     with pytest.raises(ilc.ILCValueError, match=r"method: expected 'lifted' for a model with"):
         ilc.NormOptimal(method="riccati").setup(plant, np.ones((30, 1)))

@@ -25,30 +25,34 @@ NAME = r"LinearPlant\(n=1, m=1, p=1, dt=1.0, N=500\)"
 CASES: list[tuple[str, Callable[[], Any], str]] = [
     (
         "NormOptimal",
-        lambda: ilc.run(exploding(), R, ilc.NormOptimal(), warn_initial=False),
+        lambda: ilc.run(exploding(), R, ilc.NormOptimal(), warn_initial=False, stop="max"),
         rf"^plant: expected a finite lifted model for NormOptimal.*got {NAME} whose Markov "
         r"parameter 143 overflows.*shorter horizon",
     ),
     (
         "NormOptimal model=",
         lambda: ilc.run(
-            exploding(), R, ilc.NormOptimal(model=exploding(), r=1.0), warn_initial=False
+            exploding(),
+            R,
+            ilc.NormOptimal(model=exploding(), r=1.0),
+            warn_initial=False,
+            stop="max",
         ),
         rf"^model: expected a finite lifted model for NormOptimal.*got {NAME}",
     ),
     (
         "ModelInverse",
-        lambda: ilc.run(exploding(), R, ilc.ModelInverse(), warn_initial=False),
+        lambda: ilc.run(exploding(), R, ilc.ModelInverse(), warn_initial=False, stop="max"),
         rf"^plant: expected a finite lifted model for ModelInverse \(the SVD of G\).*{NAME}",
     ),
     (
         "Gradient",
-        lambda: ilc.run(exploding(), R, ilc.Gradient(), warn_initial=False),
+        lambda: ilc.run(exploding(), R, ilc.Gradient(), warn_initial=False, stop="max"),
         rf"^plant: expected a finite lifted model for Gradient.*{NAME}",
     ),
     (
         "ModelFree",
-        lambda: ilc.run(exploding(), R, ilc.ModelFree(), warn_initial=False),
+        lambda: ilc.run(exploding(), R, ilc.ModelFree(), warn_initial=False, stop="max"),
         rf"^plant: expected finite responses to estimate beta.*{NAME}.*give beta",
     ),
     (
@@ -68,7 +72,9 @@ CASES: list[tuple[str, Callable[[], Any], str]] = [
     ),
     (
         "ModelInverse, finite G but G^T G overflows",
-        lambda: ilc.run(exploding(100), np.ones((100, 1)), ilc.ModelInverse(), warn_initial=False),
+        lambda: ilc.run(
+            exploding(100), np.ones((100, 1)), ilc.ModelInverse(), warn_initial=False, stop="max"
+        ),
         r"^plant: expected a lifted model whose G\^T G is finite for ModelInverse",
     ),
 ]
@@ -99,7 +105,7 @@ def test_model_free_laws_on_an_exploding_plant_diverge_quietly(
 ) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        res = ilc.run(exploding(), R, law(), max_trials=5, warn_initial=False)
+        res = ilc.run(exploding(), R, law(), max_trials=5, warn_initial=False, stop="max")
     assert res.status == "diverged" and np.all(np.isfinite(res.y))
     assert capfd.readouterr().err == ""
 
@@ -108,7 +114,13 @@ def test_riccati_norm_optimal_needs_no_finite_lifted_model() -> None:
     """The Riccati sweep is a feedback law: it handles the exploding plant when r is given."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        res = ilc.run(exploding(), R, ilc.NormOptimal(r=1e-3, method="riccati"), warn_initial=False)
+        res = ilc.run(
+            exploding(),
+            R,
+            ilc.NormOptimal(r=1e-3, method="riccati"),
+            warn_initial=False,
+            stop="max",
+        )
     assert res.converged
 
 
@@ -139,7 +151,9 @@ def test_growing_models_run_or_raise_the_named_error(
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         try:
-            res = ilc.run(exploding(N), np.ones((N, 1)), law(), max_trials=3, warn_initial=False)
+            res = ilc.run(
+                exploding(N), np.ones((N, 1)), law(), max_trials=3, warn_initial=False, stop="max"
+            )
         except NonFiniteError as exc:
             assert exc.argument == "plant"
         else:
@@ -183,5 +197,7 @@ def test_overflowing_update_in_a_run_is_a_divergence(law: Callable[[], ilc.Learn
     plant = ilc.LinearPlant([[0.5]], [[1.0]], [[1.0]], 0.1, 30, discrete=True)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        res = ilc.run(plant, np.full((30, 1), 1e300), law(), max_trials=5, warn_initial=False)
+        res = ilc.run(
+            plant, np.full((30, 1), 1e300), law(), max_trials=5, warn_initial=False, stop="max"
+        )
     assert res.status == "diverged", res.reason

@@ -146,7 +146,7 @@ def test_auto_simulation_picks_by_size_and_falls_back_on_overflow() -> None:
     with np.errstate(over="ignore", invalid="ignore"):  # the recursion overflows, as it says
         y = boom.simulate(np.ones(500))
     assert not boom.simulates_lifted and not np.all(np.isfinite(y))  # the recursion's answer
-    res = ilc.run(boom, np.ones(500), ilc.PType(0.1), warn_initial=False)
+    res = ilc.run(boom, np.ones(500), ilc.PType(0.1), warn_initial=False, stop="max")
     assert res.status == "diverged"
     strict = ilc.LinearPlant(np.eye(1) * 5, np.eye(1), np.eye(1), 1.0, 500, simulation="lifted")
     with pytest.raises(ilc.NonFiniteError, match=r"^simulation: expected a finite lifted matrix"):

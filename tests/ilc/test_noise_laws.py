@@ -20,7 +20,9 @@ def _plant(n: int = N) -> ilc.LinearPlant:
 
 def _final_true_ms(law: ilc.LearningLaw, seed: int, trials: int) -> float:
     noisy = ilc.NoisyPlant(_plant(), SIGMA, seed=seed)
-    res = ilc.run(noisy, np.zeros((N, 1)), law, max_trials=trials, tol=1e-12, warn_initial=False)
+    res = ilc.run(
+        noisy, np.zeros((N, 1)), law, max_trials=trials, tol=1e-12, warn_initial=False, stop="max"
+    )
     assert res.n_trials == trials
     return float(noisy.true_rms(res)[-1] ** 2)
 
@@ -95,7 +97,7 @@ def test_decreasing_gain_beats_the_constant_gain_under_noise() -> None:
         "decreasing": ilc.DecreasingGain(ilc.NormOptimal(), gamma0=1.0, exponent=1.0),
     }.items():
         noisy = ilc.NoisyPlant(plant, 1e-4, seed=7)
-        res = ilc.run(noisy, r, law, max_trials=30, tol=1e-12)
+        res = ilc.run(noisy, r, law, max_trials=30, tol=1e-12, stop="max")
         rms[name] = noisy.true_rms(res)[-1]
     assert rms["decreasing"] <= 0.5 * rms["constant"]
     pred = ilc.noise_covariance(plant, ilc.NormOptimal(), 1e-4)
@@ -108,10 +110,14 @@ def test_decreasing_gain_schedule_and_composition() -> None:
     custom = ilc.DecreasingGain(ilc.PType(1.0), schedule=lambda k: 1.0 / (k + 2))
     assert custom.gain(0) == 0.5
     plant, r = _plant(), RAMP
-    same = ilc.run(plant, r, ilc.DecreasingGain(ilc.PType(3.0), exponent=0.0), max_trials=5)
-    ref = ilc.run(plant, r, ilc.PType(3.0), max_trials=5)
+    same = ilc.run(
+        plant, r, ilc.DecreasingGain(ilc.PType(3.0), exponent=0.0), max_trials=5, stop="max"
+    )
+    ref = ilc.run(plant, r, ilc.PType(3.0), max_trials=5, stop="max")
     assert np.abs(same.u - ref.u).max() <= 1e-12
-    wrapped = ilc.run(plant, r, ilc.DecreasingGain(ilc.QFilter(ilc.PType(3.0), 2.0)), max_trials=4)
+    wrapped = ilc.run(
+        plant, r, ilc.DecreasingGain(ilc.QFilter(ilc.PType(3.0), 2.0)), max_trials=4, stop="max"
+    )
     assert wrapped.n_trials == 4
 
 
@@ -132,13 +138,13 @@ def test_decreasing_gain_bad_arguments(kwargs: dict[str, object], match: str) ->
 def test_a_schedule_returning_a_bad_gain_is_named() -> None:
     law = ilc.DecreasingGain(ilc.PType(1.0), schedule=lambda k: 0.0)
     with pytest.raises(ilc.ILCValueError, match="schedule: expected a finite gain > 0"):
-        ilc.run(_plant(), RAMP, law, max_trials=3)
+        ilc.run(_plant(), RAMP, law, max_trials=3, stop="max")
 
 
 def test_trial_averaging_holds_the_input_and_updates_on_the_mean() -> None:
     plant, r = _plant(), RAMP
-    res = ilc.run(plant, r, ilc.TrialAveraging(ilc.PType(3.0), 3), max_trials=9)
-    ref = ilc.run(plant, r, ilc.PType(3.0), max_trials=3)
+    res = ilc.run(plant, r, ilc.TrialAveraging(ilc.PType(3.0), 3), max_trials=9, stop="max")
+    ref = ilc.run(plant, r, ilc.PType(3.0), max_trials=3, stop="max")
     for k in range(3):  # noise-free: the mean error is the error, one update per 3 trials
         assert np.array_equal(res.u[3 * k], res.u[3 * k + 2])
         assert np.abs(res.u[3 * k] - ref.u[k]).max() <= 1e-12
@@ -155,7 +161,13 @@ def test_trial_averaging_divides_the_stationary_covariance_by_n() -> None:
     for name, (law, trials) in runs.items():
         noisy = ilc.NoisyPlant(plant, SIGMA, seed=11)
         res = ilc.run(
-            noisy, np.zeros((N, 1)), law, max_trials=trials, tol=1e-12, warn_initial=False
+            noisy,
+            np.zeros((N, 1)),
+            law,
+            max_trials=trials,
+            tol=1e-12,
+            warn_initial=False,
+            stop="max",
         )
         ms[name] = float(np.mean(noisy.true_rms(res)[trials // 10 :] ** 2))
     assert ms["avg"] / ms["one"] == pytest.approx(1.0 / n, rel=0.2)

@@ -55,7 +55,7 @@ def _noisy_run(adapt: str | None, trials: int) -> tuple[ModelBasedILC, list[floa
         true_rms.append(float(np.sqrt(np.mean(e**2))))
 
     ilc.run(plant, plant.output_reference, law, None, max_trials=trials, tol=1e-12,
-            callback=callback)  # fmt: skip
+            callback=callback, stop="max")  # fmt: skip
     return law, true_rms
 
 
@@ -72,7 +72,7 @@ def test_measured_error_option_takes_the_plain_step_on_the_identified_arm() -> N
     law = ModelBasedILC(SETUP.model_arm(), adapt="payload@tip", adapt_options={"error": "measured"})
     assert law.adaptive is not None and not law.adaptive.predicts
     plant, ref, _ = SETUP.build()
-    result = ilc.run(plant, ref, law, None, max_trials=3, tol=1e-12)
+    result = ilc.run(plant, ref, law, None, max_trials=3, tol=1e-12, stop="max")
     assert result.rms_error[-1] < 1e-2 * result.rms_error[0]
     assert law.adaptive.arm is not law.model_arm  # learnt with the identified arm
     assert len(law.adaptive.arm.parameter_diff(law.model_arm)) >= 1

@@ -103,7 +103,9 @@ def test_divergence_becomes_an_ilc_diverged_status(arm: Arm) -> None:
     assert isinstance(at, int)
     assert np.all(np.isfinite(y[:at])) and np.all(np.isnan(y[at:]))
     assert np.all(np.isfinite(plant.last_result.q))
-    result = ilc.run(plant, np.tile(HANG, (N, 1)), ilc.PType(gain=1.0), u0=u, max_trials=3)
+    result = ilc.run(
+        plant, np.tile(HANG, (N, 1)), ilc.PType(gain=1.0), u0=u, max_trials=3, stop="max"
+    )
     assert result.status == "diverged" and result.n_trials == 0
     raising = ArmPlant(arm, DT, N, q0=HANG, options=guard, on_divergence="raise")
     with pytest.raises(SimulationError, match=r"ArmPlant: trial 1 diverged at sample"):

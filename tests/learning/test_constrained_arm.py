@@ -28,19 +28,23 @@ def _limited(plant, limit):  # type: ignore[no-untyped-def]
 
 def test_inactive_limits_equal_the_unconstrained_step() -> None:
     plant, ref, model, r = _setup()
-    free = ilc.run(plant, ref, ModelBasedILC(model, r_weight=r), max_trials=3, tol=1e-300)
+    free = ilc.run(
+        plant, ref, ModelBasedILC(model, r_weight=r), max_trials=3, tol=1e-300, stop="max"
+    )
     law = ConstrainedModelBasedILC(model, r_weight=r, u_max=1e3, limit_on="feedforward")
-    con = ilc.run(plant, ref, law, max_trials=3, tol=1e-300)
+    con = ilc.run(plant, ref, law, max_trials=3, tol=1e-300, stop="max")
     assert np.max(np.abs(con.u[-1] - free.u[-1])) < 1e-6
 
 
 def test_feedforward_limits_hold_every_trial() -> None:
     plant, ref, model, r = _setup()
-    free = ilc.run(plant, ref, ModelBasedILC(model, r_weight=r), max_trials=4, tol=1e-300)
+    free = ilc.run(
+        plant, ref, ModelBasedILC(model, r_weight=r), max_trials=4, tol=1e-300, stop="max"
+    )
     lim = 0.8 * np.abs(free.u[-1]).max(axis=0)
     law = ConstrainedModelBasedILC(model, r_weight=r, u_max=lim, du_max=0.05,
                                    limit_on="feedforward")  # fmt: skip
-    res = ilc.run(plant, ref, law, max_trials=4, tol=1e-300)
+    res = ilc.run(plant, ref, law, max_trials=4, tol=1e-300, stop="max")
     for u in res.u:
         assert np.all(np.abs(u) <= lim + 1e-9)
         assert np.all(np.abs(np.diff(u, axis=0)) <= 0.05 + 1e-9)
@@ -48,12 +52,14 @@ def test_feedforward_limits_hold_every_trial() -> None:
 
 def test_total_limits_beat_clipping_on_a_clipping_actuator() -> None:
     plant, ref, model, r = _setup(1.0)
-    free = ilc.run(plant, ref, ModelBasedILC(model, r_weight=r), max_trials=5, tol=1e-300)
+    free = ilc.run(
+        plant, ref, ModelBasedILC(model, r_weight=r), max_trials=5, tol=1e-300, stop="max"
+    )
     lim = 0.8 * np.abs(free.u[-1]).max(axis=0)
     con = ilc.run(_limited(plant, lim), ref, ConstrainedModelBasedILC(model, r_weight=r, u_max=lim),
-                  max_trials=5, tol=1e-300)  # fmt: skip
+                  max_trials=5, tol=1e-300, stop="max")  # fmt: skip
     clip = ClippedILC(ModelBasedILC(model, r_weight=r), u_max=lim)
-    cl = ilc.run(_limited(plant, lim), ref, clip, max_trials=5, tol=1e-300)
+    cl = ilc.run(_limited(plant, lim), ref, clip, max_trials=5, tol=1e-300, stop="max")
     assert con.rms_error[-1] <= 0.5 * cl.rms_error[-1]
     for u in cl.u:
         assert np.all(np.abs(u) <= lim + 1e-12)

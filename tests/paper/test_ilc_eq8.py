@@ -36,7 +36,7 @@ def run_and_predict(
     kw = {"max_trials": max_trials, "tol": paper.TOL, "divergence_factor": divergence_factor}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ilc.InitialOutputWarning)
-        res = ilc.run(eq8(), STEP, law(), **kw)  # type: ignore[arg-type]
+        res = ilc.run(eq8(), STEP, law(), **kw, stop="max")  # type: ignore[arg-type]
     an = ilc.analyze(eq8(), law(), STEP, **kw)  # type: ignore[arg-type]
     assert res.status == an.predicted_status
     assert res.trials_to_converge == an.predicted_trials

@@ -137,7 +137,9 @@ def test_literal_dtype_converges_to_zero_output() -> None:
     spec = next(s for s in paper_ilc.paper_laws() if s.key == "dtype_literal")
     plant = plants.eq8_plant()
     r, u0 = paper_ilc.reference_and_first_input()
-    res = ilc.run(plant, r, spec.make(plant, 0.1), u0=u0, max_trials=3000, warn_initial=False)
+    res = ilc.run(
+        plant, r, spec.make(plant, 0.1), u0=u0, max_trials=3000, warn_initial=False, stop="max"
+    )
     assert not res.converged
     assert np.abs(res.y[-1]).max() < 1e-3
     assert res.max_error[-1] == pytest.approx(1.0, abs=1e-3)

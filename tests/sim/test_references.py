@@ -126,7 +126,7 @@ def test_reference_lengths_match_the_plant_and_the_ilc_idiom_runs() -> None:
     plant = ArmPlant.from_reference(Arm.paper(), ref, feedback=PDFeedback([50.0, 20.0], [5, 2]))
     assert (plant.n_samples, plant.dt) == (200, 2e-3)
     np.testing.assert_array_equal(plant.output_reference, ref.outputs())
-    result = ilc.run(plant, ref.outputs(), ilc.PType(1.0), max_trials=2, tol=1e-9)
+    result = ilc.run(plant, ref.outputs(), ilc.PType(1.0), max_trials=2, tol=1e-9, stop="max")
     assert result.n_trials == 2 and result.reference.shape == (200, 2)
     step = step_reference(N=200, dt=2e-3, amplitude=0.1, q0=hang)
     assert step.q.shape == ref.q.shape

@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from ilc.runner import TOLERANCES
 from twolink_pin._validation import FloatArray, as_int, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError, ModelWarning
 from twolink_pin.experiments.task_setup import TASK_LAWS, build_task_law, tool_plant
@@ -133,7 +134,7 @@ class Experiment:
         law: the :class:`ilc.LearningLaw`, built, not yet set up.
         u0: the first feedforward ``(N, nv)`` [N m]; ``None``: zeros.
         trials: maximum number of trials.
-        tol: RMS error at which a run has converged [rad].
+        tol: RMS error at which a run has converged [rad] (:func:`ilc.run`'s ``stop="rms"``).
         setup: the :class:`~twolink_pin.ILCSetup` it was resolved from (``None`` from arms).
     """
 
@@ -147,7 +148,7 @@ class Experiment:
     law: ilc.LearningLaw
     u0: FloatArray | None = None
     trials: int = 10
-    tol: float = 1e-6
+    tol: float = TOLERANCES["rms"]
     setup: SetupLike | None = None
 
     @property
@@ -194,7 +195,7 @@ class Experiment:
         kd: Any = None,
         feedback: bool = True,
         trials: int = 10,
-        tol: float = 1e-6,
+        tol: float = TOLERANCES["rms"],
         u0: Any = None,
     ) -> Experiment:
         """An experiment on arms already built, with no :class:`~twolink_pin.ILCSetup`.

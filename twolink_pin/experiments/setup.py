@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ilc.runner import TOLERANCES
 from twolink_pin._validation import FloatArray, as_choice, as_int, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError
 from twolink_pin.experiments.law_spec import DEFAULT_GAINS, LAWS, LawSpec
@@ -92,7 +93,8 @@ class ILCSetup:
         kd: PD feedback derivative gains [N m s/rad], likewise.
         feedback: whether the PD loop runs inside each trial.
         trials: maximum number of trials.
-        tol: RMS error at which a run has converged [rad].
+        tol: RMS error at which a run has converged [rad]: :func:`ilc.run`'s rule ``stop="rms"``
+            and its default tolerance (``ilc.runner.TOLERANCES``).
         u0: first feedforward: ``"zero"``, or ``"model"``, the model arm's inverse dynamics
             along the reference (nonlinear plant only), or ``"transfer:DIR,..."`` (below).
         robot: ``"paper"``, an example-robot-data name, a URDF path, or an
@@ -126,7 +128,7 @@ class ILCSetup:
     kd: tuple[float, ...] | None = None
     feedback: bool = True
     trials: int = 10
-    tol: float = 1e-6
+    tol: float = TOLERANCES["rms"]
     u0: str = "zero"
     robot: str | Arm = PAPER
     locked_joints: tuple[str, ...] | None = None

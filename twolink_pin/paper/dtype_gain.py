@@ -64,6 +64,7 @@ def _gain_rows(
             tol=paper.TOL,
             warn_initial=False,
             divergence_factor=1e300,
+            stop="max",
         )
         rows.append(
             {

@@ -301,6 +301,7 @@ def run_law(
         callback=callback,
         warn_initial=False,
         divergence_factor=DIVERGENCE_FACTOR,
+        stop="max",
     )
     return LawRun(spec, gain, law, result, analysis_summary(analysis), title, note, choice)
 
