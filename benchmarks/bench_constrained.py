@@ -214,7 +214,8 @@ def bench(name: str, solvers: list[str], repeats: int, slow: float, quick: bool)
     r = max(R_REL * lifted_norm(plant) ** 2, 1e-300) * np.eye(m)
     e0 = ref - plant.simulate(np.zeros((n, m)))
     a, b, c = plant.Ad, plant.Bd, plant.C
-    base, du = median_time(lambda: ilc.norm_optimal_step(a, b, c, q, r, e0), repeats, slow)
+    step = ilc.norm_optimal_step  # the NumPy back end: the baseline docs/ilc.md reports
+    base, du = median_time(lambda: step(a, b, c, q, r, e0, method="riccati"), repeats, slow)
     peak, rate = np.abs(du).max(axis=0), np.abs(np.diff(du, axis=0)).max(axis=0)
     print(
         f"\n{name}: N = {n}, m = {m}, n = {plant.n_states}, r = {r[0, 0]:.3g}; baseline "
