@@ -5,11 +5,12 @@ OLD main`` or ``git archive main | tar -x -C OLD``)::
 
     python benchmarks/bench_trees.py --old OLD [--new .] [--pairs 7] [--repeats 5]
 
-Each case runs in a fresh process with one tree first on ``PYTHONPATH``; the two trees' processes
-alternate (which one goes first alternates too), so both see the same load. A process warms its
-kernels up (compiled from numba's cache, or compiled afresh the first time in a tree), then
-times ``--repeats`` calls and reports their median. Printed per case: the median over the pairs
-of each tree's time, and the median and minimum of the per-pair ratio new/old.
+Each case runs in a fresh process with one tree first on ``PYTHONPATH``; the two trees'
+processes alternate (which one goes first alternates too), so both see the same load. A process
+warms its kernels up (compiled from numba's cache, or compiled afresh the first time in a tree),
+then times ``--repeats`` calls and reports the fastest (the least disturbed by other jobs).
+Printed per case: the median over the pairs of each tree's time [ms], and the median and minimum of
+the per-pair ratio new/old.
 
 Cases (8000 samples at 1 ms, PD feedback, set up as ``twolink-ilc run`` does):
 
@@ -76,14 +77,14 @@ def _child(name: str, repeats: int) -> None:
         t0 = time.perf_counter()
         call()
         times.append(time.perf_counter() - t0)
-    print(json.dumps({"median": statistics.median(times)}))
+    print(json.dumps({"min": min(times)}))
 
 
 def _run(tree: Path, name: str, repeats: int) -> float:
     env = {**os.environ, "PYTHONPATH": str(tree.resolve())}
     cmd = [sys.executable, __file__, "--child", name, "--repeats", str(repeats)]
     out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout
-    return float(json.loads(out.strip().splitlines()[-1])["median"])
+    return float(json.loads(out.strip().splitlines()[-1])["min"])
 
 
 def main() -> int:

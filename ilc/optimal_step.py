@@ -85,20 +85,6 @@ def _lifted_step(
     return np.asarray(np.linalg.solve(lhs, gtq @ e.reshape(-1))).reshape(n, nu)
 
 
-def _compiled_step(
-    a: np.ndarray,
-    b: np.ndarray,
-    c: np.ndarray,
-    mask: np.ndarray,
-    q: np.ndarray,
-    r: np.ndarray,
-    e: np.ndarray,
-) -> np.ndarray:
-    from ilc._riccati_numba import masked_riccati_step  # lazy: numba loads on the first call
-
-    return masked_riccati_step(a, b, c, mask, q, r, e)
-
-
 def norm_optimal_step(
     A: Any,
     B: Any,
@@ -158,7 +144,11 @@ def norm_optimal_step(
         method = "numba" if constant_c else "riccati"
     with np.errstate(all="ignore"):  # overflow is checked below and reported as an error
         if method == "numba":
-            du = _compiled_step(a, b, c[0], np.ones(e.shape, bool) if m is None else m, q, r, e)
+            from ilc._riccati_numba import masked_riccati_step  # lazy: numba loads on first use
+
+            du = masked_riccati_step(
+                a, b, c[0], np.ones(e.shape, bool) if m is None else m, q, r, e
+            )
         else:
             if m is not None:
                 c, e = m[:, :, None] * c, e * m

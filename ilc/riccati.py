@@ -42,9 +42,17 @@ from ilc import _validate as v
 from ilc.exceptions import ILCValueError, ShapeError
 
 
+def _finite(name: str, mat: Any) -> np.ndarray:
+    """``mat`` checked finite; a float64 array is used as given (no copy: the model of a long
+    horizon is large, and nothing here writes to it)."""
+    if isinstance(mat, np.ndarray) and mat.dtype == np.float64 and np.isfinite(mat).all():
+        return mat
+    return v.finite_array(name, mat)
+
+
 def _sequence(name: str, mat: Any, n: int, rows: int | None, cols: int | None) -> np.ndarray:
     """``mat`` ``(rows, cols)`` or ``(n, rows, cols)`` as a checked ``(n, rows, cols)`` array."""
-    arr = v.finite_array(name, mat)
+    arr = _finite(name, mat)
     shape = arr.shape[-2:] if arr.ndim in (2, 3) else ()
     ok = (
         len(shape) == 2
@@ -67,7 +75,7 @@ def check_model(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The checked model ``(A_j, B_j, C_j)`` as ``(N, ., .)`` sequences, and ``Q``, ``R``
     (the shapes and weights :func:`norm_optimal_gains` and :func:`ilc.norm_optimal_step` take)."""
-    a = v.finite_array("A", A)
+    a = _finite("A", A)
     nx = a.shape[-1] if a.ndim in (2, 3) else 0  # the state count; shapes checked next
     a = _sequence("A", a, n, nx, nx)
     b = _sequence("B", B, n, nx, None)
@@ -111,11 +119,8 @@ def norm_optimal_gains(
     """Backward Riccati sweep for ``P_j``, ``K_j``: done once per model and weights.
 
     Args:
-        A: state matrix ``(n, n)`` or per sample ``(N, n, n)`` (discrete time).
-        B: input matrix ``(n, m)`` or ``(N, n, m)``.
-        C: output matrix ``(p, n)`` or ``(N, p, n)`` (no feedthrough).
-        Q: error weight ``(p, p)``, symmetric positive semi-definite.
-        R: input-change weight ``(m, m)``, symmetric positive definite.
+        A, B, C, Q, R: the model (LTI or per sample, no feedthrough) and weights, as
+            :func:`ilc.norm_optimal_step` takes them.
         n_samples: horizon N.
         r_name: what the caller calls ``R``, for the message of a singular ``S_j``.
 
