@@ -56,6 +56,7 @@ FLAGS = {
     "trials": "--trials", "tol": "--tol", "u0": "--u0", "plant": "--plant",
     "reference": "--reference", "samples": "--samples", "workers": "--workers",
     "adapt": "--adapt", "effects": "--effects", "tool": "--tool", "path": "--path",
+    "sensor": "--sensor",
 }  # fmt: skip
 
 
@@ -271,6 +272,12 @@ def add_tool_arguments(p: argparse.ArgumentParser) -> None:
                    help="the tool path: circle:radius=R,speed=V[,center=x,y,z] [m, m/s], "
                    "line:end=x,y,z,speed=V, or a CSV t,x,y,z[,qx,qy,qz,qw]; it starts at the "
                    "tool's position at --q-start")  # fmt: skip
+    p.add_argument("--sensor", default="", metavar="KEY=VALUE,...",
+                   help="the tool sensor on --tool: rate=HZ (a divisor of the ILC rate), "
+                   "latency=S (whole samples), noise=M (deviation per axis), e.g. "
+                   "rate=250,latency=0.004,noise=1e-5 (default: one exact reading per sample); "
+                   "a task-space law learns from its readings, a session's stand-in logs "
+                   "them")  # fmt: skip
 
 
 def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) -> Any:
@@ -304,7 +311,7 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
             reference_file=args.reference_file, wn=args.fb_wn, zeta=args.fb_zeta,
             gravity_compensated=bool(getattr(args, "gravity_compensated", False)),
             effects=getattr(args, "true_effects", ""), tool=getattr(args, "tool", None),
-            path=getattr(args, "path", None),
+            path=getattr(args, "path", None), sensor=getattr(args, "sensor", ""),
         )  # fmt: skip
 
 

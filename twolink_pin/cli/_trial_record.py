@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from twolink_pin._io import atomic_write_bytes
+from twolink_pin.experiments.task_setup import ToolErrors
 
 
 class TrialRecorder:
@@ -31,8 +32,7 @@ class TrialRecorder:
     def __init__(self, setup: Any, true_arm: Any, *, keep: bool) -> None:
         self.setup, self.model, self.keep = setup, true_arm.model, keep
         self.joint_names = list(true_arm.joint_names)
-        self.tool_rms: list[float] = []
-        self.tool_max: list[float] = []
+        self.tool = ToolErrors(setup, true_arm.model)
         self.q: list[np.ndarray] = []
         self.q_motor: list[np.ndarray] = []
 
@@ -46,20 +46,16 @@ class TrialRecorder:
             self.q.append(np.array(result.q))
             motor = result.q if result.q_motor is None else result.q_motor
             self.q_motor.append(np.array(motor))
-        if self.setup.tool is None:
+        errors = self.tool.record(plant)
+        if errors is None:
             return ""
-        from twolink_pin.experiments.task_setup import tool_errors
-
-        rms, worst = tool_errors(self.setup, self.model, result.q)
-        self.tool_rms.append(rms)
-        self.tool_max.append(worst)
-        return f"; tool rms {rms:.4f} mm, max {worst:.4f} mm"
+        return f"; tool rms {errors[0]:.4f} mm, max {errors[1]:.4f} mm"
 
     def summary(self, trials: int) -> dict[str, Any]:
         """``tool_rms_mm`` and ``tool_max_mm`` of the recorded trials (none without a tool)."""
         if self.setup.tool is None:
             return {}
-        return {"tool_rms_mm": self.tool_rms[:trials], "tool_max_mm": self.tool_max[:trials]}
+        return {"tool_rms_mm": self.tool.rms[:trials], "tool_max_mm": self.tool.max[:trials]}
 
     def paths(self, trials: int) -> dict[str, np.ndarray]:
         """The reference tool path and the last kept trial's, ``(N+1, 3)`` [m] each, for the

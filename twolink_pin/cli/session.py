@@ -36,6 +36,7 @@ from typing import Any
 from twolink_pin.cli._common import (
     add_effects_argument,
     add_setup_arguments,
+    add_tool_arguments,
     check_out_file,
     check_setup_arguments,
     parse_list,
@@ -71,6 +72,7 @@ def add_parser(subparsers: Any) -> None:
                      "fitted to these converged run/session directories (--transfer-params)",
                      )  # fmt: skip
     add_setup_arguments(new)
+    add_tool_arguments(new)
     new.set_defaults(func=run_new, trials=10)
 
     nxt = sub.add_parser("next", help="write the input to run next")
@@ -213,16 +215,32 @@ def run_new(args: argparse.Namespace) -> int:
         u0, source = first_input(
             replace(setup, u0=f"transfer:{args.from_dirs}"), args.transfer_params, "--from"
         )
-    with LearningSession.create(
-        args.dir, setup, feedback_mode=args.fb_mode, u0=u0, u0_source=source
-    ) as session:
+    try:
+        created = LearningSession.create(
+            args.dir, setup, feedback_mode=args.fb_mode, u0=u0, u0_source=source
+        )
+    except InputError as exc:  # the set-up's law or tool path refused: name the flag
+        flag = {"law": "--law", "path": "--path"}.get(str(exc.argument))
+        if flag is None:
+            raise
+        raise InputError(f"{flag}: {exc}", flag) from None
+    with created as session:
         plan = session.plan
         kp, kd = plan.gains
         print(f"session {args.dir}: robot {getattr(setup, 'robot', 'paper')}, law {args.law}, "
               f"{len(plan.joint_names)} joints, N={plan.n_samples} at dt={plan.dt:g} s, PD "
-              f"{plan.feedback_mode} kp {_numbers(kp)} kd {_numbers(kd)}; next: trial 1 "
+              f"{plan.feedback_mode} kp {_numbers(kp)} kd {_numbers(kd)}{_tool(setup)}; next: "
+              "trial 1 "
               f"(twolink-ilc session next {args.dir} --out u.csv)")  # fmt: skip
     return 0
+
+
+def _tool(setup: Any) -> str:
+    """``", tool FRAME on the path SPEC (log columns x:FRAME, ...)"``, or ``""`` without one."""
+    if setup.tool is None:
+        return ""
+    frame = setup.tool
+    return f", tool {frame} on the path {setup.path} (log columns x:{frame}, y:{frame}, z:{frame})"
 
 
 def _numbers(values: Any) -> str:

@@ -16,8 +16,12 @@ printed), ``sweep.png`` (RMS error against trial) and last ``sweep.json`` (the s
 run). ``--vary KEY=MIN:MAX`` (repeatable) takes any edit key of ``--true``
 (``payload=MIN:MAX@FRAME``, ``LINK.mass*=MIN:MAX``, ...); on the paper arm ``--m1 MIN:MAX`` etc.
 work too, and without any range the sweep uses ``--m1 1.0:1.5 --m2 1.0:1.5 --payload 0:0.3``;
-other robots need a ``--vary``. Runs use ``--workers`` local processes (default: all cores),
-which exit if the sweep dies, or with ``--dask ADDRESS`` the workers of a Dask cluster
+other robots need a ``--vary``. ``--tool FRAME --path SPEC|FILE`` make the tool path the
+reference of every run, as for ``twolink-ilc run``: each run's ``tool_rms_mm`` and
+``tool_max_mm`` per trial go into the journal and ``sweep.json``, and the table gains the
+median and max of the last trial's tool RMS. Runs use ``--workers`` local processes
+(default: all cores), which exit if the sweep dies, or with ``--dask ADDRESS`` the workers of a
+Dask cluster
 (:mod:`twolink_pin.cli._cluster`): the journal, ``--resume`` and the outputs are the same; a
 worker lost costs only its runs, a scheduler lost ends the sweep with one line, and
 ``--resume`` (here, on another cluster or locally) finishes it.
@@ -61,6 +65,7 @@ from twolink_pin.cli._common import (
     add_effects_argument,
     add_out_argument,
     add_setup_arguments,
+    add_tool_arguments,
     check_count,
     check_out_dir,
     check_setup_arguments,
@@ -109,6 +114,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_setup_arguments(p)
     add_effects_argument(p)
+    add_tool_arguments(p)
     p.set_defaults(func=run)
 
 

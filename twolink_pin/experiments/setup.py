@@ -113,6 +113,9 @@ class ILCSetup:
             (:mod:`~twolink_pin.experiments.task_setup`).
         path: the tool path (``circle:radius=R,speed=V[,center=x,y,z]``, ``line:...`` or a CSV
             file), the reference by IK of the model arm; ``None``: a joint reference.
+        sensor: the tool sensor on ``tool`` as text, ``"rate=HZ,latency=S,noise=M"`` (any of
+            them; :func:`~twolink_pin.task.sensor.parse_sensor`); ``""``: ideal, at the ILC
+            rate. A task-space law learns from its readings; a session's stand-in logs them.
     """
 
     law: LawSpec = field(default_factory=LawSpec)
@@ -139,6 +142,7 @@ class ILCSetup:
     effects: str = ""
     tool: str | None = None
     path: str | None = None
+    sensor: str = ""
 
     def __post_init__(self) -> None:
         if isinstance(self.law, str):  # a law name: its defaults
@@ -249,7 +253,7 @@ class ILCSetup:
             out["law"].pop("adapt", None)
         if not self.gravity_compensated:  # as before the option existed
             out.pop("gravity_compensated")
-        out = {k: v for k, v in out.items() if k not in ("effects", "tool", "path") or v}
+        out = {k: v for k, v in out.items() if k not in ("effects", "tool", "path", "sensor") or v}
         out["n_samples"] = self.n_samples
         kp, kd = self.feedback_gains(self.model_arm()) if gains is None else gains
         out["kp"], out["kd"] = np.asarray(kp).tolist(), np.asarray(kd).tolist()

@@ -7,7 +7,7 @@ Used by :class:`twolink_pin.experiments.sweeps.SweepResult`; matplotlib is impor
 from __future__ import annotations
 
 import io
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +25,9 @@ def _stats(values: Sequence[float]) -> dict[str, float | None]:
 
 def summarize(outcomes: Sequence[Any], laws: Sequence[str]) -> dict[str, dict[str, Any]]:
     """Per law: ``runs``, ``failed``, ``diverged``, ``fraction_converged`` (over all runs),
-    ``trials_to_tol`` and ``final_rms`` [rad] (median and max over the runs that have one).
+    ``trials_to_tol`` and ``final_rms`` [rad, m on a prismatic joint or for a task-space law]
+    (median and max over the runs that have one); on a tool path also ``final_tool_rms_mm``
+    (the last trial's tool RMS distance to the path [mm], median and max).
 
     Args:
         outcomes: :class:`~twolink_pin.experiments.sweeps.Outcome` objects.
@@ -45,6 +47,9 @@ def summarize(outcomes: Sequence[Any], laws: Sequence[str]) -> dict[str, dict[st
             "trials_to_tol": _stats([o.trials_to_tol for o in done if o.trials_to_tol]),
             "final_rms": _stats([o.final_rms for o in done if o.final_rms is not None]),
         }
+        tool = [o.tool_rms_mm[-1] for o in done if getattr(o, "tool_rms_mm", None)]
+        if tool:
+            out[law]["final_tool_rms_mm"] = _stats(tool)
     return out
 
 
@@ -52,26 +57,61 @@ def _fmt(x: float | None, spec: str) -> str:
     return "-" if x is None else format(x, spec)
 
 
-def table(summary: dict[str, dict[str, Any]], tol: float) -> str:
-    """The summary as a fixed-width text table (one row per law)."""
+def table(
+    summary: dict[str, dict[str, Any]], tol: float, units: Mapping[str, str] | None = None
+) -> str:
+    """The summary as a fixed-width text table (one row per law).
+
+    Args:
+        summary: :func:`summarize`'s.
+        tol: the RMS tolerance, in each law's unit.
+        units: the unit of each law's error (``"rad"``, ``"m"``, ``"rad or m"``: see
+            :func:`~twolink_pin.experiments.sweep_report.error_unit`); default ``"rad"``. One
+            unit for all laws goes in the header, else each row ends with its own.
+    """
+    units = {law: (units or {}).get(law, "rad") for law in summary}
+    shared = set(units.values())
+    unit = shared.pop() if len(shared) == 1 else None
+    tool = any("final_tool_rms_mm" in s for s in summary.values())
+    rms_head = "final RMS med" + (f" [{unit}]" if unit else "")
     head = (
         f"{'law':<14}{'runs':>6}{'failed':>8}{'diverged':>10}{'converged':>11}"
-        f"{'trials (med/max)':>18}{'final RMS med [rad]':>21}{'final RMS max':>15}"
+        f"{'trials (med/max)':>18}{rms_head:>21}{'final RMS max':>15}"
+        + (f"{'tool RMS med [mm]':>19}{'tool RMS max':>14}" if tool else "")
+        + ("  unit" if unit is None else "")
     )
-    lines = [f"converged: RMS error < {tol:g} rad", head, "-" * len(head)]
+    where = unit if unit else "in each law's unit"
+    lines = [f"converged: RMS error < {tol:g} {where}", head, "-" * len(head)]
     for law, s in summary.items():
         t, f = s["trials_to_tol"], s["final_rms"]
         trials = f"{_fmt(t['median'], '.1f')}/{_fmt(t['max'], '.0f')}"
-        lines.append(
+        row = (
             f"{law:<14}{s['runs']:>6}{s['failed']:>8}{s['diverged']:>10}"
             f"{s['fraction_converged']:>10.0%} {trials:>18}"
             f"{_fmt(f['median'], '.3e'):>21}{_fmt(f['max'], '.3e'):>15}"
         )
+        if tool:
+            m = s.get("final_tool_rms_mm", {"median": None, "max": None})
+            row += f"{_fmt(m['median'], '.4f'):>19}{_fmt(m['max'], '.4f'):>14}"
+        lines.append(row + ("" if unit else f"  {units[law]}"))
     return "\n".join(lines)
 
 
-def plot_sweep(outcomes: Sequence[Any], laws: Sequence[str], tol: float, path: Path) -> Path:
-    """RMS error [rad] against trial, every run thin, the median bold; one panel per law.
+def error_unit(law: str, model: Any) -> str:
+    """The unit of law ``law``'s ILC error on an arm of ``pinocchio.Model`` ``model``: ``"m"``
+    for a task-space law (the tool's position), else the joints'
+    (:func:`~twolink_pin.model.joint_units.positions_unit`: ``"rad"``, ``"m"`` or
+    ``"rad or m"``)."""
+    from twolink_pin.experiments.task_setup import TASK_LAWS
+    from twolink_pin.model.joint_units import positions_unit
+
+    return "m" if law in TASK_LAWS else positions_unit(model)
+
+
+def plot_sweep(
+    outcomes: Sequence[Any], laws: Sequence[str], tol: float, path: Path, unit: str = "rad"
+) -> Path:
+    """RMS error [``unit``] against trial, every run thin, the median bold; one panel per law.
 
     Returns:
         ``path``, a PNG.
@@ -97,7 +137,7 @@ def plot_sweep(outcomes: Sequence[Any], laws: Sequence[str], tol: float, path: P
         ax.set_title(f"{law} ({len(curves)} runs)")
         ax.set_xlabel("trial")
         ax.grid(True, which="both", alpha=0.3)
-    axes[0][0].set_ylabel("RMS error [rad]")
+    axes[0][0].set_ylabel(f"RMS error [{unit}]")
     axes[0][0].legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     buffer = io.BytesIO()

@@ -40,7 +40,7 @@ from twolink_pin.experiments.sweep_pool import (
     check_not_bootstrapping,
     default_executor,
 )
-from twolink_pin.experiments.sweep_report import plot_sweep, summarize, table
+from twolink_pin.experiments.sweep_report import error_unit, plot_sweep, summarize, table
 from twolink_pin.model.edits import check_names, parse_key
 
 
@@ -119,11 +119,16 @@ class Outcome:
         index: the arm's index in the draw.
         params: the true arm's parameters.
         status: ``"converged"``, ``"max_trials"``, ``"diverged"`` or ``"failed"`` (raised).
-        rms_error: RMS error per trial [rad].
-        max_error: max error per trial [rad].
+        rms_error: RMS error per trial [rad; m on a prismatic joint, or the tool's per axis
+            for a task-space law].
+        max_error: max error per trial (the same unit).
         trials_to_tol: trials until the RMS error was below the tolerance, or ``None``.
         error: the exception of a failed run.
         wall_time_s: the run's wall time [s].
+        tool_rms_mm: on a tool path (``setup.tool``), the tool's RMS distance to the path per
+            trial [mm], from the true arm's link side (as ``twolink-ilc run`` reports it);
+            empty otherwise.
+        tool_max_mm: the same, the largest distance per trial [mm].
     """
 
     law: str
@@ -135,6 +140,8 @@ class Outcome:
     trials_to_tol: int | None = None
     error: str | None = None
     wall_time_s: float = 0.0
+    tool_rms_mm: list[float] = field(default_factory=list)
+    tool_max_mm: list[float] = field(default_factory=list)
 
     @property
     def final_rms(self) -> float | None:
@@ -143,15 +150,22 @@ class Outcome:
 
 
 def run_one(setup: ILCSetup, index: int) -> Outcome:
-    """Run ``setup`` (its true arm and law) and summarise it; the task a sweep distributes."""
+    """Run ``setup`` (its true arm and law) and summarise it; the task a sweep distributes.
+    On a tool path the tool errors of every trial are kept too
+    (:class:`~twolink_pin.experiments.task_setup.ToolErrors`)."""
+    from twolink_pin.experiments.task_setup import ToolErrors
+
     start = time.perf_counter()
-    result = setup.run()
+    experiment = setup.resolve()
+    tool = ToolErrors(setup, experiment.true_arm.model)
+    result = experiment.run(tool if setup.tool is not None else None)
     rms = [float(x) for x in result.rms_error]
     below = [k for k, r in enumerate(rms) if r < setup.tol]
     return Outcome(
         law=setup.law.name, index=index, params=dict(setup.true_params), status=result.status,
         rms_error=rms, max_error=[float(x) for x in result.max_error],
         trials_to_tol=below[0] + 1 if below else None, wall_time_s=time.perf_counter() - start,
+        tool_rms_mm=tool.rms[: len(rms)], tool_max_mm=tool.max[: len(rms)],
     )  # fmt: skip
 
 
@@ -185,9 +199,16 @@ class SweepResult:
         """The runs that raised, with their parameters and errors."""
         return [o for o in self.outcomes if o.status == "failed"]
 
+    def units(self) -> dict[str, str]:
+        """The unit of each law's ILC error: ``"rad"``, ``"m"`` (prismatic joints only, or a
+        task-space law's tool position) or ``"rad or m"``
+        (:func:`~twolink_pin.experiments.sweep_report.error_unit`)."""
+        model = self.setup.model_arm().model
+        return {name: error_unit(name, model) for name in self.laws}
+
     def table(self) -> str:
         """The summary as a fixed-width text table."""
-        return table(self.summary(), self.setup.tol)
+        return table(self.summary(), self.setup.tol, self.units())
 
     def to_dict(self) -> dict[str, Any]:
         """Everything, JSON-ready."""
@@ -209,7 +230,9 @@ class SweepResult:
 
     def plot(self, path: str | os.PathLike[str]) -> Path:
         """RMS error against trial of every run, one panel per law (a PNG)."""
-        return plot_sweep(self.outcomes, list(self.laws), self.setup.tol, Path(path))
+        units = set(self.units().values())
+        unit = units.pop() if len(units) == 1 else "rad or m"
+        return plot_sweep(self.outcomes, list(self.laws), self.setup.tol, Path(path), unit)
 
 
 def _specs(laws: Iterable[str | LawSpec]) -> dict[str, LawSpec]:

@@ -25,6 +25,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.model.arm import Arm
     from twolink_pin.sim.references import Reference
     from twolink_pin.task.paths import ToolPath
+    from twolink_pin.task.sensor import ToolSensor
 
 #: laws whose output is the tool position (they need ``tool`` and ``path``)
 TASK_LAWS = ("model-based-task", "inverse-jacobian")
@@ -53,6 +54,23 @@ def check_task_fields(setup: Any) -> None:
             "(--tool FRAME --path circle:radius=R,speed=V)",
             "law",
         )
+    sensor = getattr(setup, "sensor", "")
+    if not isinstance(sensor, str):
+        raise InputError(f"sensor: expected text rate=HZ,latency=S,noise=M, got {sensor!r}",
+                         "sensor")  # fmt: skip
+    if sensor and tool is None:
+        raise InputError(
+            f"sensor: a tool sensor measures the tool frame; give tool and path with it, got "
+            f"sensor {sensor!r} without a tool",
+            "sensor",
+        )
+    if tool is not None:
+        try:
+            tool_sensor(setup).grid(setup.dt)  # a rate or latency off the ILC grid
+        except InputError as exc:
+            if exc.argument == "sensor":
+                raise
+            raise InputError(f"sensor: {str(exc).removeprefix('sensor.')}", "sensor") from None
     if path is not None and (setup.reference_file is not None or setup.q_goal is not None
                              or setup.plant == "linear"):  # fmt: skip
         raise InputError(
@@ -116,12 +134,24 @@ def task_reference(setup: Any) -> Reference:
     return array_reference(_solved(setup)[1], dt=setup.dt)
 
 
-def tool_plant(setup: Any, arm_plant: Any) -> tuple[ilc.Plant, FloatArray]:
-    """``(plant, reference)`` of a task-space law: the tool plant and the path ``(N, 3)``."""
-    from twolink_pin.task.sensor import ToolPlant, ToolSensor
+def tool_sensor(setup: Any) -> ToolSensor:
+    """The set-up's :class:`~twolink_pin.task.sensor.ToolSensor` on its ``tool`` frame (its
+    ``sensor`` text: :func:`~twolink_pin.task.sensor.parse_sensor`)."""
+    from twolink_pin.task.sensor import parse_sensor
 
-    plant = ToolPlant(arm_plant, ToolSensor(setup.tool))
-    return plant, tool_path(setup).position[: setup.n_samples]
+    return parse_sensor(getattr(setup, "sensor", ""), setup.tool)
+
+
+def tool_plant(setup: Any, arm_plant: Any) -> tuple[ilc.Plant, FloatArray]:
+    """``(plant, reference)`` of a task-space law: the tool plant (the set-up's sensor,
+    :func:`tool_sensor`) and the path ``(N, 3)`` as that sensor reads it (held between
+    readings, ``latency`` late: :meth:`~twolink_pin.task.sensor.ToolSensor.seen`), so the law
+    puts the tool, not its late readings, on the path."""
+    from twolink_pin.task.sensor import ToolPlant
+
+    sensor = tool_sensor(setup)
+    plant = ToolPlant(arm_plant, sensor)
+    return plant, sensor.seen(tool_path(setup).position[: setup.n_samples], setup.dt)
 
 
 def build_task_law(setup: Any, model_arm: Arm, name: str, r_weight: float | None) -> Any:
@@ -148,3 +178,38 @@ def tool_errors(setup: Any, model: Any, q_link: FloatArray) -> tuple[float, floa
     p = tool_positions(model, setup.tool, q_link[:n])
     dist = np.linalg.norm(p - tool_path(setup).position[:n], axis=1) * 1e3
     return float(np.sqrt(np.mean(dist**2))), float(np.max(dist))
+
+
+class ToolErrors:
+    """The tool errors of every trial of an experiment on a tool path: a callback of
+    :meth:`Experiment.run <twolink_pin.experiments.experiment.Experiment.run>` (it reads the
+    plant's ``last_result``, the link side).
+
+    Args:
+        setup: the set-up (its ``tool`` and ``path``).
+        model: the true arm's ``pinocchio.Model``.
+
+    Attributes:
+        rms: the tool's RMS distance to the path per trial [mm] (:func:`tool_errors`).
+        max: its largest distance per trial [mm].
+    """
+
+    def __init__(self, setup: Any, model: Any) -> None:
+        self.setup, self.model = setup, model
+        self.rms: list[float] = []
+        self.max: list[float] = []
+
+    def record(self, plant: Any) -> tuple[float, float] | None:
+        """Record the plant's last trial; ``(rms, max)`` [mm], or ``None`` (no tool path, or
+        a plant that keeps no trajectory)."""
+        result = getattr(plant, "last_result", None)
+        if self.setup.tool is None or result is None:
+            return None
+        rms, worst = tool_errors(self.setup, self.model, result.q)
+        self.rms.append(rms)
+        self.max.append(worst)
+        return rms, worst
+
+    def __call__(self, trial: Any, *_: Any) -> None:
+        """The run's callback ``(trial, max_error, rms_error)``."""
+        self.record(trial.plant)

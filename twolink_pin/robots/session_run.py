@@ -47,10 +47,11 @@ class RobotTrial:
     log: RobotLog
 
     def line(self) -> str:
-        """``trial k: rms ... rad, max ... rad, missed cycles m, clipped samples c``."""
+        """``trial k: rms ... rad, max ... rad, missed cycles m, clipped samples c`` (the
+        joints' unit: :attr:`TrialOutcome.unit <twolink_pin.session.history.TrialOutcome>`)."""
         o, log = self.outcome, self.log
         return (
-            f"trial {o.index}: rms {o.rms_error:.4g} rad, max {o.max_error:.4g} rad, "
+            f"trial {o.index}: rms {o.rms_error:.4g} {o.unit}, max {o.max_error:.4g} {o.unit}, "
             f"missed cycles {log.missed_cycles}, clipped samples {log.clipped_samples}"
         )
 

@@ -33,6 +33,11 @@ class TrialOutcome:
         v_from_log: whether the velocities came from the log (false: a smoothed derivative).
         tau_from_log: whether the applied torques came from the log (false: rebuilt from the
             feedforward and the PD loop on the measured state).
+        unit: the unit of the errors: ``"rad"``, ``"m"`` (prismatic joints only) or
+            ``"rad or m"`` (:func:`~twolink_pin.model.joint_units.positions_unit`).
+        tool_rms_mm: the tool sensor's RMS distance to the session's tool path [mm], when the
+            log had tool readings and the set-up a tool path; else ``None``.
+        tool_max_mm: its largest distance [mm], or ``None``.
     """
 
     index: int
@@ -42,10 +47,18 @@ class TrialOutcome:
     resampled: bool
     v_from_log: bool
     tau_from_log: bool
+    unit: str = "rad"
+    tool_rms_mm: float | None = None
+    tool_max_mm: float | None = None
 
     def summary(self) -> str:
-        """``"trial k: rms ... max ..."``: the line ``twolink-ilc session record`` prints."""
-        return f"trial {self.index}: rms {self.rms_error:.3e} rad, max {self.max_error:.3e} rad"
+        """``"trial k: rms ... max ..."`` (and ``"; tool rms ... mm, max ... mm"``): the line
+        ``twolink-ilc session record`` prints."""
+        u = self.unit
+        line = f"trial {self.index}: rms {self.rms_error:.3e} {u}, max {self.max_error:.3e} {u}"
+        if self.tool_rms_mm is not None and self.tool_max_mm is not None:
+            line += f"; tool rms {self.tool_rms_mm:.4f} mm, max {self.tool_max_mm:.4f} mm"
+        return line
 
 
 @dataclass(frozen=True, eq=False)

@@ -362,7 +362,8 @@ class LearningSession:
         if u_next.shape != u.shape or not np.all(np.isfinite(u_next)):
             raise InputError(
                 f"measured: the law ({self.setup.law.name}) gave a non-finite next input from "
-                f"trial {index} (max error {max_error:.3g} rad); the session is unchanged",
+                f"trial {index} (max error {max_error:.3g} {plan.error_unit}); the session is "
+                "unchanged",
                 "measured",
             )
         next_ff = plan.feedforward(u_next)
@@ -403,7 +404,8 @@ class LearningSession:
         self._law_synced = index
         return TrialOutcome(
             index, rms_error, max_error, next_ff, aligned.resampled, aligned.v_from_log,
-            aligned.tau is not None,
+            aligned.tau is not None, plan.error_unit, meta.get("tool_rms_mm"),
+            meta.get("tool_max_mm"),
         )  # fmt: skip
 
     def _load(

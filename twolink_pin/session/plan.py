@@ -70,33 +70,67 @@ def _file_sha256(path: str) -> str:
 
 def _pinned_reference_file(setup: ILCSetup) -> tuple[ILCSetup, str | None]:
     """``setup`` with its reference file (if any) as an absolute path, and the file's SHA-256."""
-    name = getattr(setup, "reference_file", None)
+    return _pinned_file(setup, "reference_file")
+
+
+def _path_file(setup: ILCSetup) -> str | None:
+    """The tool path's CSV file of a set-up (``path`` naming a file, not a shape), or None."""
+    from twolink_pin.task.paths import SHAPES
+
+    path = getattr(setup, "path", None)
+    if not path or str(path).partition(":")[0] in SHAPES or Path(path).suffix.lower() != ".csv":
+        return None
+    return str(path)
+
+
+def _pinned_file(setup: ILCSetup, field: str) -> tuple[ILCSetup, str | None]:
+    """``setup`` with the file of its field ``field`` (``reference_file``, or ``path`` when it
+    names a CSV tool path) as an absolute path, and the file's SHA-256 (None: no file)."""
+    name = _path_file(setup) if field == "path" else getattr(setup, field, None)
     if not name:
         return setup, None
     path = Path(name).expanduser().resolve()
     try:
         digest = _file_sha256(str(path))
     except OSError as exc:
-        raise InputError(f"reference_file: cannot read {name!r}: {exc}", "reference_file") from None
-    return dataclasses.replace(setup, reference_file=str(path)), digest
+        raise InputError(f"{field}: cannot read {name!r}: {exc}", field) from None
+    return dataclasses.replace(setup, **{field: str(path)}), digest
 
 
-def _check_reference_file(setup: ILCSetup, digest: str | None, where: str) -> None:
-    """Refuse a session whose reference file is gone or changed since it was created."""
-    name = getattr(setup, "reference_file", None)
+def _check_reference_file(
+    setup: ILCSetup, digest: str | None, where: str, field: str = "reference_file"
+) -> None:
+    """Refuse a session whose reference file (or tool path file: ``field="path"``) is gone or
+    changed since it was created."""
+    name = _path_file(setup) if field == "path" else getattr(setup, field, None)
+    what = "tool path file" if field == "path" else "reference file"
     if not name or digest is None:
         return
     try:
         same = _file_sha256(name) == digest
     except OSError as exc:
         raise SessionStoreError(
-            f"{where}: the session's reference file {name!r} cannot be read: {exc}", where
+            f"{where}: the session's {what} {name!r} cannot be read: {exc}", where
         ) from None
     if not same:
         raise SessionStoreError(
-            f"{where}: the session's reference file {name!r} changed since the session was "
+            f"{where}: the session's {what} {name!r} changed since the session was "
             "created; restore it (the session learns on the reference it started with)",
             where,
+        )
+
+
+def _refuse_task_law(setup: ILCSetup) -> None:
+    """A session learns in joint space (its logs' joints): a task-space law is refused."""
+    from twolink_pin.experiments.task_setup import TASK_LAWS
+
+    name = setup.law.name
+    if name in TASK_LAWS:
+        raise InputError(
+            f"law: a session learns in joint space from the joint log; {name!r} learns from "
+            "the tool sensor's readings, which a session does not learn from yet; use a joint "
+            "law (e.g. model-based) on the tool path (its tool errors are reported)",
+            "law",
         )
 
 
@@ -133,6 +167,7 @@ class SessionPlan:
         self.config = dict(config)
         self.setup: ILCSetup = setup_from_dict(config["setup"], where)
         _check_reference_file(self.setup, config.get("reference_file_sha256"), where)
+        _check_reference_file(self.setup, config.get("path_file_sha256"), where, "path")
         self.feedback_mode: str = str(config.get("feedback_mode", "sampled"))
         self.align: dict[str, Any] = {**ALIGN_DEFAULTS, **dict(config.get("align", {}))}
         setup = self.setup
@@ -194,6 +229,8 @@ class SessionPlan:
                 "robot",
             )
         setup, reference_sha = _pinned_reference_file(setup)
+        setup, path_sha = _pinned_file(setup, "path")
+        _refuse_task_law(setup)
         model = setup.model_arm()
         ref = setup.make_reference(model)  # a reference file: read here, once
         data = setup_to_dict(setup, setup.feedback_gains(model, ref))
@@ -223,6 +260,7 @@ class SessionPlan:
             "feedback_mode": mode,
             "align": {**ALIGN_DEFAULTS, **dict(align or {})},
             "reference_file_sha256": reference_sha,
+            **({"path_file_sha256": path_sha} if path_sha is not None else {}),
             "written_by": f"twolink-ilc {__version__}",
         }
         return config, (model, ref)
@@ -245,6 +283,14 @@ class SessionPlan:
                 "config.json",
             )
         return arm
+
+    @functools.cached_property
+    def error_unit(self) -> str:
+        """The unit of the joint errors: ``"rad"``, ``"m"`` (prismatic joints only) or
+        ``"rad or m"`` (:func:`~twolink_pin.model.joint_units.positions_unit`)."""
+        from twolink_pin.model.joint_units import positions_unit
+
+        return positions_unit(self.model_arm.model)
 
     @functools.cached_property
     def feedback(self) -> Any:

@@ -27,12 +27,13 @@ def status(session: LearningSession) -> dict[str, Any]:
 
     Keys: ``directory``, ``robot``, ``law``, ``joint_names``, ``n_samples``, ``dt`` [s],
     ``horizon`` [s], ``feedback_mode``, ``trials_recorded``, ``next_trial``, ``trials`` (one
-    dict per recorded trial: ``index``, ``rms_error`` and ``max_error`` [rad], ``source``,
-    ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``; with a tool sensor's
+    dict per recorded trial: ``index``, ``rms_error`` and ``max_error`` [``error_unit``],
+    ``source``, ``resampled``, ``v_from_log``, ``tau_from_log``, ``files``; with a tool sensor's
     ``x:<frame>``, ``y:<frame>``, ``z:<frame>`` columns also ``tool_from_log``, ``tool_frame``
     and, for a set-up with a tool path, ``tool_rms_mm`` and ``tool_max_mm``), ``tolerance``
     (the set-up's
-    ``tol``: the RMS error [rad] at which the session has converged), ``converged`` (whether a
+    ``tol``: the RMS error at which the session has converged), ``error_unit`` (``"rad"``,
+    ``"m"`` on prismatic joints only, or ``"rad or m"``), ``converged`` (whether a
     trial reached it), ``converged_at`` (the first trial that did, or ``None``), ``setup``
     (the whole set-up) and ``u0_source`` (where the first input came from: ``kind`` zero,
     model, given or transfer, with the transfer's ``directories``, ``parameters``,
@@ -69,6 +70,7 @@ def status(session: LearningSession) -> dict[str, Any]:
         "tolerance": tol,
         "converged": bool(reached),
         "converged_at": reached[0] if reached else None,
+        "error_unit": plan.error_unit,
         "setup": plan.config["setup"],
         "u0_source": dict(
             session.store.trials[0].meta.get("u0_source", {"kind": plan.config["setup"].get("u0")})
@@ -79,13 +81,14 @@ def status(session: LearningSession) -> dict[str, Any]:
 def status_lines(info: dict[str, Any]) -> list[str]:
     """:func:`status` as the lines ``twolink-ilc session status`` prints."""
     joints = info["joint_names"]
+    u = info.get("error_unit", "rad")
     lines = [
         f"session {info['directory']}: robot {info['robot']}, law {info['law']}, "
         f"{len(joints)} joints ({', '.join(joints)})",
         f"grid: N={info['n_samples']} samples at dt={info['dt']:g} s ({info['horizon']:g} s); "
         f"PD loop {info['feedback_mode']}",
         f"trials recorded: {info['trials_recorded']}; next: trial {info['next_trial']}",
-        f"tolerance: rms {info['tolerance']:.3e} rad; "
+        f"tolerance: rms {info['tolerance']:.3e} {u}; "
         + (
             f"converged at trial {info['converged_at']}"
             if info["converged"]
@@ -103,8 +106,8 @@ def status_lines(info: dict[str, Any]) -> list[str]:
         tool = (f"; tool rms {trial['tool_rms_mm']:.4f} mm, max {trial['tool_max_mm']:.4f} mm"
                 if "tool_rms_mm" in trial else "")  # fmt: skip
         lines.append(
-            f"trial {trial['index']}: rms {trial['rms_error']:.3e} rad, max "
-            f"{trial['max_error']:.3e} rad ({how}, {tau}; {Path(str(trial['source'])).name})" + tool
+            f"trial {trial['index']}: rms {trial['rms_error']:.3e} {u}, max "
+            f"{trial['max_error']:.3e} {u} ({how}, {tau}; {Path(str(trial['source'])).name})" + tool
         )
     return lines
 
@@ -131,7 +134,7 @@ def plot_errors(session: LearningSession, path: str | os.PathLike[str]) -> Path:
     else:
         ax.text(0.5, 0.5, "no trial recorded yet", ha="center", va="center")
     ax.set_xlabel("trial")
-    ax.set_ylabel("error [rad]")
+    ax.set_ylabel(f"error [{info['error_unit']}]")
     ax.set_title(f"{Path(info['directory']).name}: {info['robot']}, law {info['law']}")
     ax.grid(True, which="both", alpha=0.3)
     out = Path(path)
@@ -155,7 +158,8 @@ def write_replay(session: LearningSession, path: str | os.PathLike[str]) -> Path
     if history.n_trials == 0:
         raise InputError("session: no trial recorded yet; nothing to replay", "session")
     labels = [
-        f"trial {k}: rms {e:.2e} rad" for k, e in enumerate(history.rms_error.tolist(), start=1)
+        f"trial {k}: rms {e:.2e} {session.plan.error_unit}"
+        for k, e in enumerate(history.rms_error.tolist(), start=1)
     ]
     replay = Replay(
         session.plan.model_arm, history.outputs, session.plan.dt,

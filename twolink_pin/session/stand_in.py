@@ -35,6 +35,7 @@ from twolink_pin.sim.records import Noise
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.session.history import TrialOutcome
     from twolink_pin.session.learning_session import LearningSession
+    from twolink_pin.task.sensor import ToolSensor
 
 __all__ = ["StandInRobot", "simulate_next"]
 
@@ -53,6 +54,10 @@ class StandInRobot:
         tool: a tool frame: also log an ideal tool sensor's readings at the ILC rate (columns
             ``x:<frame>``, ``y:<frame>``, ``z:<frame>`` [m], the link side's frame position),
             or ``None``.
+        sensor: the tool sensor instead of the ideal one (a
+            :class:`~twolink_pin.task.sensor.ToolSensor` on ``tool``): a reading every
+            ``1 / rate`` s from the trial's start (and at its last sample), each the latest one
+            arrived by then (``latency`` s old), with its noise (seeded by the trial).
     """
 
     def __init__(
@@ -65,9 +70,11 @@ class StandInRobot:
         log_velocity: bool = True,
         log_torque: bool = True,
         tool: str | None = None,
+        sensor: ToolSensor | None = None,
     ) -> None:
         self.arm, self.feedback, self.options = arm, feedback, as_options(options)
-        self.tool = tool
+        self.tool = tool if sensor is None else sensor.frame
+        self.sensor = sensor
         self.seed = int(seed)
         self.log_velocity, self.log_torque = bool(log_velocity), bool(log_torque)
 
@@ -82,7 +89,7 @@ class StandInRobot:
             arm: the true arm; default the set-up's true arm.
             noise: a :class:`~twolink_pin.Noise` added to the session's rollout options.
             **kwargs: :class:`StandInRobot`'s other keyword arguments (seed, log_torque, ...;
-                ``tool`` defaults to the set-up's tool frame).
+                ``tool`` and ``sensor`` default to the set-up's tool frame and sensor).
         """
         plan = session.plan
         true = plan.setup.arms()[0] if arm is None else arm
@@ -90,6 +97,10 @@ class StandInRobot:
         if noise is not None:
             options = dataclasses.replace(options, noise=noise)
         kwargs.setdefault("tool", plan.setup.tool)
+        if plan.setup.tool is not None and kwargs["tool"] == plan.setup.tool:
+            from twolink_pin.experiments.task_setup import tool_sensor
+
+            kwargs.setdefault("sensor", tool_sensor(plan.setup))
         return cls(true, plan.feedback, options=options, **kwargs)
 
     def run(self, ff: Feedforward, trial: int = 0) -> MeasuredTrial:
@@ -123,13 +134,20 @@ class StandInRobot:
             raise SimulationError(
                 f"stand-in: the trial diverged at sample {at}", at if isinstance(at, int) else None
             )
+        tool, tool_t = None, None
+        if self.sensor is not None:
+            rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(trial), 1]))
+            every = self.sensor.grid(ff.dt)[0]
+            rows = np.unique(np.r_[np.arange(0, n, every), n - 1])
+            tool = self.sensor.read(self.arm.model, result.q[:n], ff.dt, rng)[rows]
+            tool_t = ff.t[rows]
+        elif self.tool is not None:
+            tool = tool_positions(self.arm.model, self.tool, result.q[:n])
         return MeasuredTrial(
             ff.t, result.q_meas[:n], names,
             result.v_meas[:n] if self.log_velocity else None,
             result.tau[:n] if self.log_torque else None,
-            "stand-in",
-            None if self.tool is None else tool_positions(self.arm.model, self.tool, result.q[:n]),
-            tool_frame=self.tool,
+            "stand-in", tool, tool_t, tool_frame=self.tool,
         )  # fmt: skip
 
     def run_file(

@@ -84,6 +84,20 @@ class ToolSensor:
         j = np.arange(n)
         return np.asarray((j >= lag) & ((j - lag) % every == 0))
 
+    def taken(self, n: int, dt: float) -> NDArray[np.intp]:
+        """``(n,)``: the sample whose position the reading held at each ILC sample shows
+        (``lag`` samples back, down to the last reading's; 0 before the first arrives)."""
+        every, lag = self.grid(dt)
+        taken = np.maximum(np.arange(n) - lag, 0)
+        return np.asarray(taken - taken % every, dtype=np.intp)
+
+    def seen(self, positions: ArrayLike, dt: float) -> FloatArray:
+        """What the sensor reads, without noise, of a tool on ``positions`` ``(n, 3)`` [m]
+        (e.g. the path: the target of a task-space law, so that a late or slow sensor's
+        readings match it when the tool is on the path)."""
+        p = np.asarray(positions, dtype=float)
+        return np.array(p[self.taken(p.shape[0], dt)])
+
     def read(
         self, model: Any, q: ArrayLike, dt: float, rng: np.random.Generator | None = None
     ) -> FloatArray:
@@ -92,15 +106,64 @@ class ToolSensor:
         frame_id(model, self.frame)
         positions = tool_positions(model, self.frame, q)
         n = positions.shape[0]
-        every, lag = self.grid(dt)
-        taken = np.maximum(np.arange(n) - lag, 0)  # the sample each reading shows
-        taken = taken - taken % every
+        taken = self.taken(n, dt)
         out = positions[taken]
         if self.noise > 0:
             gen = rng if rng is not None else np.random.default_rng(0)
             draws = gen.normal(0.0, self.noise, (n, 3))
             out = out + draws[taken]
         return np.asarray(out)
+
+
+#: the keys of a sensor's text (:func:`parse_sensor`) and their units
+SENSOR_KEYS = {"rate": "Hz", "latency": "s", "noise": "m"}
+
+
+def parse_sensor(text: str, frame: str, option: str = "sensor") -> ToolSensor:
+    """The :class:`ToolSensor` on ``frame`` that ``text`` describes: ``"rate=HZ,latency=S,
+    noise=M"``, any of the keys in any order (the CLI's ``--sensor``); ``""`` is the ideal
+    sensor (one reading per ILC sample, no latency, no noise).
+
+    Args:
+        text: the description.
+        frame: the frame measured.
+        option: what to call the text in messages (``"sensor"``; the CLI's ``--sensor``).
+
+    Raises:
+        InputError: an item that is not ``key=number``, an unknown or repeated key, a rate
+            that is not a finite number > 0 [Hz], a latency or noise that is not a finite
+            number >= 0 (each naming the key and what was expected; ``argument`` is
+            ``option``).
+    """
+    values: dict[str, float] = {}
+    for item in (part.strip() for part in str(text).split(",")):
+        if not item:
+            continue
+        key, sep, value = (part.strip() for part in item.partition("="))
+        if not sep or key not in SENSOR_KEYS:
+            raise InputError(
+                f"{option}: expected items key=number with keys rate [Hz], latency [s], noise "
+                f"[m], e.g. rate=250,latency=0.004,noise=1e-5; got {item!r}",
+                option,
+            )
+        if key in values:
+            raise InputError(f"{option}: {key} given twice in {text!r}", option)
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        positive = key == "rate"
+        if not (math.isfinite(number) and (number > 0 if positive else number >= 0)):
+            bound = "> 0" if positive else ">= 0"
+            raise InputError(
+                f"{option}: {key}: expected a finite number {bound} [{SENSOR_KEYS[key]}], "
+                f"got {value!r}",
+                option,
+            )
+        values[key] = number
+    return ToolSensor(
+        frame, values.get("rate"), values.get("latency", 0.0), values.get("noise", 0.0)
+    )
 
 
 class ToolPlant:
