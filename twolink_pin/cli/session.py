@@ -348,6 +348,15 @@ def run_simulate(args: argparse.Namespace) -> int:
     with _open(args, writable=True) as session:
         true_arm = session.setup.with_true(edits).arms()[0]
         options = dataclasses.replace(session.plan.options, effects=effects)
+        if effects is not None and effects.elasticity is not None:
+            from twolink_pin.sim.elastic_limits import warn_elastic_limits
+
+            plan = session.plan
+            kd = plan.feedback.kd if plan.feedback is not None else None
+            warn_elastic_limits(
+                true_arm.model, effects.elasticity, [plan.q_ref[0], plan.q_ref[-1]], kd,
+                plan.dt, substeps=options.substeps, feedback_mode=plan.feedback_mode,
+            )  # fmt: skip
         robot = StandInRobot.for_session(
             session, true_arm, noise=noise, seed=args.seed, options=options,
             log_velocity=not args.no_velocity, log_torque=not args.no_torque,

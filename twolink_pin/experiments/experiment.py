@@ -376,12 +376,14 @@ def resolve(
         from twolink_pin.sim.effects_spec import effects_options
 
         pd = PDFeedback(*gains) if setup.feedback else None
+        options = effects_options(setup.effects)
+        _warn_elastic(true, options, reference, pd, setup.dt)
         with step("plant"), warnings.catch_warnings():  # the options checked on the true arm
             if setup.u0 == "model":  # no fall without feedback: the first input holds it
                 warnings.simplefilter("ignore", ModelWarning)
             plant = ArmPlant(
                 true, setup.dt, n, q0=start, feedback=pd, reference=reference,
-                options=effects_options(setup.effects),
+                options=options,
             )  # fmt: skip
             target = plant.output_reference
             if setup.law.name in TASK_LAWS:  # the tool sensor's readings are the output
@@ -392,6 +394,22 @@ def resolve(
     return Experiment(
         true, model, reference, gains[0], gains[1], plant, target, law, u0, setup.trials,
         setup.tol, setup,
+    )  # fmt: skip
+
+
+def _warn_elastic(arm: Arm, options: Any, reference: Reference, pd: Any, dt: float) -> None:
+    """A :class:`~twolink_pin.exceptions.ModelWarning` for elastic joints that break a
+    stability limit along the reference (:mod:`~twolink_pin.sim.elastic_limits`)."""
+    effects = options.effects
+    if effects is None or effects.elasticity is None:
+        return
+    from twolink_pin.sim.elastic_limits import warn_elastic_limits
+
+    q = reference.q
+    configs = list(q[np.linspace(0, len(q) - 1, 5).astype(int)])
+    warn_elastic_limits(
+        arm.model, effects.elasticity, configs, None if pd is None else pd.kd, dt,
+        substeps=options.substeps, feedback_mode=pd.mode if pd is not None else "sampled",
     )  # fmt: skip
 
 
