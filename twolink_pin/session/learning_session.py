@@ -404,8 +404,8 @@ class LearningSession:
         self._law_synced = index
         return TrialOutcome(
             index, rms_error, max_error, next_ff, aligned.resampled, aligned.v_from_log,
-            aligned.tau is not None, plan.error_unit, meta.get("tool_rms_mm"),
-            meta.get("tool_max_mm"),
+            aligned.tau is not None, plan.error_unit, _mm(meta.get("tool_rms_mm")),
+            _mm(meta.get("tool_max_mm")),
         )  # fmt: skip
 
     def _load(
@@ -452,3 +452,8 @@ class LearningSession:
         self.store.rollback(index)
         self._next = None
         self._law_synced = None
+
+
+def _mm(value: Any) -> float | None:
+    """A trial's tool error [mm] from its manifest entries, or ``None``."""
+    return None if value is None else float(value)

@@ -94,7 +94,9 @@ def _pinned_file(setup: ILCSetup, field: str) -> tuple[ILCSetup, str | None]:
         digest = _file_sha256(str(path))
     except OSError as exc:
         raise InputError(f"{field}: cannot read {name!r}: {exc}", field) from None
-    return dataclasses.replace(setup, **{field: str(path)}), digest
+    pinned = (dataclasses.replace(setup, path=str(path)) if field == "path"
+              else dataclasses.replace(setup, reference_file=str(path)))  # fmt: skip
+    return pinned, digest
 
 
 def _check_reference_file(
