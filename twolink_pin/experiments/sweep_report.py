@@ -74,8 +74,9 @@ def table(
     unit = shared.pop() if len(shared) == 1 else None
     tool = any("final_tool_rms_mm" in s for s in summary.values())
     rms_head = "final RMS med" + (f" [{unit}]" if unit else "")
+    wide = max([14, *(len(law) + 1 for law in summary)])  # a long law name keeps its column
     head = (
-        f"{'law':<14}{'runs':>6}{'failed':>8}{'diverged':>10}{'converged':>11}"
+        f"{'law':<{wide}}{'runs':>6}{'failed':>8}{'diverged':>10}{'converged':>11}"
         f"{'trials (med/max)':>18}{rms_head:>21}{'final RMS max':>15}"
         + (f"{'tool RMS med [mm]':>19}{'tool RMS max':>14}" if tool else "")
         + ("  unit" if unit is None else "")
@@ -86,7 +87,7 @@ def table(
         t, f = s["trials_to_tol"], s["final_rms"]
         trials = f"{_fmt(t['median'], '.1f')}/{_fmt(t['max'], '.0f')}"
         row = (
-            f"{law:<14}{s['runs']:>6}{s['failed']:>8}{s['diverged']:>10}"
+            f"{law:<{wide}}{s['runs']:>6}{s['failed']:>8}{s['diverged']:>10}"
             f"{s['fraction_converged']:>10.0%} {trials:>18}"
             f"{_fmt(f['median'], '.3e'):>21}{_fmt(f['max'], '.3e'):>15}"
         )
