@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import re
 import warnings
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -88,3 +89,14 @@ def test_a_set_up_that_breaks_a_limit_warns_once_and_one_inside_them_is_silent()
     with warnings.catch_warnings():
         warnings.simplefilter("error", ModelWarning)
         ILCSetup(effects="elasticity=2e3,motor_inertia=0.05", **short).resolve()  # type: ignore[arg-type]
+
+
+def test_session_simulate_warns_for_elastic_joints_its_grid_cannot_integrate(
+    tmp_path: Path,
+) -> None:
+    from twolink_pin.cli import main
+
+    session = tmp_path / "s"
+    assert main(["session", "new", str(session), "--horizon", "0.2", "--dt", "0.004"]) == 0
+    with pytest.warns(ModelWarning, match=r"elasticity: joint 'joint\d': the fastest spring mode"):
+        main(["session", "simulate", str(session), "--effects", "elasticity=2e6"])
