@@ -26,6 +26,7 @@ def _sweep(out: Path, *extra: str) -> int:
                  *extra])  # fmt: skip
 
 
+@pytest.mark.slow  # a sweep, its resume and a run: ~45 s on a loaded machine (17 s CPU)
 def test_a_sweep_over_a_tool_path_reports_each_runs_tool_errors_as_run_does(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
