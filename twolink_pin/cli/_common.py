@@ -221,7 +221,9 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
         "--fb-zeta", type=float, default=None, help="designed PD: damping ratio (default 1)"
     )
     g.add_argument("--no-feedback", action="store_true", help="open loop (no PD feedback)")
-    g.add_argument("--tol", type=float, default=1e-6, help="RMS tolerance [rad] (default 1e-6)")
+    g.add_argument("--tol", type=float, default=1e-6,
+                   help="RMS tolerance [rad; m on a linear axis, and the tool's per axis for a "
+                   "task-space law] (default 1e-6)")  # fmt: skip
     g.add_argument("--u0", default="zero", metavar="zero|model|transfer:DIR,...",
                    help="first feedforward: zero (default), the model arm's inverse dynamics "
                    "along the reference (model), or the prediction of a feedforward model "
