@@ -57,6 +57,7 @@ FLAGS = {
     "trials": "--trials", "tol": "--tol", "u0": "--u0", "plant": "--plant",
     "reference": "--reference", "samples": "--samples", "workers": "--workers",
     "adapt": "--adapt", "effects": "--effects", "tool": "--tool", "path": "--path",
+    "sensor": "--sensor",
 }  # fmt: skip
 
 
@@ -222,8 +223,9 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--no-feedback", action="store_true", help="open loop (no PD feedback)")
     g.add_argument("--tol", type=float, default=TOLERANCES["rms"],
-                   help="RMS tolerance [rad]: converged when RMS(e) < TOL (ilc.run's "
-                   "stop='rms'; default 1e-6)")  # fmt: skip
+                   help="RMS tolerance [rad; m on a linear axis, and the tool's per axis for a "
+                   "task-space law]: converged when RMS(e) < TOL (ilc.run's stop='rms'; "
+                   "default 1e-6)")  # fmt: skip
     g.add_argument("--u0", default="zero", metavar="zero|model|transfer:DIR,...",
                    help="first feedforward: zero (default), the model arm's inverse dynamics "
                    "along the reference (model), or the prediction of a feedforward model "
@@ -274,6 +276,12 @@ def add_tool_arguments(p: argparse.ArgumentParser) -> None:
                    help="the tool path: circle:radius=R,speed=V[,center=x,y,z] [m, m/s], "
                    "line:end=x,y,z,speed=V, or a CSV t,x,y,z[,qx,qy,qz,qw]; it starts at the "
                    "tool's position at --q-start")  # fmt: skip
+    p.add_argument("--sensor", default="", metavar="KEY=VALUE,...",
+                   help="the tool sensor on --tool: rate=HZ (a divisor of the ILC rate), "
+                   "latency=S (whole samples), noise=M (deviation per axis), e.g. "
+                   "rate=250,latency=0.004,noise=1e-5 (default: one exact reading per sample); "
+                   "a task-space law learns from its readings, a session's stand-in logs "
+                   "them")  # fmt: skip
 
 
 def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) -> Any:
@@ -307,7 +315,7 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
             reference_file=args.reference_file, wn=args.fb_wn, zeta=args.fb_zeta,
             gravity_compensated=bool(getattr(args, "gravity_compensated", False)),
             effects=getattr(args, "true_effects", ""), tool=getattr(args, "tool", None),
-            path=getattr(args, "path", None),
+            path=getattr(args, "path", None), sensor=getattr(args, "sensor", ""),
         )  # fmt: skip
 
 
