@@ -14,8 +14,10 @@ fresh compile and from numba's on-disk cache (see ``twolink_pin.sim._kernels.num
 No ``arcp`` (a division is not replaced by a reciprocal times), no ``reassoc`` (the sums run in
 the order written), so the factor does not depend on how numba compiled its caller. The callee's
 flags apply to the callee wherever it is inlined: the rollout's kernel keeps its own fast math.
-Measured with ``benchmarks/bench_rollout.py`` against the fast-math copy the rollout had before
-(CHANGELOG.md, 2.0.0): within noise. Allocates nothing.
+Measured against the three copies it replaced (the rollout's had the whole fast-math set),
+``python benchmarks/bench_trees.py --old OLD --pairs 9 --repeats 7``, new/old median of the
+per-pair ratios: rollout 0.93 (paper arm) and 0.87 (UR5), model-based update 1.00 and 1.03: no
+cost. Allocates nothing.
 
 A caller compiled with ``cache=True`` in another file keeps its cached copy when only this file
 changes (numba's cache does not follow calls across files): after editing it, clear the
