@@ -71,7 +71,7 @@ def _case(n: int, dt: float, repeat: int, lifted: bool) -> dict[str, float]:
     ltv = trial_ltv(model, plant)
 
     def step() -> object:
-        return ltv_norm_optimal_step(ltv, e, 1.0, 1e-8, method="riccati")
+        return ltv_norm_optimal_step(ltv, e, 1.0, 1e-8, method="numba")
 
     def update() -> object:
         return ltv_norm_optimal_step(trial_ltv(model, plant), e, 1.0, 1e-8)

@@ -177,3 +177,14 @@ def test_bad_weights_fail_at_construction(kwargs: dict[str, Any], message: str) 
 def test_law_spec_checks_its_numbers(kwargs: dict[str, Any], message: str) -> None:
     with pytest.raises(InputError, match=message):
         LawSpec("pd", **kwargs)
+
+
+@pytest.mark.parametrize("method", ["auto", "riccati", "lifted"])
+def test_an_overflowing_step_is_nan_so_the_run_diverges(method: str) -> None:
+    from twolink_pin.learning.ltv import LTVModel
+
+    n = 6
+    ltv = LTVModel(np.full((n, 2, 2), 1e200), np.full((n, 2, 1), 1e200), np.eye(2), 1e-3)
+    du = ltv_norm_optimal_step(ltv, np.ones((n, 2)), 1.0, 1.0, method=method)  # type: ignore[arg-type]
+    assert du.shape == (n, 1)
+    assert np.all(np.isnan(du))
