@@ -7,7 +7,9 @@ the measured trial (its whole :class:`~twolink_pin.robots.runner.RobotLog` commi
 ``robot_log.npz``, the log's figures in the manifest meta under ``"robot"``). The store commits
 each trial atomically, so a kill at any instant leaves the session at its last committed trial;
 an aborted trial (:class:`~twolink_pin.exceptions.TrialAborted`) is not recorded and the
-exception goes to the caller, the session unchanged.
+exception goes to the caller, the session's trials unchanged; the abort (its stage, cause,
+sample, message and robot figures) is added to the session's ``robot_aborts.json``
+(:mod:`~twolink_pin.session.robot_aborts`), which ``session status`` lists.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from twolink_pin._validation import as_int
+from twolink_pin.exceptions import TrialAborted
+from twolink_pin.session.robot_aborts import append_abort
 
 if TYPE_CHECKING:  # pragma: no cover
     from twolink_pin.robots.runner import RobotLog, TrialRunner
@@ -73,15 +77,22 @@ def run_session_trials(
         The recorded trials.
 
     Raises:
-        TrialAborted: a trial stopped on the robot; it is not recorded.
+        TrialAborted: a trial stopped on the robot; it is not recorded (its abort is noted in
+            the session's ``robot_aborts.json``).
         RobotError: homing failed, or the robot cannot be driven.
     """
     count = as_int("trials", trials, minimum=1)
     done: list[RobotTrial] = []
     for _ in range(count):
         ff = session.next_input()
-        runner.home(ff.q_ref[0])
-        measured = runner.run(ff)
+        stage = "homing"
+        try:
+            runner.home(ff.q_ref[0])
+            stage = "trial"
+            measured = runner.run(ff)
+        except TrialAborted as exc:
+            _note_abort(session, runner, stage, exc)
+            raise
         log = runner.last_log
         assert log is not None
         outcome = session.record(
@@ -95,3 +106,17 @@ def run_session_trials(
         if progress is not None:
             progress(result.line())
     return done
+
+
+def _note_abort(
+    session: LearningSession, runner: TrialRunner, stage: str, exc: TrialAborted
+) -> None:
+    """Add the abort to the session's ``robot_aborts.json``."""
+    entry: dict[str, object] = {
+        "before_trial": session.n_trials + 1, "stage": stage, "cause": exc.cause,
+        "sample": exc.sample, "message": str(exc),
+    }  # fmt: skip
+    log = runner.last_log
+    if stage == "trial" and log is not None:
+        entry["robot"] = log.summary()
+    append_abort(session.directory, entry)

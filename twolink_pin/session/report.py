@@ -1,6 +1,7 @@
 """What a learning session holds, for people: a status record, its text, a plot and a replay.
 
-:func:`status` reads only the configuration and the manifest (no trial file); :func:`plot_errors`
+:func:`status` reads only the configuration, the manifest (no trial file) and, for a session run
+on a robot, its aborted trials (:mod:`~twolink_pin.session.robot_aborts`); :func:`plot_errors`
 draws the per-trial RMS and max errors; :func:`write_replay` writes the measured trials as a
 self-contained Meshcat page (:class:`~twolink_pin.Replay`), the reference as a ghost arm.
 These back ``twolink-ilc session status`` and ``session replay``.
@@ -36,8 +37,14 @@ def status(session: LearningSession) -> dict[str, Any]:
     trial reached it), ``converged_at`` (the first trial that did, or ``None``), ``setup``
     (the whole set-up) and ``u0_source`` (where the first input came from: ``kind`` zero,
     model, given or transfer, with the transfer's ``directories``, ``parameters``,
-    ``estimates`` and ``report``).
+    ``estimates`` and ``report``) and ``robot_aborts`` (the trials a robot aborted, never
+    recorded: :mod:`~twolink_pin.session.robot_aborts`). A trial run on a robot
+    (``session run``) also has ``robot``: its robot log's figures (``cycles``,
+    ``missed_cycles``, ``clipped_samples``, ``home_q_residual`` [rad], ``home_v_residual``
+    [rad/s]).
     """
+    from twolink_pin.session.robot_aborts import read_aborts
+
     plan = session.plan
     trials = []
     for record in session.store.trials[1:]:
@@ -49,6 +56,7 @@ def status(session: LearningSession) -> dict[str, Any]:
                 **{k: meta.get(k) for k in ("resampled", "v_from_log", "tau_from_log")},
                 "files": sorted(record.files),
                 **{k: meta[k] for k in _TOOL_KEYS if k in meta},
+                **({"robot": dict(meta["robot"])} if isinstance(meta.get("robot"), dict) else {}),
             }
         )
     tol = float(plan.setup.tol)
@@ -73,6 +81,7 @@ def status(session: LearningSession) -> dict[str, Any]:
         "u0_source": dict(
             session.store.trials[0].meta.get("u0_source", {"kind": plan.config["setup"].get("u0")})
         ),
+        "robot_aborts": read_aborts(session.directory),
     }
 
 
@@ -106,7 +115,29 @@ def status_lines(info: dict[str, Any]) -> list[str]:
             f"trial {trial['index']}: rms {trial['rms_error']:.3e} rad, max "
             f"{trial['max_error']:.3e} rad ({how}, {tau}; {Path(str(trial['source'])).name})" + tool
         )
+        if "robot" in trial:
+            lines.append(f"  on the robot: {_robot_figures(trial['robot'])}; ran to its end")
+    for abort in info.get("robot_aborts", []):
+        figures = f" ({_robot_figures(abort['robot'])})" if "robot" in abort else ""
+        lines.append(
+            f"aborted before trial {abort.get('before_trial')}, {abort.get('stage')}: "
+            f"{abort.get('cause')} at sample {abort.get('sample')}: {abort.get('message')}"
+            + figures
+        )
     return lines
+
+
+def _robot_figures(robot: dict[str, Any]) -> str:
+    """A robot log's figures in words: the homing residual, missed cycles, clipped samples."""
+    home = (
+        f"home residual {robot['home_q_residual']:.2e} rad, {robot['home_v_residual']:.2e} rad/s; "
+        if "home_q_residual" in robot
+        else ""
+    )
+    return (
+        f"{home}missed cycles {robot.get('missed_cycles')}, clipped samples "
+        f"{robot.get('clipped_samples')}"
+    )
 
 
 def plot_errors(session: LearningSession, path: str | os.PathLike[str]) -> Path:
