@@ -25,6 +25,7 @@ EXPECTED = [
     "05_your_robot.ipynb",
     "06_learning_session.ipynb",
     "07_identify_and_adapt.ipynb",
+    "08_franka_session.ipynb",
     "09_tool_path.ipynb",
     "10_transfer.ipynb",
 ]
@@ -39,6 +40,7 @@ WRITES = {
     "05_your_robot.ipynb": ["your_robot.png", "your_robot.html"],
     "06_learning_session.ipynb": ["learning_session.png", "learning_session.html"],
     "07_identify_and_adapt.ipynb": ["identify_and_adapt.png"],
+    "08_franka_session.ipynb": ["franka_session.png"],
     "09_tool_path.ipynb": ["tool_path.png", "tool_path.html"],
     "10_transfer.ipynb": ["transfer.png"],
 }
