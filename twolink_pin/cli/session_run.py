@@ -40,6 +40,8 @@ _HOMING_SCALARS = (
     ("settle", "--homing-settle", True), ("timeout", "--homing-timeout", True),
     ("integral", "--homing-integral", False),
 )  # fmt: skip
+#: collision thresholds: lower and upper joint torques, lower and upper Cartesian forces
+Thresholds = tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...], tuple[float, ...]]
 #: a Franka's ``set_collision_behavior``: joint torques (one per joint), Cartesian force and
 #: moment (six)
 _CARTESIAN = 6
@@ -111,7 +113,7 @@ def _per_joint(flag: str, values: tuple[float, ...] | None, n: int) -> tuple[flo
 
 def robot_options(
     args: argparse.Namespace, n_joints: int
-) -> tuple[SafetyLimits, HomingOptions, tuple[tuple[float, ...], ...] | None]:
+) -> tuple[SafetyLimits, HomingOptions, Thresholds | None]:
     """The runner's limits, homing options and collision thresholds from ``session run``'s
     flags, for a robot of ``n_joints`` joints; a flag left out keeps the default.
 
@@ -142,7 +144,7 @@ def robot_options(
         if value is not None:
             homing[name] = value
     torque, force = args.collision_torque, args.collision_force
-    collision = None
+    collision: Thresholds | None = None
     if (torque is None) != (force is None):
         given, missing = (
             ("--collision-torque", "--collision-force")
