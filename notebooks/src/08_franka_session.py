@@ -172,8 +172,9 @@ print(f"RMS error cut {rms[0] / rms[-1]:.0f}x in {len(rms)} trials")
 #
 # Left: the RMS error per trial. Right: the last trial's tracking error per joint, from its
 # robot log (1 kHz, the robot's own time stamps). What is left sits mostly in the first tenths
-# of a second: the start state from homing, which no feedforward can change at the first
-# sample (docs/robots.md).
+# of a second, where the joints break away from their Coulomb friction, which the model (and so
+# the law's prediction) does not hold; the start state that homing left, which no feedforward
+# changes at the first sample, is a smaller part (docs/robots.md).
 
 # %%
 log = done[-1].log
@@ -181,6 +182,7 @@ plan = session.plan
 q_ref = np.array([np.interp(log.t, plan.t, plan.q_ref[:, j]) for j in range(7)]).T
 fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 3.8), layout="constrained")
 ax0.semilogy(np.arange(1, len(rms) + 1), rms, "o-")
+ax0.set_xticks(np.arange(1, len(rms) + 1))
 ax0.set_xlabel("trial")
 ax0.set_ylabel("RMS error [rad]")
 ax0.grid(True, which="both", alpha=0.3)

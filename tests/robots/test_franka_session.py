@@ -91,7 +91,8 @@ def test_ten_trials_on_franky_sim_cut_the_error_50x_to_the_repeatability_floor(
           f"last / floor {rms[-1] / floor:.2f}")  # fmt: skip
     assert rms[0] / rms[-1] >= 50
     if rms[-1] > 3 * floor:
-        # not met on franky-sim: it repeats a trial to a few µrad (deterministic, nothing late),
-        # while the error left after ten trials sits in the first 0.3 s, the transient from the
-        # homing residual (Coulomb friction) on the wrist joints (docs/robots.md)
+        # not met on franky-sim: it repeats an input to a tenth of a µrad (deterministic),
+        # while the error left after ten trials sits at 0.1-0.3 s on the wrist joints, where
+        # they break away from a Coulomb friction the law's model does not hold; a tighter,
+        # repeatable homing (residual 4e-6 rad) leaves it as it is (docs/robots.md)
         pytest.xfail(f"the last trial is {rms[-1] / floor:.1f}x the floor, not within 3x")
