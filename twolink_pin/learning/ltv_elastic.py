@@ -32,7 +32,14 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from twolink_pin.learning.ltv import LTVModel, discretize_rk4, linearize_along
+from twolink_pin.exceptions import InputError
+from twolink_pin.learning.ltv import (
+    LTVModel,
+    _packed,
+    _trajectory,
+    discretize_rk4,
+    linearize_along,
+)
 from twolink_pin.sim.effects import JointElasticity, per_joint
 from twolink_pin.sim.records import FeedbackMode
 
@@ -67,18 +74,107 @@ def elastic_ltv(
         feedback_mode: ``"sampled"`` or ``"continuous"``.
         damping: the link side's viscous damping; default the arm's.
         substeps: RK4 steps per sample.
-        method: ``"numba"`` (the compiled, structured discretisation of
-            :mod:`twolink_pin.sim._kernels.elastic_ltv_numba`; sampled feedback or none) or
-            ``"numpy"`` (the dense series of :func:`~twolink_pin.learning.ltv.discretize_rk4`).
+        method: ``"numba"`` (the compiled one-pass linearisation and discretisation of
+            :mod:`twolink_pin.sim._kernels.elastic_ltv_numba`, for sampled feedback or none and
+            a model the compiled kernels take; else the dense series) or ``"numpy"`` (the
+            derivatives, then the dense series of
+            :func:`~twolink_pin.learning.ltv.discretize_rk4`).
 
     Returns:
         The :class:`~twolink_pin.learning.ltv.LTVModel` with ``nx = 4 nv``.
     """
-    a_r, b_r = linearize_along(model, q, v, tau, damping)
-    n, nx2, nv = b_r.shape
+    return _elastic(model, q, v, tau, dt, elasticity, None, feedback, feedback_mode, damping,
+                    substeps, method)  # fmt: skip
+
+
+def elastic_tool_ltv(
+    model: Any,
+    q: ArrayLike,
+    v: ArrayLike,
+    tau: ArrayLike,
+    dt: float,
+    elasticity: JointElasticity,
+    jacobians: ArrayLike,
+    *,
+    feedback: FloatArray | None = None,
+    feedback_mode: FeedbackMode = "sampled",
+    damping: ArrayLike | None = None,
+    substeps: int = 1,
+    method: Literal["numba", "numpy"] = "numba",
+) -> LTVModel:
+    """``tool_output(elastic_ltv(...), jacobians)``, compiled in one pass: the elastic model
+    with the tool position as its output (state ``4 nv + 3``, ``C = [0 I_3]`` [m]).
+
+    Args:
+        jacobians: the tool's position Jacobians ``(N, 3, nv)`` (or ``N + 1``) at the samples,
+            as :func:`tool_output` takes them; the other arguments as :func:`elastic_ltv`'s.
+    """
+    return _elastic(model, q, v, tau, dt, elasticity, jacobians, feedback, feedback_mode,
+                    damping, substeps, method)  # fmt: skip
+
+
+def _elastic(
+    model: Any,
+    q: ArrayLike,
+    v: ArrayLike,
+    tau: ArrayLike,
+    dt: float,
+    elasticity: JointElasticity,
+    jacobians: ArrayLike | None,
+    feedback: FloatArray | None,
+    feedback_mode: FeedbackMode,
+    damping: ArrayLike | None,
+    substeps: int,
+    method: Literal["numba", "numpy"],
+) -> LTVModel:
+    """:func:`elastic_ltv` (``jacobians`` ``None``) or :func:`elastic_tool_ltv`."""
+    qs, vs, taus, pin_model, d = _trajectory(model, q, v, tau, damping)
+    n, nv = qs.shape
     k = per_joint("elasticity.stiffness", elasticity.stiffness, nv, positive=True)
     de = per_joint("elasticity.damping", elasticity.damping, nv)
     binv = 1.0 / per_joint("elasticity.motor_inertia", elasticity.motor_inertia, nv, positive=True)
+    packed = None
+    if method == "numba" and (feedback is None or feedback_mode == "sampled"):
+        packed = _packed(pin_model, d, "auto")
+    if packed is not None:
+        from twolink_pin.sim._kernels.elastic_ltv_numba import elastic_along
+
+        jac = np.zeros((1, 0, nv)) if jacobians is None else _jacobians(jacobians, n, nv)
+        nxt = 4 * nv + jac.shape[1]
+        fb = np.zeros((nv, 2 * nv)) if feedback is None else np.ascontiguousarray(feedback)
+        ad, bd = np.empty((n, nxt, nxt)), np.empty((n, nxt, nv))
+        elastic_along(packed.ints, packed.params, qs, vs, taus, d, k, de, binv, fb, float(dt),
+                      int(substeps), jac, ad, bd)  # fmt: skip
+        if jacobians is None:
+            c = np.zeros((nv, nxt))
+            c[:, 2 * nv : 3 * nv] = np.eye(nv)
+        else:
+            c = np.zeros((3, nxt))
+            c[:, 4 * nv :] = np.eye(3)
+        return LTVModel(A=ad, B=bd, C=c, dt=float(dt))
+    ltv = _dense(pin_model, qs, vs, taus, dt, k, de, binv, feedback, feedback_mode, d, substeps)
+    return ltv if jacobians is None else tool_output(ltv, jacobians)
+
+
+def _jacobians(jacobians: ArrayLike, n: int, nv: int) -> FloatArray:
+    """The tool's Jacobians checked: ``(N, 3, nv)`` or ``(N + 1, 3, nv)``, C-contiguous."""
+    jac = np.ascontiguousarray(jacobians, dtype=float)
+    if jac.ndim != 3 or jac.shape[0] not in (n, n + 1) or jac.shape[1:] != (3, nv):
+        raise InputError(
+            f"jacobians: expected shape ({n}, 3, {nv}) or ({n + 1}, 3, {nv}), got {jac.shape}",
+            "jacobians",
+        )
+    return jac
+
+
+def _dense(
+    model: Any, q: FloatArray, v: FloatArray, tau: FloatArray, dt: float, k: FloatArray,
+    de: FloatArray, binv: FloatArray, feedback: FloatArray | None, feedback_mode: FeedbackMode,
+    damping: FloatArray, substeps: int,
+) -> LTVModel:  # fmt: skip
+    """The module's matrices formed densely and discretised by the series."""
+    a_r, b_r = linearize_along(model, q, v, tau, damping)
+    n, nx2, nv = b_r.shape
     minv = b_r[:, nv:, :]
     c = np.zeros((nv, 4 * nv))
     c[:, nx2:nx2 + nv] = np.eye(nv)  # fmt: skip
@@ -86,16 +182,6 @@ def elastic_ltv(
     if feedback is not None:
         fb = np.zeros((nv, 4 * nv))
         fb[:, nx2:] = feedback
-    if method == "numba" and (fb is None or feedback_mode == "sampled"):
-        from twolink_pin.sim._kernels.elastic_ltv_numba import discrete_elastic
-
-        ad, bd = np.empty((n, 4 * nv, 4 * nv)), np.empty((n, 4 * nv, nv))
-        f = np.ascontiguousarray
-        discrete_elastic(f(a_r[:, nv:, :]), f(minv), k, de, binv, dt / substeps, int(substeps),
-                         ad, bd)  # fmt: skip
-        if fb is not None:
-            ad -= bd @ fb
-        return LTVModel(A=ad, B=bd, C=c, dt=float(dt))
     a = np.zeros((n, 4 * nv, 4 * nv))
     a[:, :nx2, :nx2] = a_r
     a[:, nv:nx2, :nv] -= minv * k  # - M^-1 K (columns scaled)

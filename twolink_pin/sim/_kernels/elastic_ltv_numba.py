@@ -1,13 +1,32 @@
-"""Compiled RK4 discretisation of the elastic-joint LTV model
-(:func:`twolink_pin.learning.ltv_elastic.elastic_ltv`), using its structure.
+r"""The closed-loop LTV model of an elastic-joint arm along a trial in one compiled pass
+(:func:`twolink_pin.learning.ltv_elastic.elastic_ltv` and
+:func:`~twolink_pin.learning.ltv_elastic.elastic_tool_ltv`).
 
-The continuous model's rows for :math:`\\dot q` and :math:`\\dot\\theta` are copies of the
-velocity rows and those for :math:`\\dot\\omega` are diagonal, so one product :math:`A Z` costs
-the dense link-acceleration rows only. RK4 on the input-augmented system
-:math:`(x, u)' = [[A, B], [0, 0]]\\,(x, u)` from :math:`[I\\;0]` gives :math:`[\\Phi_h\\;\\Gamma_h]`
-exactly as :func:`~twolink_pin.learning.ltv.discretize_rk4`'s series do, and ``substeps`` such
-steps compose to :math:`[\\Phi_h^s\\;\\sum_j \\Phi_h^j \\Gamma_h]`; the tests hold the two equal
-to rounding. Imported lazily; cached on disk.
+Per sample: the rigid arm's derivatives of the forward dynamics
+(:func:`twolink_pin.sim._kernels.aba_derivatives_numba.derivatives`), the elastic model's
+continuous matrices from them, RK4's map of the frozen linear system over the sample, the
+sampled PD loop on the motor closed after it, and optionally the tool-position rows. No Python
+runs per sample and no ``(N, nx, nx)`` temporaries are made besides the result.
+
+The continuous model :math:`x = (q, v, \theta, \omega)` has one dense block row, the link's
+acceleration :math:`\dot v = [X - M^{-1}K \;\; Y - M^{-1}D_e \;\; M^{-1}K \;\; M^{-1}D_e]\,x`;
+the rows of :math:`\dot q` and :math:`\dot\theta` are copies and those of :math:`\dot\omega`
+diagonal (:math:`B^{-1}(K(q - \theta) + D_e(v - \omega) + u)`), so a product :math:`A Z` costs
+the dense ``(nv, 4 nv)`` block times ``Z`` (BLAS) and a few vector operations. RK4 on a linear
+system is its degree-4 Taylor polynomial; in Horner form on the input-augmented system
+:math:`M = [[A, B], [0, 0]]`,
+
+.. math::
+    [\Phi_h\;\Gamma_h] = [I\;0] + h\,(A Z_1 + [0\;B]),\quad
+    Z_1 = [I\;0] + \tfrac{h}{2}(A Z_2 + [0\;B]),\quad
+    Z_2 = [I\;0] + \tfrac{h}{3}(A Z_3 + [0\;B]),\quad
+    Z_3 = [I + \tfrac{h}{4}A\;\;\tfrac{h}{4}B],
+
+three structured products per step instead of the four of the RK4 stages (the same
+polynomial: equal to :func:`~twolink_pin.learning.ltv.discretize_rk4`'s series to rounding, as
+the tests hold). ``substeps`` such steps compose to :math:`[\Phi_h^s\;\sum_j\Phi_h^j\Gamma_h]`.
+Compiled with FMA contraction only (:data:`~twolink_pin.sim._kernels.numba_flags.REPRODUCIBLE`,
+as the rigid linearisation); imported lazily; cached on disk.
 """
 
 from __future__ import annotations
@@ -17,81 +36,136 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from twolink_pin.sim._kernels.aba_derivatives_numba import derivatives, make_work
+from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE
+from twolink_pin.sim._kernels.spatial_numba import matmul
 
-@njit(cache=True)
-def _rates(av: Any, k: Any, de: Any, binv: Any, z: Any, out: Any) -> None:  # pragma: no cover
-    """``out = A z + [0 | B]`` for the augmented columns ``z`` ``(4 nv, 5 nv)``."""
+
+@njit(**REPRODUCIBLE)
+def _step_from(
+    av: Any, k: Any, de: Any, binv: Any, z: Any, c: float, dense: Any, out: Any
+) -> None:  # pragma: no cover - compiled
+    """``out = [I 0] + c (A z + [0 B])`` for ``z`` ``(4 nv, 5 nv)``; ``dense`` is scratch
+    ``(nv, 5 nv)`` for the link-acceleration rows ``av z``."""
     nv = k.shape[0]
     nx, cols = z.shape
+    matmul(av, z, dense)
     for i in range(nv):
-        row = nv + i  # v' = the link's acceleration rows: row-wise, contiguous
-        for c in range(cols):
-            out[row, c] = 0.0
-        for m in range(nx):
-            a = av[i, m]
-            if a != 0.0:
-                for c in range(cols):
-                    out[row, c] += a * z[m, c]
-        for c in range(cols):
-            out[i, c] = z[nv + i, c]  # q' = v
-            out[2 * nv + i, c] = z[3 * nv + i, c]  # theta' = omega
-            stretch = k[i] * (z[i, c] - z[2 * nv + i, c])
-            stretch += de[i] * (z[nv + i, c] - z[3 * nv + i, c])
-            out[3 * nv + i, c] = binv[i] * stretch  # omega' = (tau - spring) / B
-        out[3 * nv + i, nx + i] += binv[i]  # the motor torque
+        q, v, th, w = i, nv + i, 2 * nv + i, 3 * nv + i
+        ki, di, bi = k[i], de[i], binv[i]
+        for col in range(cols):
+            out[q, col] = c * z[v, col]  # q' = v
+            out[v, col] = c * dense[i, col]
+            out[th, col] = c * z[w, col]  # theta' = omega
+            stretch = ki * (z[q, col] - z[th, col]) + di * (z[v, col] - z[w, col])
+            out[w, col] = c * bi * stretch  # omega' = (spring + u) / B
+        out[w, nx + i] += c * bi  # the motor torque
+    for i in range(nx):
+        out[i, i] += 1.0
 
 
-@njit(cache=True)
-def discrete_elastic(
-    lower: Any, minv: Any, k: Any, de: Any, binv: Any, h: float, substeps: int, ad: Any, bd: Any
-) -> None:  # pragma: no cover - compiled
-    """``ad[t], bd[t]``: the RK4 map of sample ``t`` (no feedback closed).
+@njit(**REPRODUCIBLE, nogil=True)
+def elastic_along(
+    ints: Any, params: Any, q: Any, v: Any, tau: Any, damping: Any, k: Any, de: Any,
+    binv: Any, fb: Any, dt: float, substeps: int, jac: Any, ad: Any, bd: Any,
+) -> None:  # pragma: no cover - compiled  # fmt: skip
+    """The closed-loop discrete elastic model of every sample into ``ad``, ``bd``.
 
     Args:
-        lower: the rigid arm's acceleration Jacobians ``(N, nv, 2 nv)`` (damping included).
-        minv: :math:`M^{-1}` ``(N, nv, nv)``.
-        k, de, binv: stiffness, gear damping, 1 / motor inertia ``(nv,)``.
-        h: the RK4 step [s]; substeps: steps per sample.
-        ad: ``(N, 4 nv, 4 nv)``, bd: ``(N, 4 nv, nv)``, written.
+        ints: the packed model's integer table.
+        params: the packed model's float vector.
+        q: link positions ``(N, nv)`` [rad].
+        v: link velocities ``(N, nv)`` [rad/s].
+        tau: torques on the link ``(N, nv)`` [N m], before damping.
+        damping: the link side's viscous damping ``(nv,)`` [N m s/rad].
+        k: stiffness ``(nv,)`` [N m/rad]; de: gear damping ``(nv,)`` [N m s/rad];
+        binv: 1 / motor inertia ``(nv,)`` [1/(kg m^2)].
+        fb: the sampled PD matrix on the motor ``(nv, 2 nv)`` (zeros for none).
+        dt: sample time [s]; substeps: RK4 steps per sample.
+        jac: the tool's position Jacobians ``(M, ny, nv)`` (``ny = 0``: no tool rows); sample
+            ``t``'s rows use ``jac[min(t + 1, M - 1)]``.
+        ad: ``(N, 4 nv + ny, 4 nv + ny)``, bd: ``(N, 4 nv + ny, nv)``, written in full.
     """
-    n, nv = minv.shape[0], minv.shape[1]
+    n, nv = q.shape
     nx = 4 * nv
     cols = nx + nv
-    av = np.zeros((nv, nx))
-    z = np.empty((nx, cols))
-    stage = np.empty((nx, cols))
+    ny = jac.shape[1]
+    work = make_work(ints.shape[0], nv)
+    sol = work[11]
+    ones = np.ones(nv)
+    zero = np.zeros((nv, nv))
+    av = np.empty((nv, nx))
+    dense = np.empty((nv, cols))
+    za = np.empty((nx, cols))
+    zb = np.empty((nx, cols))
+    step = np.empty((nx, cols))
+    phi = np.empty((nx, nx))
+    total = np.empty((nx, cols))
     acc = np.empty((nx, cols))
-    rate = np.empty((nx, cols))
+    fb_on = np.any(fb != 0.0)
+    h = dt / substeps
     for t in range(n):
-        for i in range(nv):
+        derivatives(ints, params, q[t], v[t], tau[t], damping, ones, zero, zero, work)
+        for i in range(nv):  # sol = [X | Y | M^-1]
             for j in range(nv):
-                mk = minv[t, i, j] * k[j]
-                md = minv[t, i, j] * de[j]
-                av[i, j] = lower[t, i, j] - mk
-                av[i, nv + j] = lower[t, i, nv + j] - md
+                mk = sol[i, 2 * nv + j] * k[j]
+                md = sol[i, 2 * nv + j] * de[j]
+                av[i, j] = sol[i, j] - mk
+                av[i, nv + j] = sol[i, nv + j] - md
                 av[i, 2 * nv + j] = mk
                 av[i, 3 * nv + j] = md
-        z[:, :] = 0.0
-        for i in range(nx):
-            z[i, i] = 1.0
-        for _ in range(substeps):
-            _rates(av, k, de, binv, z, rate)  # k1
-            acc[:, :] = rate
-            for s in range(3):
-                c = 0.5 * h if s < 2 else h
-                for i in range(nx):
-                    for j in range(cols):
-                        stage[i, j] = z[i, j] + c * rate[i, j]
-                _rates(av, k, de, binv, stage, rate)
-                w = 2.0 if s < 2 else 1.0
-                for i in range(nx):
-                    for j in range(cols):
-                        acc[i, j] += w * rate[i, j]
-            for i in range(nx):
-                for j in range(cols):
-                    z[i, j] += h / 6.0 * acc[i, j]
-        for i in range(nx):
+        za[:, :] = 0.0  # Z3 = [I 0] + h/4 (A [I 0] + [0 B])
+        for i in range(nv):
+            q_, v_, th, w = i, nv + i, 2 * nv + i, 3 * nv + i
+            za[q_, v_] = 0.25 * h
             for j in range(nx):
-                ad[t, i, j] = z[i, j]
-            for j in range(nv):
-                bd[t, i, j] = z[i, nx + j]
+                za[v_, j] = 0.25 * h * av[i, j]
+            za[th, w] = 0.25 * h
+            za[w, q_] = 0.25 * h * binv[i] * k[i]
+            za[w, th] = -0.25 * h * binv[i] * k[i]
+            za[w, v_] = 0.25 * h * binv[i] * de[i]
+            za[w, w] = -0.25 * h * binv[i] * de[i]
+            za[w, nx + i] = 0.25 * h * binv[i]
+        for i in range(nx):
+            za[i, i] += 1.0
+        _step_from(av, k, de, binv, za, h / 3.0, dense, zb)
+        _step_from(av, k, de, binv, zb, 0.5 * h, dense, za)
+        _step_from(av, k, de, binv, za, h, dense, step)  # [Phi_h | Gamma_h]
+        total[:, :] = step
+        if substeps > 1:
+            phi[:, :] = step[:, :nx]
+        for _ in range(substeps - 1):  # [Phi^s | sum_j Phi^j Gamma]
+            matmul(phi, total, acc)
+            for i in range(nx):
+                for col in range(nx):
+                    total[i, col] = acc[i, col]
+                for col in range(nx, cols):
+                    total[i, col] = acc[i, col] + step[i, col]
+        if fb_on:  # A - B K on the motor's columns
+            for i in range(nx):
+                for m in range(nv):
+                    g = total[i, nx + m]
+                    if g != 0.0:
+                        for col in range(2 * nv):
+                            total[i, 2 * nv + col] -= g * fb[m, col]
+        a_t, b_t = ad[t], bd[t]
+        for i in range(nx):
+            for col in range(nx):
+                a_t[i, col] = total[i, col]
+            for col in range(ny):
+                a_t[i, nx + col] = 0.0
+            for col in range(nv):
+                b_t[i, col] = total[i, nx + col]
+        if ny:  # the tool rows: y_{t+1} = J_{t+1} (A x + B u)_q
+            jt = jac[min(t + 1, jac.shape[0] - 1)]
+            for r in range(ny):
+                for col in range(cols):
+                    s = 0.0
+                    for m in range(nv):
+                        s += jt[r, m] * total[m, col]
+                    if col < nx:
+                        a_t[nx + r, col] = s
+                    else:
+                        b_t[nx + r, col - nx] = s
+                for col in range(ny):
+                    a_t[nx + r, nx + col] = 0.0
