@@ -32,7 +32,6 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from twolink_pin.exceptions import InputError
 from twolink_pin.learning.ltv import (
     LTVModel,
     _packed,
@@ -94,7 +93,7 @@ def elastic_tool_ltv(
     tau: ArrayLike,
     dt: float,
     elasticity: JointElasticity,
-    jacobians: ArrayLike,
+    frame: str,
     *,
     feedback: FloatArray | None = None,
     feedback_mode: FeedbackMode = "sampled",
@@ -102,15 +101,16 @@ def elastic_tool_ltv(
     substeps: int = 1,
     method: Literal["numba", "numpy"] = "numba",
 ) -> LTVModel:
-    """``tool_output(elastic_ltv(...), jacobians)``, compiled in one pass: the elastic model
-    with the tool position as its output (state ``4 nv + 3``, ``C = [0 I_3]`` [m]).
+    """``tool_output(elastic_ltv(...), frame_jacobians(model, frame, q))``, compiled in one
+    pass (the frame Jacobians too): the elastic model with the tool position as its output
+    (state ``4 nv + 3``, ``C = [0 I_3]`` [m]).
 
     Args:
-        jacobians: the tool's position Jacobians ``(N, 3, nv)`` (or ``N + 1``) at the samples,
-            as :func:`tool_output` takes them; the other arguments as :func:`elastic_ltv`'s.
+        frame: the tool frame (its Jacobian taken at ``q``, the link side); the other
+            arguments as :func:`elastic_ltv`'s.
     """
-    return _elastic(model, q, v, tau, dt, elasticity, jacobians, feedback, feedback_mode,
-                    damping, substeps, method)  # fmt: skip
+    return _elastic(model, q, v, tau, dt, elasticity, frame, feedback, feedback_mode, damping,
+                    substeps, method)  # fmt: skip
 
 
 def _elastic(
@@ -120,15 +120,18 @@ def _elastic(
     tau: ArrayLike,
     dt: float,
     elasticity: JointElasticity,
-    jacobians: ArrayLike | None,
+    frame: str | None,
     feedback: FloatArray | None,
     feedback_mode: FeedbackMode,
     damping: ArrayLike | None,
     substeps: int,
     method: Literal["numba", "numpy"],
 ) -> LTVModel:
-    """:func:`elastic_ltv` (``jacobians`` ``None``) or :func:`elastic_tool_ltv`."""
+    """:func:`elastic_ltv` (``frame`` ``None``) or :func:`elastic_tool_ltv`."""
+    from twolink_pin.task.ik import frame_id
+
     qs, vs, taus, pin_model, d = _trajectory(model, q, v, tau, damping)
+    fid = None if frame is None else frame_id(pin_model, frame)
     n, nv = qs.shape
     k = per_joint("elasticity.stiffness", elasticity.stiffness, nv, positive=True)
     de = per_joint("elasticity.damping", elasticity.damping, nv)
@@ -139,13 +142,16 @@ def _elastic(
     if packed is not None:
         from twolink_pin.sim._kernels.elastic_ltv_numba import elastic_along
 
-        jac = np.zeros((1, 0, nv)) if jacobians is None else _jacobians(jacobians, n, nv)
-        nxt = 4 * nv + jac.shape[1]
+        nxt = 4 * nv + (0 if fid is None else 3)
+        parent, offset = -1, np.zeros(3)
+        if fid is not None:
+            placed = pin_model.frames[fid]
+            parent, offset = int(placed.parentJoint) - 1, np.array(placed.placement.translation)
         fb = np.zeros((nv, 2 * nv)) if feedback is None else np.ascontiguousarray(feedback)
         ad, bd = np.empty((n, nxt, nxt)), np.empty((n, nxt, nv))
         elastic_along(packed.ints, packed.params, qs, vs, taus, d, k, de, binv, fb, float(dt),
-                      int(substeps), jac, ad, bd)  # fmt: skip
-        if jacobians is None:
+                      int(substeps), fid is not None, parent, offset, ad, bd)  # fmt: skip
+        if fid is None:
             c = np.zeros((nv, nxt))
             c[:, 2 * nv : 3 * nv] = np.eye(nv)
         else:
@@ -153,18 +159,7 @@ def _elastic(
             c[:, 4 * nv :] = np.eye(3)
         return LTVModel(A=ad, B=bd, C=c, dt=float(dt))
     ltv = _dense(pin_model, qs, vs, taus, dt, k, de, binv, feedback, feedback_mode, d, substeps)
-    return ltv if jacobians is None else tool_output(ltv, jacobians)
-
-
-def _jacobians(jacobians: ArrayLike, n: int, nv: int) -> FloatArray:
-    """The tool's Jacobians checked: ``(N, 3, nv)`` or ``(N + 1, 3, nv)``, C-contiguous."""
-    jac = np.ascontiguousarray(jacobians, dtype=float)
-    if jac.ndim != 3 or jac.shape[0] not in (n, n + 1) or jac.shape[1:] != (3, nv):
-        raise InputError(
-            f"jacobians: expected shape ({n}, 3, {nv}) or ({n + 1}, 3, {nv}), got {jac.shape}",
-            "jacobians",
-        )
-    return jac
+    return ltv if frame is None else tool_output(ltv, frame_jacobians(pin_model, frame, qs))
 
 
 def _dense(
@@ -205,12 +200,16 @@ def _dense(
 
 
 def frame_jacobians(model: Any, frame: str, q: ArrayLike) -> FloatArray:
-    """The frame's position Jacobians ``(T, 3, nv)`` (world-aligned) at ``q`` ``(T, nq)``."""
-    from twolink_pin.task.ik import frame_id
+    """The frame's position Jacobians ``(T, 3, nv)`` (world-aligned) at ``q`` ``(T, nq)``
+    (compiled for the models the compiled kernels take, Pinocchio otherwise)."""
+    from twolink_pin.task.ik import frame_along, frame_id
 
     fid = frame_id(model, frame)
-    data = model.createData()
     qs = np.asarray(q, dtype=float)
+    compiled = frame_along(model, fid, qs, jacobians=True)
+    if compiled is not None:
+        return compiled[1]
+    data = model.createData()
     out = np.empty((qs.shape[0], 3, model.nv))
     for t, qt in enumerate(qs):
         out[t] = pin.computeFrameJacobian(model, data, qt, fid, pin.LOCAL_WORLD_ALIGNED)[:3]

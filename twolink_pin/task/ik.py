@@ -56,15 +56,43 @@ def frame_id(model: Any, frame: str) -> int:
 
 
 def tool_positions(model: Any, frame: str, q: ArrayLike) -> FloatArray:
-    """The frame's world position ``(T, 3)`` [m] at the configurations ``q`` ``(T, nq)``."""
+    """The frame's world position ``(T, 3)`` [m] at the configurations ``q`` ``(T, nq)``
+    (compiled, :mod:`twolink_pin.sim._kernels.frame_numba`, for the models the compiled
+    kernels take; Pinocchio otherwise)."""
     fid = frame_id(model, frame)
-    data = model.createData()
     qs = np.asarray(q, dtype=float)
+    compiled = frame_along(model, fid, qs, jacobians=False)
+    if compiled is not None:
+        return compiled[0]
+    data = model.createData()
     out = np.empty((qs.shape[0], 3))
     for k, qk in enumerate(qs):
         pin.forwardKinematics(model, data, qk)
         out[k] = pin.updateFramePlacement(model, data, fid).translation
     return out
+
+
+def frame_along(
+    model: Any, fid: int, q: FloatArray, *, jacobians: bool
+) -> tuple[FloatArray, FloatArray] | None:
+    """Frame ``fid``'s world positions ``(T, 3)`` [m] and, with ``jacobians``, its
+    world-aligned position Jacobians ``(T, 3, nv)`` (else ``(0, 3, nv)``) at ``q`` ``(T, nv)``,
+    compiled; ``None`` for a model the compiled kernels do not take."""
+    from twolink_pin.sim._kernels.packed_model import pack_model
+
+    nv = int(model.nv)
+    packed = pack_model(model, np.zeros(nv))
+    if packed is None or q.ndim != 2 or q.shape[1] != nv:
+        return None
+    from twolink_pin.sim._kernels.frame_numba import frame_along as compiled
+
+    frame = model.frames[fid]
+    offset = np.ascontiguousarray(frame.placement.translation, dtype=float)
+    qs = np.ascontiguousarray(q, dtype=float)
+    points = np.empty((qs.shape[0], 3))
+    jac = np.empty((qs.shape[0] if jacobians else 0, 3, nv))
+    compiled(packed.ints, packed.params, qs, int(frame.parentJoint) - 1, offset, points, jac)
+    return points, jac
 
 
 def _where(path: ToolPath, k: int) -> str:

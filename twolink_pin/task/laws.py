@@ -104,16 +104,15 @@ class TaskSpaceILC(LearningLaw):
             kp, kd = feedback.gains(nv)
             k_fb, mode = feedback_matrix(kp, kd, nv), feedback.mode
         substeps = int(getattr(plant.options, "substeps", 1))
-        jac = frame_jacobians(model, self.frame, q)
         if self.elasticity is not None:
             task = elastic_tool_ltv(
-                self.model_arm, q, v, tau, self.dt, self.elasticity, jac, feedback=k_fb,
+                self.model_arm, q, v, tau, self.dt, self.elasticity, self.frame, feedback=k_fb,
                 feedback_mode=mode, substeps=substeps,
             )  # fmt: skip
         else:
             ltv = linearize_trial(self.model_arm, q, v, tau, self.dt, feedback=k_fb,
                                   feedback_mode=mode, substeps=substeps)  # fmt: skip
-            task = tool_output(ltv, jac)
+            task = tool_output(ltv, frame_jacobians(model, self.frame, q))
         err, mask = _sensor_error(plant, np.asarray(e, dtype=float), self.mask)
         du = ltv_norm_optimal_step(task, err, self.q_weight, self.r_weight, mask=mask)
         return np.asarray(u, dtype=float) + self.step * du

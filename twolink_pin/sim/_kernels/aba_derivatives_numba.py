@@ -79,7 +79,7 @@ def make_work(nj: int, nv: int) -> Any:  # pragma: no cover - compiled
 
 
 @njit(**REPRODUCIBLE_NO_ALLOC)
-def _kinematics(ints: Any, params: Any, q: Any, v: Any, work: Any) -> None:  # pragma: no cover
+def kinematics(ints: Any, params: Any, q: Any, v: Any, work: Any) -> None:  # pragma: no cover
     """World placements, axes, velocities, the velocity part of the accelerations, the body
     inertias, and the composites' starting values (each body's own)."""
     rot, pos, ax, vel, acc, body, comp, rate, hf, _, _, _, scratch, _ = work
@@ -228,7 +228,7 @@ def derivatives(
     _, _, ax, vel, acc, body, comp, rate, hf, jv, mass, rhs, _, extra = work
     nj, nv = ints.shape[0], q.shape[0]
     tail = nj * _JR
-    _kinematics(ints, params, q, v, work)
+    kinematics(ints, params, q, v, work)
     sum_up(ints, comp, 0, 10)
     sum_up(ints, rate, 0, 9)
     sum_up(ints, hf, 0, 12)
