@@ -1,0 +1,116 @@
+"""The compiled parts of the task-space law's model: frame positions and Jacobians equal
+Pinocchio's (a chain, a tree with prismatic joints), the one-pass elastic model with the tool
+output equals the dense series with Pinocchio's Jacobians, and its RK4 map converges to the
+exact zero-order-hold discretisation (``scipy.linalg.expm``) at RK4's order."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.linalg import expm
+
+from twolink_pin import Arm, JointElasticity
+from twolink_pin.learning.ltv import feedback_matrix, linearize_along
+from twolink_pin.learning.ltv_elastic import elastic_ltv, elastic_tool_ltv, tool_output
+from twolink_pin.model.example_robots import example_robot_urdf, robots_dir
+from twolink_pin.task.ik import frame_along, frame_id, tool_positions
+
+pytestmark = pytest.mark.skipif(robots_dir() is None, reason="example-robot-data not found")
+ELASTIC = JointElasticity([2e4, 2e4, 1.5e4, 1e4, 1e4, 5e3], [10.0, 8.0, 6.0, 4.0, 2.0, 1.0],
+                          [0.05, 0.05, 0.04, 0.03, 0.02, 0.02])  # fmt: skip
+
+
+def _pinocchio(model: Any, fid: int, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    data = model.createData()
+    points, jac = np.empty((len(q), 3)), np.empty((len(q), 3, model.nv))
+    for t, qt in enumerate(q):
+        pin.forwardKinematics(model, data, qt)
+        points[t] = pin.updateFramePlacement(model, data, fid).translation
+        jac[t] = pin.computeFrameJacobian(model, data, qt, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+    return points, jac
+
+
+@pytest.mark.parametrize(
+    ("robot", "frame"),
+    [("ur5_robot", "tool0"), ("panda", "panda_hand_tcp"), ("panda", "panda_leftfinger")],
+)
+def test_frame_positions_and_jacobians_are_pinocchios(robot: str, frame: str) -> None:
+    text = example_robot_urdf(robot).read_text(encoding="utf-8")
+    model = pin.buildModelFromXML(text)  # the Panda with its prismatic fingers: a tree
+    rng = np.random.default_rng(11)
+    q = rng.uniform(-2.0, 2.0, (40, model.nv))
+    fid = frame_id(model, frame)
+    compiled = frame_along(model, fid, q, jacobians=True)
+    assert compiled is not None
+    points, jac = _pinocchio(model, fid, q)
+    assert np.max(np.abs(compiled[0] - points)) < 1e-12
+    assert np.max(np.abs(compiled[1] - jac)) < 1e-12 * max(1.0, float(np.max(np.abs(jac))))
+    assert np.max(np.abs(tool_positions(model, frame, q) - points)) < 1e-12
+
+
+def _trajectory(arm: Arm, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(5)
+    t = np.arange(n)[:, None] * 1e-3
+    nv = arm.model.nv
+    q = 0.3 * np.sin(3.0 * t + rng.uniform(0, 3, nv)) + rng.uniform(-1, 1, nv)
+    v = 0.9 * np.cos(3.0 * t + rng.uniform(0, 3, nv))
+    return q, v, rng.uniform(-20.0, 20.0, (n, nv))
+
+
+@pytest.mark.parametrize(("substeps", "with_feedback"), [(1, True), (2, False)])
+def test_the_one_pass_tool_model_is_the_dense_series_with_pinocchios_jacobians(
+    substeps: int, with_feedback: bool
+) -> None:
+    arm = Arm.from_urdf(example_robot_urdf("ur5_robot")).with_damping(np.full(6, 0.3))
+    q, v, tau = _trajectory(arm, 60)
+    k_fb = feedback_matrix(np.full(6, 400.0), np.full(6, 40.0), 6) if with_feedback else None
+    args = (arm, q, v, tau, 1e-3, ELASTIC)
+    fast = elastic_tool_ltv(*args, "tool0", feedback=k_fb, substeps=substeps)
+    jac = _pinocchio(arm.model, frame_id(arm.model, "tool0"), q)[1]
+    dense = tool_output(elastic_ltv(*args, feedback=k_fb, substeps=substeps, method="numpy"), jac)
+    assert fast.A.shape == (60, 27, 27) and fast.B.shape == (60, 27, 6)
+    np.testing.assert_array_equal(fast.C, dense.C)
+    for name in ("A", "B"):
+        a, b = getattr(fast, name), getattr(dense, name)
+        assert np.max(np.abs(a - b)) < 1e-12 * np.max(np.abs(b)), name
+
+
+def _continuous(arm: Arm, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """The module's continuous matrices ``[[A, B], [0, 0]]`` per sample, built from scratch."""
+    a_r, b_r = linearize_along(arm, q, v, tau, method="pinocchio")
+    n, nv = q.shape
+    k, de = np.asarray(ELASTIC.stiffness), np.asarray(ELASTIC.damping)
+    binv = 1.0 / np.asarray(ELASTIC.motor_inertia)
+    m = np.zeros((n, 5 * nv, 5 * nv))
+    for t in range(n):
+        minv = b_r[t, nv:]
+        m[t, :nv, nv : 2 * nv] = np.eye(nv)
+        m[t, nv : 2 * nv, :nv] = a_r[t, nv:, :nv] - minv @ np.diag(k)
+        m[t, nv : 2 * nv, nv : 2 * nv] = a_r[t, nv:, nv:] - minv @ np.diag(de)
+        m[t, nv : 2 * nv, 2 * nv : 3 * nv] = minv @ np.diag(k)
+        m[t, nv : 2 * nv, 3 * nv : 4 * nv] = minv @ np.diag(de)
+        m[t, 2 * nv : 3 * nv, 3 * nv : 4 * nv] = np.eye(nv)
+        w = slice(3 * nv, 4 * nv)
+        m[t, w, :nv] = np.diag(binv * k)
+        m[t, w, nv : 2 * nv] = np.diag(binv * de)
+        m[t, w, 2 * nv : 3 * nv] = -np.diag(binv * k)
+        m[t, w, 3 * nv : 4 * nv] = -np.diag(binv * de)
+        m[t, w, 4 * nv :] = np.diag(binv)
+    return m
+
+
+def test_the_rk4_map_converges_to_the_exact_hold_at_fourth_order() -> None:
+    arm = Arm.from_urdf(example_robot_urdf("ur5_robot"))
+    q, v, tau = _trajectory(arm, 4)
+    dt, nx = 1e-3, 24
+    exact = np.array([expm(dt * m)[:nx] for m in _continuous(arm, q, v, tau)])
+    errors = []
+    for substeps in (2, 4, 8):
+        ltv = elastic_ltv(arm, q, v, tau, dt, ELASTIC, substeps=substeps)
+        approx = np.concatenate([ltv.A, ltv.B], axis=2)
+        errors.append(np.max(np.abs(approx - exact)) / np.max(np.abs(exact)))
+    assert errors[2] < 1e-6
+    assert errors[0] / errors[1] > 10.0 and errors[1] / errors[2] > 10.0  # 16 at order 4
