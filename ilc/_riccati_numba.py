@@ -1,13 +1,14 @@
 r"""The compiled (numba) back end of :func:`ilc.norm_optimal_step` (``method="numba"``).
 
 The backward Riccati recursion and forward pass of :mod:`ilc.riccati` (see it for the
-equations), with a masked output weight: output sample ``t`` enters the cost through ``C_t = D_t
-C``, ``D_t = diag(mask_t)``. The NumPy loop costs tens of microseconds per sample in call
-overhead; compiled with explicit loops and the shared small Cholesky solve
-(:mod:`ilc._cholesky_numba`; ``S_t`` is symmetric positive definite), a sample of the two-link
-arm costs well under a microsecond, so the step no longer dominates a model-based update. Beyond
-the two-link arm's state (``nx > 4``) the backward pass's matrix products go to BLAS (``np.dot``
-inside numba: 3-4x faster than loops at 6-7 joints) in an equivalent form with fewer products,
+equations), with a masked output weight: output sample ``t`` enters the cost through ``D_t C_t``,
+``D_t = diag(mask_t)``, ``C_t`` one output matrix or one per sample. The NumPy loop costs tens
+of microseconds per sample in call overhead; compiled with explicit loops and the shared small
+Cholesky solve (:mod:`ilc._cholesky_numba`; ``S_t`` is symmetric positive definite), a sample
+of the two-link arm costs well under a microsecond, so the step no longer dominates a
+model-based update. Beyond the two-link arm's state (``nx > 4``) the backward pass's matrix
+products go to BLAS (``np.dot`` inside numba: 3-4x faster than loops at 6-7 joints) in an
+equivalent form with fewer products,
 :math:`\tilde P = P - P B L`, :math:`P \leftarrow C_t^T Q C_t + A^T \tilde P A`, with :math:`L =
 S^{-1} (P B)^T` applied to :math:`A z` (:math:`K = L A`). Imported lazily by
 :mod:`ilc.optimal_step` (numba is loaded on the first call; the kernel is cached on disk). It
@@ -26,7 +27,8 @@ from ilc._cholesky_numba import cholesky, solve
 
 @njit(cache=True)
 def _output_weight(c: Any, mask_j: Any, q: Any, cq: Any, cqc: Any) -> None:  # pragma: no cover
-    """``cq = C_j^T Q`` and ``cqc = C_j^T Q C_j`` for ``C_j = D_j C``, ``D_j = diag(mask_j)``."""
+    """``cq = C_j^T Q`` and ``cqc = C_j^T Q C_j`` for ``C_j = D_j C``, ``D_j = diag(mask_j)``
+    (``c`` the sample's output matrix)."""
     ny, nx = c.shape
     for i in range(nx):
         for k in range(ny):
@@ -54,7 +56,7 @@ def _backward_loops(
 ) -> None:  # pragma: no cover - compiled
     """The backward pass in loops: ``gains[j] = K_j = S^-1 B^T P A`` (the gain on ``z_j``)."""
     n, nx = a.shape[0], a.shape[1]
-    nu, ny = b.shape[2], c.shape[0]
+    nu, ny = b.shape[2], c.shape[1]
     p = np.zeros((nx, nx))
     s = np.zeros(nx)
     pb = np.empty((nx, nu))
@@ -104,7 +106,7 @@ def _backward_loops(
                 acl[i, k] = acc
         for i in range(ny):  # C_j = D_j C; cq = C_j^T Q
             for k in range(nx):
-                cj[i, k] = c[i, k] if mask[j, i] else 0.0
+                cj[i, k] = c[j if c.shape[0] > 1 else 0, i, k] if mask[j, i] else 0.0
         for i in range(nx):
             for k in range(ny):
                 acc = 0.0
@@ -147,7 +149,8 @@ def _backward_blas(
     """The backward pass with BLAS products: ``gains[j] = L_j = S^-1 (P B)^T`` (the gain on
     ``A_j z_j``: ``K_j = L_j A_j``), ``P~ = P - P B L``, ``P = C_j^T Q C_j + A^T P~ A``."""
     n, nx = a.shape[0], a.shape[1]
-    nu, ny = b.shape[2], c.shape[0]
+    nu, ny = b.shape[2], c.shape[1]
+    per_sample = c.shape[0] > 1
     p = np.zeros((nx, nx))
     s = np.zeros(nx)
     sol = np.empty((nu, nx + 1))  # [(P B)^T | B^T s], then S^-1 of it: [L | ff]
@@ -160,7 +163,7 @@ def _backward_blas(
     cqc_all = np.empty((nx, nx))
     cq = np.empty((nx, ny))
     cqc = np.empty((nx, nx))
-    _output_weight(c, np.ones(ny, dtype=np.bool_), q, cq_all, cqc_all)
+    _output_weight(c[0], np.ones(ny, dtype=np.bool_), q, cq_all, cqc_all)
     for j in range(n - 1, -1, -1):
         aj, bj = a[j], b[j]
         np.dot(bj.T, p, pbt)  # (P B)^T = B^T P, P symmetric
@@ -193,10 +196,10 @@ def _backward_blas(
         full = True
         for i in range(ny):
             full = full and mask[j, i]
-        if full:
+        if full and not per_sample:
             cq_j, cqc_j = cq_all, cqc_all
         else:
-            _output_weight(c, mask[j], q, cq, cqc)
+            _output_weight(c[j if per_sample else 0], mask[j], q, cq, cqc)
             cq_j, cqc_j = cq, cqc
         for i in range(nx):
             for k in range(i + 1):
@@ -264,7 +267,7 @@ def masked_riccati_step(
     Args:
         a: ``(N, nx, nx)`` state matrices.
         b: ``(N, nx, nu)`` input matrices.
-        c: ``(ny, nx)`` output matrix.
+        c: ``(ny, nx)`` output matrix, or one per sample ``(N, ny, nx)``.
         mask: ``(N, ny)`` bool, the output samples in the cost.
         q: ``(ny, ny)`` error weight (PSD).
         r: ``(nu, nu)`` input-change weight (PD).
@@ -274,6 +277,7 @@ def masked_riccati_step(
         ``du`` of shape ``(N, nu)``.
     """
     f = np.ascontiguousarray
+    c = c[None] if np.ndim(c) == 2 else c
     return np.asarray(
         _step(f(a, float), f(b, float), f(c, float), f(mask, bool), f(q, float), f(r, float),
               f(e, float))

@@ -15,14 +15,13 @@ The back ends, named as the linearisation's ``method=`` names its own
 path):
 
 - ``"numba"``: the Riccati recursion compiled (:mod:`ilc._riccati_numba`), for a constant ``C``
-  ``(p, n)``; O(N n^3) time, O(N n m) memory, well under a microsecond per sample of a two-link
-  arm. numba is imported on its first call.
+  ``(p, n)`` or one per sample; O(N n^3) time, O(N n m) memory, well under a microsecond per
+  sample of a two-link arm. numba is imported on its first call.
 - ``"riccati"``: the same recursion in NumPy (:mod:`ilc.riccati`), any ``C``; its Python loop
   costs tens of microseconds per sample.
 - ``"lifted"``: the closed form above, with ``G`` formed (:func:`lifted_matrix`): O((N m)^2)
   memory, so for ``N <= LIFTED_MAX_SAMPLES`` only (short horizons and tests).
-- ``"auto"`` (default): ``"numba"`` when it can take the model (a constant ``C``), else
-  ``"riccati"``.
+- ``"auto"`` (default): ``"numba"``.
 
 All three give the same step to rounding (``tests/ilc/test_optimal_step.py``, on random LTV
 models, masked and unmasked, against each other and the lifted closed form).
@@ -135,8 +134,8 @@ def norm_optimal_step(
         NonFiniteError: NaN/inf in an argument, or a model or error so large that the sweep or
             the step overflows (naming ``A``, or ``e`` when only the step does).
         ILCValueError: ``Q`` not symmetric positive semi-definite, ``R`` not symmetric positive
-            definite, an unknown method, ``"numba"`` with a per-sample ``C``, ``"lifted"`` over
-            :data:`LIFTED_MAX_SAMPLES` samples.
+            definite, an unknown method, ``"lifted"`` over :data:`LIFTED_MAX_SAMPLES`
+            samples.
     """
     method = v.as_choice("method", method, STEP_METHODS)  # type: ignore[assignment]
     e = v.finite_array("e", e, ndim=2)
@@ -147,18 +146,12 @@ def norm_optimal_step(
     if e.shape[1] != c.shape[1]:
         raise ShapeError(f"e: expected shape ({n}, {c.shape[1]}) (N, p), got {e.shape}", "e")
     m = _mask(mask, e.shape)
-    constant_c = np.ndim(C) == 2
-    if method == "numba" and not constant_c:
-        raise ILCValueError(
-            f"method: 'numba' cannot take this model (a per-sample C {c.shape}; it takes one "
-            f"(p, n) C and a mask); use method='auto' or 'riccati'",
-            "method",
-        )
     if method == "auto":
-        method = "numba" if constant_c else "riccati"
+        method = "numba"
     with np.errstate(all="ignore"):  # overflow is checked below and reported as an error
         if method == "numba":
-            du = _compiled_step(a, b, c[0], np.ones(e.shape, bool) if m is None else m, q, r, e)
+            c_n = c[0] if np.ndim(C) == 2 else c
+            du = _compiled_step(a, b, c_n, np.ones(e.shape, bool) if m is None else m, q, r, e)
         else:
             if m is not None:
                 c, e = m[:, :, None] * c, e * m

@@ -1,7 +1,8 @@
 """The compiled parts of the task-space law's model: frame positions and Jacobians equal
-Pinocchio's (a chain, a tree with prismatic joints), the one-pass elastic model with the tool
-output equals the dense series with Pinocchio's Jacobians, and its RK4 map converges to the
-exact zero-order-hold discretisation (``scipy.linalg.expm``) at RK4's order."""
+Pinocchio's (a chain, a tree with prismatic joints); the tool output as a per-sample ``C`` gives
+the step of the former augmented-state model (compiled, NumPy and lifted back ends); the
+one-pass elastic discretisation converges to the exact zero-order hold (``scipy.linalg.expm``)
+at RK4's order (``tests/task/test_task_laws.py`` holds it equal to the dense series)."""
 
 from __future__ import annotations
 
@@ -12,9 +13,11 @@ import pinocchio as pin
 import pytest
 from scipy.linalg import expm
 
+from ilc import norm_optimal_step
 from twolink_pin import Arm, JointElasticity
 from twolink_pin.learning.ltv import feedback_matrix, linearize_along
-from twolink_pin.learning.ltv_elastic import elastic_ltv, elastic_tool_ltv, tool_output
+from twolink_pin.learning.ltv_elastic import elastic_ltv, tool_output
+from twolink_pin.learning.model_based import ltv_norm_optimal_step
 from twolink_pin.model.example_robots import example_robot_urdf, robots_dir
 from twolink_pin.task.ik import frame_along, frame_id, tool_positions
 
@@ -60,22 +63,38 @@ def _trajectory(arm: Arm, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return q, v, rng.uniform(-20.0, 20.0, (n, nv))
 
 
-@pytest.mark.parametrize(("substeps", "with_feedback"), [(1, True), (2, False)])
-def test_the_one_pass_tool_model_is_the_dense_series_with_pinocchios_jacobians(
-    substeps: int, with_feedback: bool
-) -> None:
+@pytest.mark.parametrize("masked", [False, True])
+def test_the_per_sample_tool_output_gives_the_augmented_models_step(masked: bool) -> None:
+    """``C_t = [J_t 0]`` on the elastic state (the compiled step, the NumPy recursion, the
+    lifted closed form) against the same output carried as three extra states one step ahead
+    with a constant ``C = [0 I]`` (the way the law took it before): the same step."""
     arm = Arm.from_urdf(example_robot_urdf("ur5_robot")).with_damping(np.full(6, 0.3))
-    q, v, tau = _trajectory(arm, 60)
-    k_fb = feedback_matrix(np.full(6, 400.0), np.full(6, 40.0), 6) if with_feedback else None
-    args = (arm, q, v, tau, 1e-3, ELASTIC)
-    fast = elastic_tool_ltv(*args, "tool0", feedback=k_fb, substeps=substeps)
+    q, v, tau = _trajectory(arm, 80)
+    k_fb = feedback_matrix(np.full(6, 400.0), np.full(6, 40.0), 6)
+    ltv = elastic_ltv(arm, q, v, tau, 1e-3, ELASTIC, feedback=k_fb, substeps=2)
     jac = _pinocchio(arm.model, frame_id(arm.model, "tool0"), q)[1]
-    dense = tool_output(elastic_ltv(*args, feedback=k_fb, substeps=substeps, method="numpy"), jac)
-    assert fast.A.shape == (60, 27, 27) and fast.B.shape == (60, 27, 6)
-    np.testing.assert_array_equal(fast.C, dense.C)
-    for name in ("A", "B"):
-        a, b = getattr(fast, name), getattr(dense, name)
-        assert np.max(np.abs(a - b)) < 1e-12 * np.max(np.abs(b)), name
+    task = tool_output(ltv, jac)
+    assert task.C.shape == (80, 3, 24) and task.A.shape == (80, 24, 24)
+    rng = np.random.default_rng(2)
+    e = rng.normal(0.0, 1e-3, (80, 3))
+    mask = rng.random((80, 3)) > 0.3 if masked else None
+    n, nx = 80, 24
+    nxt = np.minimum(np.arange(n) + 1, n - 1)
+    a = np.zeros((n, nx + 3, nx + 3))
+    a[:, :nx, :nx] = ltv.A
+    a[:, nx:, :nx] = jac[nxt] @ ltv.A[:, :6]
+    b = np.concatenate([ltv.B, jac[nxt] @ ltv.B[:, :6]], axis=1)
+    c = np.hstack([np.zeros((3, nx)), np.eye(3)])
+    reference = norm_optimal_step(a, b, c, np.eye(3), 1e-6 * np.eye(6), e, mask=mask)
+    scale = np.max(np.abs(reference))
+    for method in ("auto", "riccati", "lifted"):
+        du = ltv_norm_optimal_step(task, e, 1.0, 1e-6, mask=mask, method=method)  # type: ignore[arg-type]
+        assert np.max(np.abs(du - reference)) < 1e-8 * scale, method
+    response = task.response(reference)
+    states = np.zeros(nx)
+    for t in range(n):
+        np.testing.assert_allclose(response[t], jac[t] @ states[:6], atol=1e-14)
+        states = ltv.A[t] @ states + ltv.B[t] @ reference[t]
 
 
 def _continuous(arm: Arm, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:

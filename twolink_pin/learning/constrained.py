@@ -209,7 +209,7 @@ class ConstrainedModelBasedILC(ModelBasedILC):
         q = as_weight("q_weight", self.q_weight, ltv.ny, definite=False)
         r = as_weight("r_weight", self._r(), ltv.nu, definite=True)
         u_next, info = ilc.constrained_norm_optimal_step(
-            ltv.A, ltv.B, mask[:, :, None] * ltv.C[None], e * mask, u, q, r, u_min=lo,
+            ltv.A, ltv.B, mask[:, :, None] * ltv.C, e * mask, u, q, r, u_min=lo,
             u_max=hi, du_max=self.du_max, warm_start=self._warm if self.use_warm_start else None,
         )  # fmt: skip
         self._warm, self.last_info = info.warm_start, info

@@ -74,14 +74,14 @@ def _packed(model: Any, damping: FloatArray, method: Method) -> Any:
 @dataclass(frozen=True)
 class LTVModel:
     r"""A discrete LTV model of one trial: :math:`x_{t+1} = A_t x_t + B_t u_t`,
-    :math:`y_t = C x_t`, :math:`x_0 = 0`.
+    :math:`y_t = C x_t` (or :math:`C_t x_t`), :math:`x_0 = 0`.
 
     The model maps input *deviations* (changes of the feedforward) to output deviations.
 
     Attributes:
         A: state matrices, shape ``(N, nx, nx)``.
         B: input matrices, shape ``(N, nx, nu)``.
-        C: output matrix, shape ``(ny, nx)``.
+        C: output matrix, shape ``(ny, nx)``, or one per sample ``(N, ny, nx)``.
         dt: sample time [s].
     """
 
@@ -108,7 +108,7 @@ class LTVModel:
     @property
     def ny(self) -> int:
         """Output dimension."""
-        return int(self.C.shape[0])
+        return int(self.C.shape[-2])
 
     def response(self, du: ArrayLike) -> FloatArray:
         """The output deviation caused by an input deviation, from :math:`x_0 = 0`.
@@ -125,6 +125,8 @@ class LTVModel:
         for t in range(self.n_samples):
             states[t] = x
             x = self.A[t] @ x + self.B[t] @ du[t]
+        if self.C.ndim == 3:
+            return np.einsum("tij,tj->ti", self.C, states)
         return states @ self.C.T
 
     def lifted(self) -> FloatArray:
@@ -143,7 +145,7 @@ class LTVModel:
         Returns:
             Shape ``(N * ny, N * nu)``.
         """
-        c = np.broadcast_to(self.C, (self.n_samples, *self.C.shape))
+        c = np.broadcast_to(self.C, (self.n_samples, *self.C.shape[-2:]))
         return lifted_matrix(self.A, self.B, c)
 
 

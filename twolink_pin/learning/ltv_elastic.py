@@ -17,11 +17,13 @@ discretised as the simulation's RK4 does (:func:`~twolink_pin.learning.ltv.discr
 the PD loop acts on the motor states :math:`(\theta, \omega)` (sampled: after discretisation;
 continuous: before). The output is the motor encoders :math:`C = [0\;0\;I\;0]`.
 
+Compiled (``method="numba"``, the default) in one pass per trial
+(:mod:`twolink_pin.sim._kernels.elastic_ltv_numba`: the rigid derivatives, these matrices, RK4's
+map and the sampled PD loop, sample by sample).
+
 Tool position as output (:func:`tool_output`): :math:`\delta y_t = J_t\,\delta q_t`, the link
-side's frame Jacobian (position rows, world-aligned) at the sample. The compiled norm-optimal
-step takes a constant :math:`C`, so the output joins the state one step ahead, exactly:
-:math:`y_{t+1} = J_{t+1} S (A_t x_t + B_t u_t)` (:math:`S` picks :math:`q`), and
-:math:`\tilde C = [0\; I_3]`; :math:`y_0 = 0` as :math:`x_0 = 0`.
+side's frame Jacobian (position rows, world-aligned) at the sample, a per-sample output matrix
+:math:`C_t = [J_t\; 0]` on the same state (the compiled norm-optimal step takes one per sample).
 """
 
 from __future__ import annotations
@@ -82,56 +84,7 @@ def elastic_ltv(
     Returns:
         The :class:`~twolink_pin.learning.ltv.LTVModel` with ``nx = 4 nv``.
     """
-    return _elastic(model, q, v, tau, dt, elasticity, None, feedback, feedback_mode, damping,
-                    substeps, method)  # fmt: skip
-
-
-def elastic_tool_ltv(
-    model: Any,
-    q: ArrayLike,
-    v: ArrayLike,
-    tau: ArrayLike,
-    dt: float,
-    elasticity: JointElasticity,
-    frame: str,
-    *,
-    feedback: FloatArray | None = None,
-    feedback_mode: FeedbackMode = "sampled",
-    damping: ArrayLike | None = None,
-    substeps: int = 1,
-    method: Literal["numba", "numpy"] = "numba",
-) -> LTVModel:
-    """``tool_output(elastic_ltv(...), frame_jacobians(model, frame, q))``, compiled in one
-    pass (the frame Jacobians too): the elastic model with the tool position as its output
-    (state ``4 nv + 3``, ``C = [0 I_3]`` [m]).
-
-    Args:
-        frame: the tool frame (its Jacobian taken at ``q``, the link side); the other
-            arguments as :func:`elastic_ltv`'s.
-    """
-    return _elastic(model, q, v, tau, dt, elasticity, frame, feedback, feedback_mode, damping,
-                    substeps, method)  # fmt: skip
-
-
-def _elastic(
-    model: Any,
-    q: ArrayLike,
-    v: ArrayLike,
-    tau: ArrayLike,
-    dt: float,
-    elasticity: JointElasticity,
-    frame: str | None,
-    feedback: FloatArray | None,
-    feedback_mode: FeedbackMode,
-    damping: ArrayLike | None,
-    substeps: int,
-    method: Literal["numba", "numpy"],
-) -> LTVModel:
-    """:func:`elastic_ltv` (``frame`` ``None``) or :func:`elastic_tool_ltv`."""
-    from twolink_pin.task.ik import frame_id
-
     qs, vs, taus, pin_model, d = _trajectory(model, q, v, tau, damping)
-    fid = None if frame is None else frame_id(pin_model, frame)
     n, nv = qs.shape
     k = per_joint("elasticity.stiffness", elasticity.stiffness, nv, positive=True)
     de = per_joint("elasticity.damping", elasticity.damping, nv)
@@ -139,27 +92,18 @@ def _elastic(
     packed = None
     if method == "numba" and (feedback is None or feedback_mode == "sampled"):
         packed = _packed(pin_model, d, "auto")
-    if packed is not None:
-        from twolink_pin.sim._kernels.elastic_ltv_numba import elastic_along
+    if packed is None:
+        return _dense(pin_model, qs, vs, taus, dt, k, de, binv, feedback, feedback_mode, d,
+                      substeps)  # fmt: skip
+    from twolink_pin.sim._kernels.elastic_ltv_numba import elastic_along
 
-        nxt = 4 * nv + (0 if fid is None else 3)
-        parent, offset = -1, np.zeros(3)
-        if fid is not None:
-            placed = pin_model.frames[fid]
-            parent, offset = int(placed.parentJoint) - 1, np.array(placed.placement.translation)
-        fb = np.zeros((nv, 2 * nv)) if feedback is None else np.ascontiguousarray(feedback)
-        ad, bd = np.empty((n, nxt, nxt)), np.empty((n, nxt, nv))
-        elastic_along(packed.ints, packed.params, qs, vs, taus, d, k, de, binv, fb, float(dt),
-                      int(substeps), fid is not None, parent, offset, ad, bd)  # fmt: skip
-        if fid is None:
-            c = np.zeros((nv, nxt))
-            c[:, 2 * nv : 3 * nv] = np.eye(nv)
-        else:
-            c = np.zeros((3, nxt))
-            c[:, 4 * nv :] = np.eye(3)
-        return LTVModel(A=ad, B=bd, C=c, dt=float(dt))
-    ltv = _dense(pin_model, qs, vs, taus, dt, k, de, binv, feedback, feedback_mode, d, substeps)
-    return ltv if frame is None else tool_output(ltv, frame_jacobians(pin_model, frame, qs))
+    fb = np.zeros((nv, 2 * nv)) if feedback is None else np.ascontiguousarray(feedback)
+    ad, bd = np.empty((n, 4 * nv, 4 * nv)), np.empty((n, 4 * nv, nv))
+    elastic_along(packed.ints, packed.params, qs, vs, taus, d, k, de, binv, fb, float(dt),
+                  int(substeps), ad, bd)  # fmt: skip
+    c = np.zeros((nv, 4 * nv))
+    c[:, 2 * nv : 3 * nv] = np.eye(nv)
+    return LTVModel(A=ad, B=bd, C=c, dt=float(dt))
 
 
 def _dense(
@@ -217,26 +161,18 @@ def frame_jacobians(model: Any, frame: str, q: ArrayLike) -> FloatArray:
 
 
 def tool_output(ltv: LTVModel, jacobians: ArrayLike) -> LTVModel:
-    """``ltv`` with the tool position as its output (the module's augmentation).
+    """``ltv`` with the tool position as its output (the module's per-sample output matrix).
 
     Args:
         ltv: a model whose state starts with the link positions ``q`` (``nv`` of them).
-        jacobians: the tool's position Jacobians at the samples ``(N, 3, nv)`` (or ``N + 1``).
+        jacobians: the tool's position Jacobians at the samples ``(N, 3, nv)`` (or more
+            samples: the first ``N`` are used).
 
     Returns:
-        The model with state ``(x, y)``, ``nx + 3``, and ``C = [0 I_3]`` [m].
+        The model with the same state and ``C_t = [J_t 0]`` ``(N, 3, nx)`` [m].
     """
     jac = np.asarray(jacobians, dtype=float)
-    n, nx = ltv.n_samples, ltv.nx
-    nv = jac.shape[2]
-    nxt = nx + 3
-    nxt_j = np.minimum(np.arange(n) + 1, jac.shape[0] - 1)
-    a = np.zeros((n, nxt, nxt))
-    a[:, :nx, :nx] = ltv.A
-    a[:, nx:, :nx] = jac[nxt_j] @ ltv.A[:, :nv, :]
-    b = np.zeros((n, nxt, ltv.nu))
-    b[:, :nx] = ltv.B
-    b[:, nx:] = jac[nxt_j] @ ltv.B[:, :nv, :]
-    c = np.zeros((3, nxt))
-    c[:, nx:] = np.eye(3)
-    return LTVModel(A=a, B=b, C=c, dt=ltv.dt)
+    n, nv = ltv.n_samples, jac.shape[2]
+    c = np.zeros((n, 3, ltv.nx))
+    c[:, :, :nv] = jac[:n]
+    return LTVModel(A=ltv.A, B=ltv.B, C=c, dt=ltv.dt)

@@ -3,7 +3,7 @@ r"""Task-space ILC laws: the tool position is the output learnt on.
 :class:`TaskSpaceILC` (``--law model-based-task``) is the model-based law
 (:class:`~twolink_pin.learning.model_based.ModelBasedILC`) with the tool sensor's readings as
 the error: after each trial it linearises the model arm along the trial (with the elastic
-joints it assumes, :func:`~twolink_pin.learning.ltv_elastic.elastic_tool_ltv`, or rigid), turns the
+joints it assumes, :func:`~twolink_pin.learning.ltv_elastic.elastic_ltv`, or rigid), turns the
 output into the tool position through the link side's frame Jacobian
 (:func:`~twolink_pin.learning.ltv_elastic.tool_output`) and takes the norm-optimal step on the
 tool error. It sees only what a real cell measures: the motor encoders (``q_meas``, the
@@ -30,7 +30,7 @@ from ilc.plant import Plant
 from twolink_pin._validation import FloatArray
 from twolink_pin.exceptions import InputError
 from twolink_pin.learning.ltv import feedback_matrix, linearize_trial
-from twolink_pin.learning.ltv_elastic import elastic_tool_ltv, frame_jacobians, tool_output
+from twolink_pin.learning.ltv_elastic import elastic_ltv, frame_jacobians, tool_output
 from twolink_pin.learning.model_based import ltv_norm_optimal_step
 from twolink_pin.sim.effects import JointElasticity, per_joint
 from twolink_pin.sim.records import FeedbackMode
@@ -105,14 +105,12 @@ class TaskSpaceILC(LearningLaw):
             k_fb, mode = feedback_matrix(kp, kd, nv), feedback.mode
         substeps = int(getattr(plant.options, "substeps", 1))
         if self.elasticity is not None:
-            task = elastic_tool_ltv(
-                self.model_arm, q, v, tau, self.dt, self.elasticity, self.frame, feedback=k_fb,
-                feedback_mode=mode, substeps=substeps,
-            )  # fmt: skip
+            ltv = elastic_ltv(self.model_arm, q, v, tau, self.dt, self.elasticity,
+                              feedback=k_fb, feedback_mode=mode, substeps=substeps)  # fmt: skip
         else:
             ltv = linearize_trial(self.model_arm, q, v, tau, self.dt, feedback=k_fb,
                                   feedback_mode=mode, substeps=substeps)  # fmt: skip
-            task = tool_output(ltv, frame_jacobians(model, self.frame, q))
+        task = tool_output(ltv, frame_jacobians(model, self.frame, q))
         err, mask = _sensor_error(plant, np.asarray(e, dtype=float), self.mask)
         du = ltv_norm_optimal_step(task, err, self.q_weight, self.r_weight, mask=mask)
         return np.asarray(u, dtype=float) + self.step * du

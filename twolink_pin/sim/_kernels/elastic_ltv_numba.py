@@ -1,12 +1,10 @@
 r"""The closed-loop LTV model of an elastic-joint arm along a trial in one compiled pass
-(:func:`twolink_pin.learning.ltv_elastic.elastic_ltv` and
-:func:`~twolink_pin.learning.ltv_elastic.elastic_tool_ltv`).
+(:func:`twolink_pin.learning.ltv_elastic.elastic_ltv`).
 
 Per sample: the rigid arm's derivatives of the forward dynamics
 (:func:`twolink_pin.sim._kernels.aba_derivatives_numba.derivatives`), the elastic model's
 continuous matrices from them, RK4's map of the frozen linear system over the sample, the
-sampled PD loop on the motor closed after it, and optionally the tool-position rows (the
-frame Jacobian from the same kinematics, :mod:`~twolink_pin.sim._kernels.frame_numba`). No Python
+sampled PD loop on the motor closed after it. No Python
 runs per sample and no ``(N, nx, nx)`` temporaries are made besides the result.
 
 The continuous model :math:`x = (q, v, \theta, \omega)` has one dense block row, the link's
@@ -38,8 +36,7 @@ import numpy as np
 from numba import njit
 
 from twolink_pin.sim._kernels.aba_derivatives_numba import derivatives, make_work
-from twolink_pin.sim._kernels.frame_numba import frame_jacobian, frame_point
-from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE, REPRODUCIBLE_NO_ALLOC
+from twolink_pin.sim._kernels.numba_flags import REPRODUCIBLE
 from twolink_pin.sim._kernels.spatial_numba import matmul
 
 
@@ -69,8 +66,7 @@ def _step_from(
 @njit(**REPRODUCIBLE, nogil=True)
 def elastic_along(
     ints: Any, params: Any, q: Any, v: Any, tau: Any, damping: Any, k: Any, de: Any,
-    binv: Any, fb: Any, dt: float, substeps: int, tool: bool, parent: int, offset: Any,
-    ad: Any, bd: Any,
+    binv: Any, fb: Any, dt: float, substeps: int, ad: Any, bd: Any,
 ) -> None:  # pragma: no cover - compiled  # fmt: skip
     """The closed-loop discrete elastic model of every sample into ``ad``, ``bd``.
 
@@ -85,19 +81,11 @@ def elastic_along(
         binv: 1 / motor inertia ``(nv,)`` [1/(kg m^2)].
         fb: the sampled PD matrix on the motor ``(nv, 2 nv)`` (zeros for none).
         dt: sample time [s]; substeps: RK4 steps per sample.
-        tool: add the tool position's rows (``ny = 3``; else ``ny = 0``), sample ``t``'s from
-            the frame Jacobian at sample ``t + 1`` (the last sample's own);
-        parent: the tool frame's joint (packed index); offset: its position on it ``(3,)``
-            [m] (:mod:`~twolink_pin.sim._kernels.frame_numba`).
-        ad: ``(N, 4 nv + ny, 4 nv + ny)``, bd: ``(N, 4 nv + ny, nv)``, written in full.
+        ad: ``(N, 4 nv, 4 nv)``, bd: ``(N, 4 nv, nv)``, written.
     """
     n, nv = q.shape
     nx = 4 * nv
     cols = nx + nv
-    ny = 3 if tool else 0
-    point = np.empty(3)
-    jnow = np.empty((3, nv))
-    prev = np.empty((nv, cols))  # the q rows of the last sample's [A | B]
     work = make_work(ints.shape[0], nv)
     sol = work[11]
     ones = np.ones(nv)
@@ -160,36 +148,5 @@ def elastic_along(
         for i in range(nx):
             for col in range(nx):
                 a_t[i, col] = total[i, col]
-            for col in range(ny):
-                a_t[i, nx + col] = 0.0
             for col in range(nv):
                 b_t[i, col] = total[i, nx + col]
-        if tool:
-            frame_point(work, parent, offset, point)
-            frame_jacobian(ints, work, parent, point, jnow)
-            if t > 0:
-                _tool_rows(jnow, prev, ad[t - 1], bd[t - 1])
-            for i in range(nv):
-                for col in range(cols):
-                    prev[i, col] = total[i, col]
-    if tool and n > 0:
-        _tool_rows(jnow, prev, ad[n - 1], bd[n - 1])
-
-
-@njit(**REPRODUCIBLE_NO_ALLOC)
-def _tool_rows(jac: Any, qrows: Any, a_t: Any, b_t: Any) -> None:  # pragma: no cover
-    """The tool rows of one sample: ``y' = J (A x + B u)_q`` (``qrows`` the ``q`` rows of
-    ``[A | B]``), into the last 3 rows of ``a_t``, ``b_t``."""
-    nv, cols = qrows.shape
-    nx = cols - nv
-    for r in range(3):
-        for col in range(cols):
-            s = 0.0
-            for m in range(nv):
-                s += jac[r, m] * qrows[m, col]
-            if col < nx:
-                a_t[nx + r, col] = s
-            else:
-                b_t[nx + r, col - nx] = s
-        for col in range(3):
-            a_t[nx + r, nx + col] = 0.0
