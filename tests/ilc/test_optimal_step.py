@@ -75,15 +75,18 @@ def test_the_back_ends_agree_with_each_other_and_the_closed_form(
     np.testing.assert_array_equal(steps["auto"], steps["numba"])  # auto: compiled for one C
 
 
-def test_a_per_sample_c_takes_the_numpy_riccati_under_auto_and_matches_lifted() -> None:
-    s = _system(4, 4, 2, 2, samples=30)
+@pytest.mark.parametrize("n", [4, 6])  # the loops' backward pass and the BLAS one
+def test_a_per_sample_c_is_compiled_under_auto_and_matches_riccati_and_lifted(n: int) -> None:
+    s = _system(4, n, 2, 2, samples=30)
     rng = np.random.default_rng(5)
-    c = s["C"] + 0.1 * rng.standard_normal((30, 2, 4))
+    c = s["C"] + 0.1 * rng.standard_normal((30, 2, n))
     args = (s["A"], s["B"], c, s["Q"], s["R"], s["e"])
     auto = ilc.norm_optimal_step(*args, mask=s["mask"])
     np.testing.assert_array_equal(
-        auto, ilc.norm_optimal_step(*args, mask=s["mask"], method="riccati")
+        auto, ilc.norm_optimal_step(*args, mask=s["mask"], method="numba")
     )
+    numpy = ilc.norm_optimal_step(*args, mask=s["mask"], method="riccati")
+    assert _relative(auto, numpy) < 1e-9
     lifted = ilc.norm_optimal_step(*args, mask=s["mask"], method="lifted")
     assert _relative(auto, lifted) < 1e-8
 
@@ -107,7 +110,6 @@ def test_an_lti_model_is_the_ltv_model_with_repeated_matrices() -> None:
             {"method": "fast"},
             r"method: expected one of \('auto', 'numba', 'riccati', 'lifted'\), got 'fast'",
         ),
-        ({"method": "numba", "C": np.ones((5, 1, 2))}, "method: 'numba' cannot take this model"),
         ({"mask": np.ones((5, 2), bool)}, r"mask: expected a bool array of shape \(5, 1\)"),
         ({"mask": np.ones((5, 1))}, r"mask: expected a bool array of shape \(5, 1\), got \(5, 1\)"),
     ],
