@@ -12,18 +12,18 @@ acceleration :math:`\dot v = [X - M^{-1}K \;\; Y - M^{-1}D_e \;\; M^{-1}K \;\; M
 the rows of :math:`\dot q` and :math:`\dot\theta` are copies and those of :math:`\dot\omega`
 diagonal (:math:`B^{-1}(K(q - \theta) + D_e(v - \omega) + u)`), so a product :math:`A Z` costs
 the dense ``(nv, 4 nv)`` block times ``Z`` (BLAS) and a few vector operations. RK4 on a linear
-system is its degree-4 Taylor polynomial; in Horner form on the input-augmented system
-:math:`M = [[A, B], [0, 0]]`,
+system is its degree-4 Taylor polynomial; in Horner form,
 
 .. math::
-    [\Phi_h\;\Gamma_h] = [I\;0] + h\,(A Z_1 + [0\;B]),\quad
-    Z_1 = [I\;0] + \tfrac{h}{2}(A Z_2 + [0\;B]),\quad
-    Z_2 = [I\;0] + \tfrac{h}{3}(A Z_3 + [0\;B]),\quad
-    Z_3 = [I + \tfrac{h}{4}A\;\;\tfrac{h}{4}B],
+    \Phi_h = I + h A Z_1,\quad \Gamma_h = h Z_1 B,\quad
+    Z_1 = I + \tfrac{h}{2} A Z_2,\quad Z_2 = I + \tfrac{h}{3} A Z_3,\quad
+    Z_3 = I + \tfrac{h}{4} A,
 
-three structured products per step instead of the four of the RK4 stages (the same
-polynomial: equal to :func:`~twolink_pin.learning.ltv.discretize_rk4`'s series to rounding, as
-the tests hold). ``substeps`` such steps compose to :math:`[\Phi_h^s\;\sum_j\Phi_h^j\Gamma_h]`.
+three structured products per step instead of the four of the RK4 stages, and
+:math:`\Gamma_h` is columns of :math:`Z_1` scaled (:math:`B` has :math:`B^{-1}` in the rows of
+:math:`\dot\omega` only); the same polynomial, equal to
+:func:`~twolink_pin.learning.ltv.discretize_rk4`'s series to rounding, as the tests hold.
+``substeps`` such steps compose to :math:`[\Phi_h^s\;\sum_j\Phi_h^j\Gamma_h]`.
 Compiled with FMA contraction only (:data:`~twolink_pin.sim._kernels.numba_flags.REPRODUCIBLE`,
 as the rigid linearisation); imported lazily; cached on disk.
 """
@@ -44,8 +44,8 @@ from twolink_pin.sim._kernels.spatial_numba import matmul
 def _step_from(
     av: Any, k: Any, de: Any, binv: Any, z: Any, c: float, dense: Any, out: Any
 ) -> None:  # pragma: no cover - compiled
-    """``out = [I 0] + c (A z + [0 B])`` for ``z`` ``(4 nv, 5 nv)``; ``dense`` is scratch
-    ``(nv, 5 nv)`` for the link-acceleration rows ``av z``."""
+    """``out = I + c A z`` for ``z`` ``(4 nv, 4 nv)``; ``dense`` is scratch ``(nv, 4 nv)`` for
+    the link-acceleration rows ``av z``."""
     nv = k.shape[0]
     nx, cols = z.shape
     matmul(av, z, dense)
@@ -58,7 +58,6 @@ def _step_from(
             out[th, col] = c * z[w, col]  # theta' = omega
             stretch = ki * (z[q, col] - z[th, col]) + di * (z[v, col] - z[w, col])
             out[w, col] = c * bi * stretch  # omega' = (spring + u) / B
-        out[w, nx + i] += c * bi  # the motor torque
     for i in range(nx):
         out[i, i] += 1.0
 
@@ -91,9 +90,9 @@ def elastic_along(
     ones = np.ones(nv)
     zero = np.zeros((nv, nv))
     av = np.empty((nv, nx))
-    dense = np.empty((nv, cols))
-    za = np.empty((nx, cols))
-    zb = np.empty((nx, cols))
+    dense = np.empty((nv, nx))
+    za = np.empty((nx, nx))
+    zb = np.empty((nx, nx))
     step = np.empty((nx, cols))
     phi = np.empty((nx, nx))
     total = np.empty((nx, cols))
@@ -110,7 +109,7 @@ def elastic_along(
                 av[i, nv + j] = sol[i, nv + j] - md
                 av[i, 2 * nv + j] = mk
                 av[i, 3 * nv + j] = md
-        za[:, :] = 0.0  # Z3 = [I 0] + h/4 (A [I 0] + [0 B])
+        za[:, :] = 0.0  # Z3 = I + h/4 A
         for i in range(nv):
             q_, v_, th, w = i, nv + i, 2 * nv + i, 3 * nv + i
             za[q_, v_] = 0.25 * h
@@ -121,15 +120,17 @@ def elastic_along(
             za[w, th] = -0.25 * h * binv[i] * k[i]
             za[w, v_] = 0.25 * h * binv[i] * de[i]
             za[w, w] = -0.25 * h * binv[i] * de[i]
-            za[w, nx + i] = 0.25 * h * binv[i]
         for i in range(nx):
             za[i, i] += 1.0
         _step_from(av, k, de, binv, za, h / 3.0, dense, zb)
-        _step_from(av, k, de, binv, zb, 0.5 * h, dense, za)
-        _step_from(av, k, de, binv, za, h, dense, step)  # [Phi_h | Gamma_h]
+        _step_from(av, k, de, binv, zb, 0.5 * h, dense, za)  # Z1
+        _step_from(av, k, de, binv, za, h, dense, phi)  # Phi_h = I + h A Z1
+        for i in range(nx):  # [Phi_h | Gamma_h], Gamma_h = h Z1 B: B = [0; 0; 0; B^-1]
+            for col in range(nx):
+                step[i, col] = phi[i, col]
+            for j in range(nv):
+                step[i, nx + j] = h * binv[j] * za[i, 3 * nv + j]
         total[:, :] = step
-        if substeps > 1:
-            phi[:, :] = step[:, :nx]
         for _ in range(substeps - 1):  # [Phi^s | sum_j Phi^j Gamma]
             matmul(phi, total, acc)
             for i in range(nx):
