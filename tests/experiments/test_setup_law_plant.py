@@ -51,3 +51,19 @@ def test_a_law_name_is_its_lawspec_and_u_max_names_itself() -> None:
     with pytest.raises(InputError, match=r"^u_max: expected a scalar or \(2,\)") as info:
         setup.run()
     assert info.value.argument == "u_max"
+
+
+@pytest.mark.parametrize("name", ["u_max", "du_max"])
+def test_the_clipped_law_names_the_limit_of_the_wrong_length(name: str) -> None:
+    setup = ILCSetup(law=LawSpec("model-based-clipped", **{name: (1.0, 2.0, 3.0)}), horizon=0.2)
+    with pytest.raises(InputError, match=rf"^{name}: expected a scalar or \(2,\) \(one per joint"
+                       r"\), got shape \(3,\)") as info:  # fmt: skip
+        setup.run()
+    assert info.value.argument == name
+
+
+def test_a_torque_limit_on_a_law_that_ignores_it_is_refused() -> None:
+    message = r"^u_max: only the laws 'model-based-constrained', 'model-based-clipped' take a "
+    with pytest.raises(InputError, match=message + r"torque limit, got law 'p'") as info:
+        LawSpec("p", u_max=(1.0, 2.0, 3.0))
+    assert info.value.argument == "u_max"

@@ -142,3 +142,43 @@ def test_a_model_with_no_joint_is_refused() -> None:
     with pytest.raises(InputError, match=r"^arm: expected a model with at least one joint") as e:
         simulate(pin.Model(), np.zeros((5, 0)), DT)
     assert e.value.argument == "arm"
+
+
+def test_an_absurd_finite_torque_is_named_as_u() -> None:
+    from twolink_pin import simulate_batch
+    from twolink_pin.sim.divergence import torque_bound
+
+    message = (
+        r"^U: expected torques the integration can take \(below about .* N m here; a tenth of "
+        r"that, held for one sample of 0\.001 s, already drives the arm to max_speed = 1000 "
+        r"rad/s\), got 1e\+308 N m at sample 3 on 'joint2'; the rollout diverged at sample 4"
+    )
+    u = U.copy()
+    u[3, 1] = 1e308
+    with pytest.raises(SimulationError, match=message) as info:
+        simulate(ARM, u, DT)
+    assert info.value.argument == "U" and info.value.step == 4
+    with pytest.raises(SimulationError, match=r"^simulate_batch: trial 1 of 2: U: ") as info:
+        simulate_batch(ARM, np.stack([U, u]), DT, on_divergence="raise")
+    assert info.value.argument == "U"
+    # the bound is the closed form: |tau| dt / lambda_max(M(q0)) = max_speed
+    mass = ARM.mass_matrix(np.zeros(2))
+    bound = torque_bound(ARM.model, np.zeros(2), DT, 1000.0)
+    assert bound == pytest.approx(np.linalg.eigvalsh(mass)[-1] * 1000.0 / DT, rel=1e-9)
+
+
+def test_a_divergence_the_torques_do_not_explain_names_no_argument() -> None:
+    # 1 kN m diverges the paper arm (speed past a 50 rad/s guard) but is far below the bound
+    options = RolloutOptions(max_speed=50.0)
+    with pytest.raises(SimulationError, match=r"^simulation diverged at sample") as info:
+        simulate(ARM, np.full((20, 2), 1e3), DT, options=options)
+    assert info.value.argument is None
+
+
+def test_an_empty_list_of_arms_is_named() -> None:
+    from twolink_pin import simulate_batch
+
+    with pytest.raises(InputError, match=r"^arm_or_arms: expected an arm or a non-empty list"
+                       r" of arms, got \[\]") as info:  # fmt: skip
+        simulate_batch([], np.zeros((1, 5, 2)), DT)
+    assert info.value.argument == "arm_or_arms"

@@ -48,6 +48,8 @@ LAWS = (
     "model-based-clipped", "model-based-decreasing", "model-based-averaging",
     "norm-optimal-decreasing", "norm-optimal-averaging", "model-based-task", "inverse-jacobian",
 )  # fmt: skip
+#: the laws that take ``u_max`` / ``du_max``
+LIMITED = ("model-based-constrained", "model-based-clipped")
 #: laws that relinearise the model arm along each trial (nonlinear plant only)
 MODEL_BASED = tuple(name for name in LAWS if name.startswith("model-based"))
 #: Default ``gain`` per model-free law (tuned on the default set-up, docs/nonlinear-ilc.md).
@@ -144,6 +146,12 @@ class LawSpec:
             if not values or not all(_is_real(x) and math.isfinite(x) and x > 0 for x in values):
                 raise InputError(f"{name}: expected finite numbers > 0 [N m], got {value!r}", name)
             object.__setattr__(self, name, tuple(float(x) for x in values))
+            if self.name not in LIMITED:
+                raise InputError(
+                    f"{name}: only the laws {', '.join(map(repr, LIMITED))} take a torque "
+                    f"limit, got law {self.name!r}",
+                    name,
+                )
         for name, low in (("gamma_delay", 0), ("average", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:

@@ -79,6 +79,18 @@ def _limit(name: str, value: Any, *, nonnegative: bool = False) -> np.ndarray | 
     return arr
 
 
+def _check_joint_count(law: Any, nv: int) -> None:
+    """Raise unless each of ``law``'s limits is a scalar or one per joint; ``u_max`` is checked
+    first, since ``u_min`` may be ``-u_max`` (the error names the limit the caller gave)."""
+    for name in ("u_max", "u_min", "du_max"):
+        value = getattr(law, name)
+        if value is not None and value.ndim == 1 and value.shape != (nv,):
+            raise InputError(
+                f"{name}: expected a scalar or ({nv},) (one per joint), got shape {value.shape}",
+                name,
+            )
+
+
 class ConstrainedModelBasedILC(ModelBasedILC):
     r"""Model-based ILC whose feedforward respects amplitude and rate limits (a sparse QP).
 
@@ -154,15 +166,7 @@ class ConstrainedModelBasedILC(ModelBasedILC):
     def setup(self, plant: Plant, reference: np.ndarray, mask: np.ndarray | None = None) -> None:
         """Bind to an arm plant (as :class:`ModelBasedILC`); check the limits' joint count."""
         super().setup(plant, reference, mask)
-        nv = int(plant.n_inputs)
-        for name in ("u_max", "u_min", "du_max"):  # u_max first: u_min may be -u_max
-            value = getattr(self, name)
-            if value is not None and value.ndim == 1 and value.shape != (nv,):
-                raise InputError(
-                    f"{name}: expected a scalar or ({nv},) (one per joint), got shape "
-                    f"{value.shape}",
-                    name,
-                )
+        _check_joint_count(self, int(plant.n_inputs))
         feedback = getattr(plant, "feedback", None)
         if self.limit_on == "total" and feedback is not None and feedback.mode != "sampled":
             raise InputError(
@@ -296,10 +300,11 @@ class ClippedILC(LearningLaw):
 
         super().setup(plant, reference, mask)
         self.law.setup(plant, reference, self.mask)
+        _check_joint_count(self, int(plant.n_inputs))
         try:
             self.limits = input_limits(self.u_min, self.u_max, self.du_max, int(plant.n_inputs))
-        except ValueError as exc:
-            raise InputError(f"u_max: {exc}", "u_max") from None
+        except ValueError as exc:  # ilc's message starts with the limit's name
+            raise InputError(str(exc), getattr(exc, "argument", None) or "u_max") from None
 
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """The inner law's next input, projected onto the limits."""

@@ -103,13 +103,17 @@ def simulate_batch(
         InputError: bad arguments (B arms for another number of trials, B = 0, threads < 1,
             and everything :func:`~twolink_pin.simulate` rejects).
         SimulationError: a trial diverged and ``on_divergence="raise"``.
+            Its ``argument`` is ``"U"`` when the torques alone are past what the integration
+            can take (:mod:`twolink_pin.sim.divergence`), else ``None``.
     """
     from twolink_pin.sim import prepare as setup
 
     if isinstance(arm_or_arms, (list, tuple)):
         arms: Sequence[Any] = list(arm_or_arms)
         if not arms:
-            raise InputError("arm_or_arms: expected an arm or a non-empty list of arms, got []")
+            raise InputError(
+                "arm_or_arms: expected an arm or a non-empty list of arms, got []", "arm_or_arms"
+            )
     else:
         arms = [arm_or_arms]
     if threads is None:
@@ -137,6 +141,14 @@ def simulate_batch(
     if result.diverged and on_divergence == "raise":
         assert isinstance(result.diverged_at, tuple)
         bad = [b for b, at in enumerate(result.diverged_at) if at is not None]
+        first = result.diverged_at[bad[0]]
+        assert first is not None
+        from twolink_pin.sim.divergence import blamed_input_error
+
+        where = f"simulate_batch: trial {bad[0]} of {n_trials}: "
+        blamed = blamed_input_error(problem, bad[0], first, float(result.t[first]), where)
+        if blamed is not None:
+            raise blamed
         raise SimulationError(
             f"simulate_batch: {len(bad)} of {n_trials} trials diverged (first: trial {bad[0]} "
             f"at sample {result.diverged_at[bad[0]]}); pass on_divergence='flag' to keep them",

@@ -112,6 +112,8 @@ def simulate(
         InputError: a bad argument (named in the message): wrong shapes, non-finite values,
             a feedback without reference, a reference away from ``q0`` with ``strict``.
         SimulationError: the rollout diverged and ``on_divergence="raise"``.
+            Its ``argument`` is ``"U"`` when the torques alone are past what the integration
+            can take (:mod:`twolink_pin.sim.divergence`), else ``None``.
     """
     from twolink_pin.sim import prepare as setup
 
@@ -124,6 +126,11 @@ def simulate(
     result = setup.run(problem, threads=1).trial(0)
     step = result.diverged_at
     if isinstance(step, int) and on_divergence == "raise":
+        from twolink_pin.sim.divergence import blamed_input_error
+
+        blamed = blamed_input_error(problem, 0, step, float(result.t[step]))
+        if blamed is not None:
+            raise blamed
         raise SimulationError(
             f"simulation diverged at sample {step} (t = {result.t[step]:g} s): non-finite state "
             f"or a joint speed above max_speed = {opts.max_speed:g}; pass "
