@@ -60,6 +60,11 @@ class TrialAveraging(LearningLaw):
         self._errors = []
         self._updates = 0
 
+    def setup_bytes(self, n_samples: int, n_inputs: int, n_outputs: int, n_states: int) -> float:
+        """The inner law's, and the ``n`` errors collected per update [bytes]."""
+        inner = self.law.setup_bytes(n_samples, n_inputs, n_outputs, n_states)
+        return inner + 8.0 * float(self.n) * float(n_samples) * float(n_outputs)
+
     def update(self, u: np.ndarray, e: np.ndarray, trial: Trial) -> np.ndarray:
         """``u`` until ``n`` errors of this input are collected, then the inner law's update."""
         self._require_setup()

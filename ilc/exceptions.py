@@ -28,6 +28,24 @@ class ShapeError(ILCValueError):
     """An array argument of the wrong shape (horizon, input or output count)."""
 
 
+class MemoryBudgetError(ILCValueError):
+    """A run whose arrays would not fit the memory budget, refused before they are allocated
+    (:func:`ilc.memory.check_run_size`).
+
+    Attributes:
+        argument: the argument whose share is the largest (``plant``, ``max_trials``, ``law``).
+        needed: the estimated peak [bytes].
+        budget: the budget [bytes].
+    """
+
+    def __init__(
+        self, message: str, argument: str | None = None, *, needed: float, budget: float
+    ) -> None:
+        super().__init__(message, argument)
+        self.needed = needed
+        self.budget = budget
+
+
 class NonFiniteError(ILCValueError):
     """An array argument holding NaN or inf."""
 

@@ -99,6 +99,19 @@ class LearningLaw(abc.ABC):
         self.mask = arr.astype(bool, copy=False).reshape(shape)
         self._is_setup = True
 
+    def setup_bytes(self, n_samples: int, n_inputs: int, n_outputs: int, n_states: int) -> float:
+        """Memory [bytes] that :meth:`setup` and the updates allocate beyond the O(N (m + p))
+        working arrays :func:`ilc.run` counts itself (:mod:`ilc.memory`); a float, so an
+        absurd size stays finite or ``inf``.
+
+        The default: nothing more, or the inner law's for a wrapper (a law with a ``law``
+        attribute, e.g. :class:`ilc.QFilter`). Laws with lifted matrices override it.
+        """
+        inner = getattr(self, "law", None)
+        if isinstance(inner, LearningLaw):
+            return inner.setup_bytes(n_samples, n_inputs, n_outputs, n_states)
+        return 0.0
+
     @property
     def dead_inputs(self) -> np.ndarray:
         """``(N,)`` bool: input samples that influence no sample of :attr:`mask` (the tail).

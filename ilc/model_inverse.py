@@ -61,6 +61,12 @@ class ModelInverse(LearningLaw):
         self._pinv = (vt[keep].T / s[keep]) @ uu[:, keep].T
         self.rank = int(keep.sum())
 
+    def setup_bytes(self, n_samples: int, n_inputs: int, n_outputs: int, n_states: int) -> float:
+        """``G``, its SVD factors and the pseudo-inverse (``(N p) x (N m)`` 7.5 times, LAPACK's
+        workspace included; measured 6 at N = 1000) [bytes]
+        (:meth:`ilc.LearningLaw.setup_bytes`)."""
+        return 60.0 * float(n_samples) ** 2 * float(n_inputs) * float(n_outputs)
+
     @quiet()
     def step(self, e: np.ndarray) -> np.ndarray:
         """The input change ``beta G^+ e`` ``(N, m)``."""

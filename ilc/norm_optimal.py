@@ -133,6 +133,19 @@ class NormOptimal(LearningLaw):
 
             self._factor = scipy.linalg.cho_factor(w)
 
+    def setup_bytes(self, n_samples: int, n_inputs: int, n_outputs: int, n_states: int) -> float:
+        """The lifted method's ``G``, ``Q G`` (``(N p) x (N m)``) and ``G^T Q G + R``, its
+        temporaries and Cholesky factor (``(N m)^2`` four times); the Riccati sweep's gains
+        (``N (n^2 + 2 m n + m p)``, twice) [bytes] (:meth:`ilc.LearningLaw.setup_bytes`)."""
+        n, m, p = float(n_samples), float(n_inputs), float(n_outputs)
+        lifted = self.method == "lifted" or (
+            self.method == "auto" and n_samples * n_inputs <= self.lifted_max
+        )
+        if lifted:
+            return 8.0 * (2.0 * (n * p) * (n * m) + 4.0 * (n * m) ** 2)
+        s = float(max(n_states, n_outputs))
+        return 16.0 * n * (s * s + 2.0 * m * s + m * p)
+
     @quiet()
     def step(self, e: np.ndarray) -> np.ndarray:
         """The input change ``du`` ``(N, m)`` for error ``e`` ``(N, p)`` (NaN where it overflows:

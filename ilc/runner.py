@@ -27,6 +27,7 @@ import numpy as np
 from ilc import _validate as v
 from ilc.exceptions import ILCValueError, InitialOutputWarning, ShapeError
 from ilc.law import LearningLaw, Trial
+from ilc.memory import check_run_size
 from ilc.model import quiet
 from ilc.plant import Plant, as_plant, influence_mask, initial_output, plant_relative_degree
 
@@ -128,6 +129,7 @@ def run(
     callback: Callable[[Trial, float, float], None] | None = None,
     warn_initial: bool = True,
     catch: tuple[type[BaseException], ...] = (FloatingPointError, OverflowError),
+    max_bytes: float | None = None,
 ) -> ILCResult:
     """Run ILC trials until the stop rule holds, the law diverges, or ``max_trials``.
 
@@ -148,6 +150,9 @@ def run(
             first trial's ``y(t_0)`` on the outputs the input cannot change there).
         catch: exceptions from ``plant.simulate`` that mean divergence (the run stops with
             status ``"diverged"`` instead of raising).
+        max_bytes: memory budget of the run [bytes], checked before anything of its size is
+            allocated (:mod:`ilc.memory`); ``None``: the environment variable
+            ``TWOLINK_ILC_MEMORY_BUDGET``, else half the machine's memory.
 
     Returns:
         The :class:`ILCResult`.
@@ -159,6 +164,8 @@ def run(
         ILCValueError: a plant that is not an :class:`ilc.Plant`, a law that is not an
             :class:`ilc.LearningLaw`, a callback that is not callable; bad tol, max_trials, stop,
             samples or catch; a plant output or law update that is not a real array.
+        MemoryBudgetError: the run's arrays (the trial record, the law's lifted matrices)
+            would not fit the memory budget; nothing was allocated.
     """
     plant = as_plant("plant", plant)
     law = v.as_instance("law", law, LearningLaw, LAW_HINT)
@@ -167,9 +174,10 @@ def run(
     warn_initial = v.as_flag("warn_initial", warn_initial)
     catch = _exception_types(catch)
     n, m, p = int(plant.n_samples), int(plant.n_inputs), int(plant.n_outputs)
+    max_trials = v.as_int("max_trials", max_trials, minimum=1)
+    check_run_size(plant, law, max_trials, max_bytes)  # before anything of size N
     r = v.trajectory("reference", reference, n, p)
     u = np.zeros((n, m)) if u0 is None else v.trajectory("u0", u0, n, m)
-    max_trials = v.as_int("max_trials", max_trials, minimum=1)
     tol = v.positive("tol", tol)
     stop = v.as_choice("stop", stop, STOP_RULES)
     divergence_factor = v.positive("divergence_factor", divergence_factor)

@@ -192,6 +192,12 @@ class TrialAborted(RobotError):
         self.sample = sample
 
 
+class UncommittedTrialWarning(TwoLinkWarning):
+    """A trial directory the session's manifest does not list (an interrupted commit's, or one
+    a manifest shortened by one trial lost) was moved, unchanged, into the session's
+    ``.uncommitted/`` directory instead of being deleted; the message says how to restore it."""
+
+
 class VisualGeometryWarning(TwoLinkWarning):
     """An arm's visual geometry (meshes, shapes) could not be loaded; its dynamics are fine.
 

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from twolink_pin import ILCSetup, LearningSession
+from twolink_pin.exceptions import UncommittedTrialWarning
 from twolink_pin.session.stand_in import StandInRobot, simulate_next
 
 REPO = Path(__file__).resolve().parents[2]
@@ -49,8 +50,24 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[list[Path], dic
 
 
 def _listing(directory: Path, last: int) -> list[str]:
+    """The entries after a writable open at trial ``last``; ``.uncommitted`` when a kill
+    between a trial directory's rename and the manifest replace left one to move aside (its
+    content is checked by :func:`_aside_is_complete`)."""
     own = [".lock", ".verified", "config.json", "manifest.json"]  # .verified: checked hashes
-    return own + [f"trial_{k:04d}" for k in range(last + 1)]
+    aside = [".uncommitted"] if (directory / ".uncommitted").exists() else []
+    return sorted(own + aside + [f"trial_{k:04d}" for k in range(last + 1)])
+
+
+def _aside_is_complete(directory: Path, trials: dict[int, dict]) -> bool:
+    """Whether every directory moved into ``.uncommitted`` is a complete trial whose bytes
+    are those of the uninterrupted session's trial of that number."""
+    aside = directory / ".uncommitted"
+    for moved in aside.iterdir() if aside.exists() else ():
+        k = int(moved.name.split("-")[0][6:])
+        files = {p.name: p.read_bytes() for p in moved.iterdir() if p.name != ".trial.json"}
+        if files != trials[k] or not (moved / ".trial.json").is_file():
+            return False
+    return True
 
 
 @pytest.mark.slow
@@ -88,6 +105,7 @@ def test_sigkill_at_random_instants_resumes_at_the_last_complete_trial(
         for k, trial in files.items():
             assert trial == expected[k], k  # every earlier file intact, byte for byte
         assert sorted(p.name for p in directory.iterdir()) == _listing(directory, now)
+        assert _aside_is_complete(directory, expected)  # set aside, never deleted
         last = now
         states.append(now)
     print(f"{kills} SIGKILLs (record takes {full:.2f} s); trials after each: {states}")
@@ -125,8 +143,11 @@ def test_death_at_the_commit_point_leaves_the_trial_out(
                           env=ENV, capture_output=True, text=True, timeout=120)  # fmt: skip
     assert proc.returncode == 9, proc.stderr
     assert (directory / "trial_0002").exists()  # renamed into place, never listed
-    assert _files(directory) == {k: expected[k] for k in (0, 1)}
-    assert sorted(p.name for p in directory.iterdir()) == _listing(directory, 1)
+    with pytest.warns(UncommittedTrialWarning, match=r"trial_0002 is not in manifest.json"):
+        assert _files(directory) == {k: expected[k] for k in (0, 1)}
+    listing = sorted(p.name for p in directory.iterdir())
+    assert listing == _listing(directory, 1) and ".uncommitted" in listing
+    assert _aside_is_complete(directory, expected)  # the measured trial is kept, unchanged
     with LearningSession.open(directory) as session:
         assert session.record(logs[1]).index == 2
     assert _files(directory) == {k: expected[k] for k in (0, 1, 2)}

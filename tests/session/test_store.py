@@ -11,7 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twolink_pin.exceptions import InputError, SessionLockedError, SessionStoreError
+from twolink_pin.exceptions import (
+    InputError,
+    SessionLockedError,
+    SessionStoreError,
+    UncommittedTrialWarning,
+)
 from twolink_pin.session.store import SessionStore
 from twolink_pin.session.trial_io import MeasuredTrial, read_trial, write_trial
 
@@ -101,8 +106,17 @@ def test_leftovers_are_ignored_by_readers_and_cleaned_by_writers(tmp_path: Path)
     with SessionStore.open(d, writable=False) as reader:
         assert reader.last == 0
     assert (d / "trial_0001").exists()
-    SessionStore.open(d).close()
-    assert _names(d) == [".lock", "config.json", "manifest.json", "notes.txt", "trial_0000"]
+    with pytest.warns(UncommittedTrialWarning, match=r"trial_0001 is not in manifest.json \(an "
+                      r"interrupted commit, or a manifest that lost its last trial\): moved it, "
+                      r"unchanged, to .*/\.uncommitted/trial_0001-[0-9a-f]{8}; to restore it as "
+                      r"a trial, move manifest.json away, move it back to .*trial_0001 and run "
+                      r"'twolink-ilc session recover "):  # fmt: skip
+        SessionStore.open(d).close()
+    assert _names(d) == [
+        ".lock", ".uncommitted", "config.json", "manifest.json", "notes.txt", "trial_0000"
+    ]  # fmt: skip
+    (moved,) = (d / ".uncommitted").iterdir()
+    assert moved.name.startswith("trial_0001-") and list(moved.iterdir()) == []
 
 
 def test_create_refuses_a_used_directory_and_open_a_foreign_one(tmp_path: Path) -> None:

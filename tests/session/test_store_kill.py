@@ -111,6 +111,11 @@ def test_sigkill_at_random_instants_leaves_the_last_complete_trial(tmp_path: Pat
                 assert held == sorted([".trial.json", *names])
             expected = [".lock", ".verified", "config.json", "manifest.json"]
             expected += [f"trial_{k:04d}" for k in range(last + 1)]
+            if (directory / ".uncommitted").exists():  # a kill between rename and manifest
+                expected = sorted([*expected, ".uncommitted"])
+                for moved in (directory / ".uncommitted").iterdir():  # complete, kept
+                    k = int(moved.name.split("-")[0][6:])
+                    assert all((moved / n).read_bytes() == content(k, n) for n in FILES)
             assert sorted(p.name for p in directory.iterdir()) == expected  # no stray temporaries
         seen_states.add(last)
         mid_step += lines[-1].startswith("do")
@@ -169,4 +174,9 @@ def test_death_at_each_critical_point(tmp_path: Path, point: str, last: int) -> 
         assert store.last == last
         assert store.read_bytes(1, "a.bin") == b"one"
         store.verify()
+    if point == "before-manifest":  # a complete trial, never listed: moved aside, not deleted
+        expected = sorted([*expected, ".uncommitted"])
+        (moved,) = (directory / ".uncommitted").iterdir()
+        assert moved.name.startswith("trial_0003-") and (moved / "a.bin").read_bytes() == b"new"
+        assert len(store.moved_aside) == 1 and str(moved) in store.moved_aside[0]
     assert sorted(p.name for p in directory.iterdir()) == expected

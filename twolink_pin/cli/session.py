@@ -139,9 +139,9 @@ def add_parser(subparsers: Any) -> None:
 
 def _open(args: argparse.Namespace, writable: bool) -> Any:
     """The session, its history checked (a writable open checks it itself)."""
-    from twolink_pin.session.learning_session import LearningSession
+    from twolink_pin.cli._session_open import open_session
 
-    session = LearningSession.open(args.dir, writable=writable)
+    session = open_session(args.dir, writable=writable)
     if not writable:
         try:
             session.store.check()
@@ -174,9 +174,10 @@ def run_verify(args: argparse.Namespace) -> int:
 def run_rollback(args: argparse.Namespace) -> int:
     """``session rollback``: drop the trials after K (those may be damaged; 0 to K must
     verify)."""
-    from twolink_pin.session.learning_session import LearningSession
 
-    with LearningSession.open(args.dir, writable=True, check=False) as session:
+    from twolink_pin.cli._session_open import open_session
+
+    with open_session(args.dir, writable=True, check=False) as session:
         last = session.n_trials
         if not 0 <= args.trial <= last:
             raise InputError(f"K: expected a trial number from 0 to {last}, got {args.trial}", "K")

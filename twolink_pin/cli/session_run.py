@@ -39,13 +39,13 @@ def add_run_parser(sub: Any) -> None:
 
 def run_run(args: argparse.Namespace) -> int:
     """``session run``: ``--trials`` trials on the robot."""
+    from twolink_pin.cli._session_open import open_session
     from twolink_pin.robots.franka import FrankaRunner
     from twolink_pin.robots.runner import SafetyLimits
     from twolink_pin.robots.session_run import run_session_trials
-    from twolink_pin.session.learning_session import LearningSession
 
     limits = SafetyLimits() if args.tracking_bound is None else SafetyLimits(args.tracking_bound)
-    with LearningSession.open(args.dir, writable=True) as session:
+    with open_session(args.dir, writable=True) as session:
         kp, kd = session.plan.gains
         runner = FrankaRunner(
             args.franka, realtime=args.realtime, kp=kp, kd=kd,

@@ -24,15 +24,15 @@ processes takes :data:`WORKER_BYTES` of its own.
 The budget (:func:`memory_budget`) is half the machine's memory (the smaller of the physical
 memory and the cgroup limit) unless the environment variable ``TWOLINK_ILC_MEMORY_BUDGET``
 sets it: bytes, or a number with ``K``, ``M``, ``G`` or ``T`` (powers of 1024), e.g. ``8G``.
+Those rules live in :mod:`ilc.memory` (which :func:`ilc.run` checks against too); this module
+raises them as :class:`~twolink_pin.exceptions.InputError`.
 """
 
 from __future__ import annotations
 
-import contextlib
-import math
-import os
-from pathlib import Path
-
+from ilc import memory as _ilc_memory
+from ilc.exceptions import ILCValueError
+from ilc.memory import BUDGET_ENV, BUDGET_FRACTION, format_size, machine_memory
 from twolink_pin.exceptions import InputError
 
 __all__ = [
@@ -47,12 +47,6 @@ __all__ = [
     "sweep_record_bytes",
 ]
 
-#: environment variable that overrides the default budget
-BUDGET_ENV = "TWOLINK_ILC_MEMORY_BUDGET"
-#: default budget: this fraction of :func:`machine_memory`
-BUDGET_FRACTION = 0.5
-#: budget when the machine's memory is unknown [bytes]
-FALLBACK_BUDGET = 4 * 2**30
 #: per sample and joint: rollout buffers, reference, working arrays [bytes]
 BASE_BYTES = 200
 #: per sample, joint and trial: ``u``, ``y``, ``e`` recorded, copied once at the end [bytes]
@@ -66,7 +60,6 @@ WORKER_BYTES = 128 * 2**20
 LIFTED_MAX = 2000
 #: ... with about this many bytes per entry of ``G`` (G, G^T Q, the normal matrix, its factor)
 LIFTED_BYTES = 40
-_UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
 
 
 def run_bytes(n_samples: float, nv: int, trials: int, law: str) -> float:
@@ -99,43 +92,16 @@ def sweep_record_bytes(runs: float, trials: int, keys: int) -> float:
     return float(runs) * (5000.0 + 350.0 * float(trials) + 300.0 * float(keys))
 
 
-def machine_memory() -> int | None:
-    """The memory this process may use [bytes]: physical memory, or the cgroup limit if lower;
-    ``None`` when unknown."""
-    sizes: list[int] = []
-    with contextlib.suppress(AttributeError, OSError, ValueError):  # not POSIX: unknown
-        sizes.append(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    for limit in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
-        try:
-            text = Path(limit).read_text().strip()
-        except OSError:
-            continue
-        if text.isdigit() and 0 < int(text) < 2**62:
-            sizes.append(int(text))
-    sizes = [s for s in sizes if s > 0]
-    return min(sizes) if sizes else None
-
-
 def parse_size(text: str, name: str = BUDGET_ENV) -> int:
-    """``"8G"`` -> ``8 * 2**30``: bytes, or a number with ``K``, ``M``, ``G``, ``T`` (powers of
-    1024; a trailing ``B`` or ``iB`` is allowed).
+    """``"8G"`` -> ``8 * 2**30`` (:func:`ilc.memory.parse_size`, the same rules).
 
     Raises:
         InputError: not such a size, or not > 0 (named ``name``).
     """
-    body = text.strip().upper().removesuffix("B").removesuffix("I")
-    unit = body[-1:] if body[-1:] in _UNITS else ""
     try:
-        value = float(body[: len(body) - len(unit)]) * _UNITS[unit]
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 1):
-        raise InputError(
-            f"{name}: expected a size in bytes, e.g. 8G or 500M (K, M, G, T: powers of 1024), "
-            f"got {text!r}",
-            name,
-        )
-    return int(value)
+        return _ilc_memory.parse_size(text, name)
+    except ILCValueError as exc:
+        raise InputError(str(exc), name) from None
 
 
 def memory_budget() -> tuple[int, str]:
@@ -145,24 +111,7 @@ def memory_budget() -> tuple[int, str]:
     Raises:
         InputError: :data:`BUDGET_ENV` is set to something that is not a size.
     """
-    env = os.environ.get(BUDGET_ENV, "").strip()
-    if env:
-        return parse_size(env), f"{BUDGET_ENV}={env}"
-    total = machine_memory()
-    if total is None:  # pragma: no cover - every Linux has sysconf
-        return FALLBACK_BUDGET, f"the default for a machine of unknown memory; set {BUDGET_ENV}"
-    return int(total * BUDGET_FRACTION), f"half of this machine's {format_size(total)}"
-
-
-def format_size(n_bytes: float) -> str:
-    """``1.5 * 2**30`` -> ``"1.5 GiB"`` (``"1e+300 bytes"`` beyond the units; ``inf`` as ``"an
-    unbounded amount"``)."""
-    if not math.isfinite(n_bytes):
-        return "an unbounded amount"
-    for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
-        if n_bytes >= size:
-            value = n_bytes / size
-            if unit == "TiB" and value >= 1e4:
-                return f"{n_bytes:.3g} bytes"
-            return f"{value:.3g} {unit}"
-    return f"{n_bytes:.0f} bytes"
+    try:
+        return _ilc_memory.memory_budget()
+    except ILCValueError as exc:
+        raise InputError(str(exc), BUDGET_ENV) from None

@@ -167,24 +167,31 @@ def missing_manifest(directory: Path) -> str:
     )
 
 
-def leftovers(directory: Path, manifest: dict[str, Any]) -> list[Path]:
-    """What an interrupted write left: temporaries, staging and trash directories, the trial
-    directory an interrupted commit renamed into place (``last + 1``), and those a rollback
-    dropped.
+def leftovers(directory: Path, manifest: dict[str, Any]) -> tuple[list[Path], list[Path]]:
+    """What an interrupted write left: ``(to remove, to set aside)``.
+
+    Removed: temporaries, staging and trash directories (never listed by any manifest: no
+    trial is committed before its directory is renamed into place) and the directories a
+    rollback dropped (listed as such). Set aside (:func:`set_aside`), never deleted: the trial
+    directory ``last + 1``, which an interrupted commit renamed into place, or which a manifest
+    shortened by one trial no longer lists; it holds a complete trial either way.
 
     Raises:
         SessionStoreError: a trial directory that the manifest does not list and that no
-            interrupted write can have left (the manifest lost trials?); nothing is removed.
+            interrupted write can have left (the manifest lost trials?); nothing is changed.
     """
     last = len(manifest["trials"]) - 1
     kept = {t["dir"] for t in manifest["trials"]}
     dropped = manifest.get("dropped")
-    removable = {trial_dirname(last + 1), *(dropped if isinstance(dropped, list) else [])}
-    found, strays = [], []
+    removable = set(dropped if isinstance(dropped, list) else []) - kept
+    uncommitted = {trial_dirname(last + 1)} - removable - kept
+    found, aside, strays = [], [], []
     for entry in directory.iterdir():
         name = entry.name
-        if is_leftover(name) or name in removable - kept:
+        if is_leftover(name) or name in removable:
             found.append(entry)
+        elif name in uncommitted:
+            aside.append(entry)
         elif is_trial_dir(name) and name not in kept:
             strays.append(name)
     if strays:
@@ -195,7 +202,7 @@ def leftovers(directory: Path, manifest: dict[str, Any]) -> list[Path]:
             f"trials, move it away and rebuild it with 'twolink-ilc session recover {where}'",
             where,
         )
-    return found
+    return found, aside
 
 
 def recoverable(directory: Path) -> bytes:

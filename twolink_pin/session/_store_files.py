@@ -23,6 +23,7 @@ from twolink_pin.exceptions import InputError, SessionStoreError
 from twolink_pin.session._safe_files import MAX_JSON_BYTES, UnsafeFile, is_plain_name, read_regular
 
 __all__ = [
+    "ASIDE",
     "CONFIG",
     "FORMAT",
     "MANIFEST",
@@ -36,6 +37,7 @@ __all__ = [
     "new_manifest",
     "remove_entry",
     "seal",
+    "set_aside",
     "to_json",
     "trial_dirname",
 ]
@@ -92,6 +94,31 @@ def remove_entry(path: Path, directory: Path) -> None:
     else:
         with contextlib.suppress(FileNotFoundError):
             path.unlink()
+
+
+#: where a trial directory the manifest does not list is moved, never deleted
+ASIDE = ".uncommitted"
+
+
+def set_aside(path: Path, directory: Path) -> str:
+    """Move a trial directory the manifest does not list (an interrupted commit's, or one a
+    shortened manifest lost) into ``DIR/.uncommitted/<name>-<random>/``, and say so: the
+    one-line notice (what was moved, where, how to restore it). Its bytes stay as they were."""
+    aside = directory / ASIDE
+    if not aside.is_dir() or aside.is_symlink():
+        if os.path.lexists(aside):  # something else under the name: keep it, use another
+            aside = directory / f"{ASIDE}-{secrets.token_hex(4)}"
+        aside.mkdir()
+    target = aside / f"{path.name}-{secrets.token_hex(4)}"
+    os.rename(path, target)
+    fsync_directory(aside)
+    fsync_directory(directory)
+    where = str(directory)
+    return (
+        f"{path} is not in {MANIFEST} (an interrupted commit, or a manifest that lost its last "
+        f"trial): moved it, unchanged, to {target}; to restore it as a trial, move "
+        f"{MANIFEST} away, move it back to {path} and run 'twolink-ilc session recover {where}'"
+    )
 
 
 @dataclass(frozen=True)

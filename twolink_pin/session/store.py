@@ -32,12 +32,13 @@ import contextlib
 import json
 import os
 import secrets
+import warnings
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 from twolink_pin._io import atomic_write_bytes, fsync_directory
-from twolink_pin.exceptions import InputError, SessionStoreError
+from twolink_pin.exceptions import InputError, SessionStoreError, UncommittedTrialWarning
 from twolink_pin.session._lock import LOCK_NAME, DirectoryLock
 from twolink_pin.session._recover import (
     leftovers,
@@ -47,6 +48,7 @@ from twolink_pin.session._recover import (
     refuse_to_create,
 )
 from twolink_pin.session._store_files import (
+    ASIDE,
     CONFIG,
     MANIFEST,
     TrialRecord,
@@ -57,6 +59,7 @@ from twolink_pin.session._store_files import (
     new_manifest,
     remove_entry,
     seal,
+    set_aside,
     to_json,
     trial_dirname,
 )
@@ -75,6 +78,9 @@ class SessionStore(VerifiedReads):
     Attributes:
         directory: the session directory.
         writable: whether this object holds the write lock.
+        moved_aside: one line per unlisted trial directory that opening (or a commit) moved
+            into ``.uncommitted/`` instead of deleting it (also issued as an
+            :class:`~twolink_pin.exceptions.UncommittedTrialWarning`).
     """
 
     def __init__(self, directory: Path, lock: DirectoryLock | None) -> None:
@@ -83,6 +89,7 @@ class SessionStore(VerifiedReads):
         self._manifest: dict[str, Any] = {}
         self._config: dict[str, Any] = {}
         self._busy = False
+        self.moved_aside: list[str] = []  # the notices of trial directories set aside
 
     # -- opening ---------------------------------------------------------------------------
 
@@ -148,9 +155,11 @@ class SessionStore(VerifiedReads):
     ) -> SessionStore:
         """Open an existing store.
 
-        Opening for writing takes the lock and removes what an interrupted write left
-        (uncommitted trial directories, staging directories, temporary files); read-only
-        opening does neither and sees the last complete trial all the same.
+        Opening for writing takes the lock and removes what an interrupted write left (staging
+        directories, temporary files); the trial directory after the last listed one (an
+        interrupted commit's, or one a shortened manifest lost) is moved, unchanged, into
+        ``.uncommitted/`` (:attr:`moved_aside`), never deleted. Read-only opening does neither
+        and sees the last complete trial all the same.
 
         Args:
             directory: the session directory.
@@ -216,16 +225,24 @@ class SessionStore(VerifiedReads):
     @staticmethod
     def _own(name: str) -> bool:
         """Whether ``name`` is an entry the store itself writes."""
-        own = (LOCK_NAME, CONFIG, MANIFEST, VERIFIED)
+        own = (LOCK_NAME, CONFIG, MANIFEST, VERIFIED, ASIDE)
         return name in own or is_trial_dir(name) or is_leftover(name)
 
     def _load(self) -> None:
         self._manifest, self._config = load_manifest(self.directory)
 
     def _clean(self) -> None:
-        for entry in leftovers(self.directory, self._manifest):
+        found, aside = leftovers(self.directory, self._manifest)
+        for entry in found:
             remove_entry(entry, self.directory)
+        for entry in aside:
+            self._set_aside(entry)
         fsync_directory(self.directory)
+
+    def _set_aside(self, path: Path) -> None:
+        notice = set_aside(path, self.directory)
+        self.moved_aside.append(notice)
+        warnings.warn(notice, UncommittedTrialWarning, stacklevel=4)
 
     def close(self) -> None:
         """Release the lock (if held). The object can still be read afterwards."""
@@ -343,8 +360,8 @@ class SessionStore(VerifiedReads):
             files = seal(staging)
             entry = {"index": index, "dir": target.name, "files": files, "meta": meta_json}
             write_trial_record(staging, entry, self._manifest["config_sha256"])
-            if target.exists():  # left by an interrupted commit: never listed in the manifest
-                remove_entry(target, self.directory)
+            if os.path.lexists(target):  # not listed in the manifest: kept, moved aside
+                self._set_aside(target)
             os.rename(staging, target)
             fsync_directory(self.directory)
             manifest = dict(self._manifest, trials=[*self._manifest["trials"], entry])
@@ -352,10 +369,11 @@ class SessionStore(VerifiedReads):
             self._write_manifest(manifest)  # the commit point
         except BaseException:
             committed = {t["dir"] for t in self._manifest["trials"]}
-            for leftover in (staging, target):
-                if leftover.exists() and leftover.name not in committed:
-                    with contextlib.suppress(OSError):
-                        remove_entry(leftover, self.directory)
+            with contextlib.suppress(OSError):
+                if staging.exists():  # never renamed into place: never a trial
+                    remove_entry(staging, self.directory)
+                if target.is_dir() and target.name not in committed:  # complete: kept aside
+                    self._set_aside(target)
             raise
         writer.record = self.trial(index)
 
