@@ -103,6 +103,34 @@ def test_new_never_deletes_trials_and_recover_rebuilds_the_manifest(
     assert list(session.glob("manifest.damaged-*.json"))  # the damaged manifest is kept aside
 
 
+def test_a_manifest_short_of_its_last_trial_moves_it_aside_and_says_how_to_restore_it(
+    session: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    manifest = json.loads((session / "manifest.json").read_text())
+    kept = {p.name: p.read_bytes() for p in (session / "trial_0002").iterdir()}
+    short = dict(manifest, trials=manifest["trials"][:2])  # as an interrupted commit leaves it
+    (session / "manifest.json").write_text(json.dumps(short))
+    assert main(["session", "next", str(session), "--out", str(tmp_path / "u.csv")]) == 0
+    assert (session / "trial_0002").is_dir()  # a read-only command moves nothing
+    assert main(["session", "simulate", str(session)]) == 0  # opens for writing: trial 2 again
+    err = _err(capsys)
+    (moved,) = (session / ".uncommitted").iterdir()
+    assert err == (
+        f"twolink-ilc session: note: {session / 'trial_0002'} is not in manifest.json (an "
+        f"interrupted commit, or a manifest that lost its last trial): moved it, unchanged, to "
+        f"{moved}; to restore it as a trial, move manifest.json away, move it back to "
+        f"{session / 'trial_0002'} and run 'twolink-ilc session recover {session}'\n"
+    )
+    assert {p.name: p.read_bytes() for p in moved.iterdir()} == kept  # byte for byte
+    # the way back the note gives (after dropping the trial simulated meanwhile)
+    assert main(["session", "rollback", str(session), "1"]) == 0
+    (session / "manifest.json").rename(tmp_path / "manifest.json")
+    moved.rename(session / "trial_0002")
+    assert main(["session", "recover", str(session)]) == 0
+    assert "manifest rebuilt from trials 0 to 2" in capsys.readouterr().out
+    assert json.loads((session / "manifest.json").read_text())["trials"] == manifest["trials"]
+
+
 def test_manifest_a_directory_gets_messages_that_agree(
     session: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

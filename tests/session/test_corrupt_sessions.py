@@ -8,7 +8,8 @@ the lock or the cache a link or a FIFO; stray entries). Then every command runs 
 session that verifies) or refuses with one line on stderr and exit status 1, never blocks
 (every call runs under an alarm) and never changes a committed byte: the tree is hashed before
 and after each command (a working ``record``/``simulate`` only adds a trial, a working
-``rollback`` only drops the trials after its K).
+``rollback`` only drops the trials after its K; a trial directory the manifest does not
+list, after the last listed one, may only move, byte for byte, into ``.uncommitted``).
 """
 
 from __future__ import annotations
@@ -263,6 +264,26 @@ def _cases(root: Path) -> Iterator[tuple[str, Callable[[Path], None], str]]:
     yield "stray:trial_0007", lambda d: (d / "trial_0007").mkdir(), WRITERS_REFUSED
     yield "stray:fifo_in_trial", lambda d: os.mkfifo(d / "trial_0002" / "pipe"), VERIFIES
 
+    # issue 19: a manifest shortened by exactly one trial looks like an interrupted commit;
+    # its last trial directory is moved into .uncommitted, byte for byte, never deleted
+    def shorten(d: Path, then: Callable[[Path], object] = lambda d: None) -> None:
+        _manifest_edit(lambda m: m["trials"].pop() and None)(d)
+        then(d)
+
+    yield "manifest:shortened_by_one", shorten, VERIFIES
+    yield "manifest:shortened_by_one:its_trial_edited", lambda d: shorten(
+        d, lambda d: (d / "trial_0002" / "measured.csv").write_text("edited\n")
+    ), VERIFIES  # fmt: skip
+    yield "manifest:shortened_by_one:its_record_deleted", lambda d: shorten(
+        d, lambda d: (d / "trial_0002" / ".trial.json").unlink()
+    ), VERIFIES  # fmt: skip
+    yield "manifest:shortened_by_one:an_aside_exists", lambda d: shorten(
+        d, lambda d: (d / ".uncommitted" / "trial_0002-00000000").mkdir(parents=True)
+    ), VERIFIES  # fmt: skip
+    yield "manifest:shortened_by_one:aside_a_file", lambda d: shorten(
+        d, lambda d: (d / ".uncommitted").write_text("mine")
+    ), VERIFIES  # fmt: skip
+
 
 def _run(argv: list[str]) -> tuple[int, str]:
     err = io.StringIO()
@@ -271,12 +292,26 @@ def _run(argv: list[str]) -> tuple[int, str]:
     return rc, err.getvalue()
 
 
+def _moved_aside(rel: str, digest: str, after: dict[str, str]) -> bool:
+    """Whether ``rel`` (``trial_0002/x``) is, unchanged, under ``.uncommitted*/trial_0002-*/``."""
+    top, _, rest = rel.partition("/")
+    for moved, value in after.items():
+        parts = moved.split("/", 2)  # .uncommitted[-*] / trial_0002-<random> / rest
+        aside = len(parts) == 2 + bool(rest) and parts[0].startswith(".uncommitted")
+        if aside and parts[1].startswith(f"{top}-") and parts[2:] == ([rest] if rest else []):
+            return value == digest
+    return False
+
+
 def _unchanged_but(before: dict[str, str], after: dict[str, str], allowed: set[str]) -> list[str]:
-    """Entries of ``before`` that changed or vanished, other than under ``allowed`` tops."""
+    """Entries of ``before`` that changed or vanished, other than under ``allowed`` tops, and
+    not moved, unchanged, into ``.uncommitted`` (a trial directory the manifest does not list)."""
     return [
         rel
         for rel, digest in before.items()
-        if rel.split("/", 1)[0] not in allowed and after.get(rel) != digest
+        if rel.split("/", 1)[0] not in allowed
+        and after.get(rel) != digest
+        and not _moved_aside(rel, digest, after)
     ]
 
 

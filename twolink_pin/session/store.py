@@ -15,7 +15,9 @@ Layout (docs/sessions.md has the details)::
 directory, which is then renamed to ``trial_<k>``; the trial exists only once
 ``manifest.json`` is replaced (atomically, fsynced) by one that lists it. A process killed at
 any instant therefore leaves the store at the last complete trial: what it left half-done is
-ignored by readers and removed by the next :meth:`SessionStore.open` for writing. Committed
+ignored by readers and removed by the next :meth:`SessionStore.open` for writing, except a
+renamed trial directory the manifest does not list yet, which holds a complete trial and is
+moved into ``.uncommitted/`` instead (never deleted; :attr:`SessionStore.moved_aside`). Committed
 files are never rewritten; :meth:`SessionStore.rollback` commits a shorter manifest first and
 only then deletes the dropped directories. Committed files are read without following links
 and checked against their checksums; opening for writing checks the whole history
