@@ -29,6 +29,7 @@ _LAZY: dict[str, str] = {
     "TwoLinkWarning": "twolink_pin.exceptions",
     "ModelWarning": "twolink_pin.exceptions",
     "VisualGeometryWarning": "twolink_pin.exceptions",
+    "UncommittedTrialWarning": "twolink_pin.exceptions",
     "TrialLogError": "twolink_pin.exceptions",
     "IdentificationWarning": "twolink_pin.exceptions",
     "SessionStoreError": "twolink_pin.exceptions",
@@ -131,6 +132,7 @@ __all__ = [
     "TrialLogError",
     "TwoLinkError",
     "TwoLinkWarning",
+    "UncommittedTrialWarning",
     "ViewerError",
     "VisualGeometryWarning",
     "__version__",
@@ -169,6 +171,7 @@ if TYPE_CHECKING:  # pragma: no cover
         TrialLogError,
         TwoLinkError,
         TwoLinkWarning,
+        UncommittedTrialWarning,
         ViewerError,
         VisualGeometryWarning,
     )
