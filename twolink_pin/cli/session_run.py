@@ -164,11 +164,11 @@ def robot_options(
 
 def run_run(args: argparse.Namespace) -> int:
     """``session run``: ``--trials`` trials on the robot."""
+    from twolink_pin.cli._session_open import open_session
     from twolink_pin.robots.franka import FrankaRunner
     from twolink_pin.robots.session_run import run_session_trials
-    from twolink_pin.session.learning_session import LearningSession
 
-    with LearningSession.open(args.dir, writable=True) as session:
+    with open_session(args.dir, writable=True) as session:
         limits, homing, collision = robot_options(args, len(session.joint_names))
         kp, kd = session.plan.gains
         runner = FrankaRunner(
