@@ -28,7 +28,7 @@ def test_a_plant_of_a_billion_samples_is_refused_before_the_reference_is_copied(
         r"over the memory budget of 1 GiB \(TWOLINK_ILC_MEMORY_BUDGET=1G\); use fewer samples"
     )
     with pytest.raises(ilc.MemoryBudgetError, match=message) as info:
-        ilc.run(plant(HUGE), reference, ilc.PType(0.5), max_trials=2)
+        ilc.run(plant(HUGE), reference, ilc.PType(0.5), max_trials=2, stop="max")
     assert info.value.argument == "plant" and info.value.budget == 2**30
     work, record = run_bytes(HUGE, 1, 1, 1, 2)
     assert info.value.needed == pytest.approx(work + record)
@@ -42,7 +42,7 @@ def test_the_largest_share_is_the_argument_named() -> None:
     # the lifted G of N m = 2000 is 2000 x 2000: NormOptimal's and ModelInverse's setup
     for law in (ilc.NormOptimal(method="lifted"), ilc.QFilter(ilc.ModelInverse(), 5.0)):
         with pytest.raises(ilc.MemoryBudgetError, match=r"^law: .* the law's matrices") as info:
-            ilc.run(plant(n), np.zeros(n), law, max_trials=2, max_bytes=64 * 2**20)
+            ilc.run(plant(n), np.zeros(n), law, max_trials=2, stop="max", max_bytes=64 * 2**20)
         assert info.value.argument == "law" and info.value.needed > 64 * 2**20
     # the Riccati method is O(N): the same run fits
     check_run_size(plant(n), ilc.NormOptimal(method="riccati"), 2, max_bytes=64 * 2**20)
@@ -59,7 +59,12 @@ def test_the_lifted_estimate_is_the_closed_form_of_its_matrices() -> None:
 
 def test_a_run_within_the_budget_runs() -> None:
     result = ilc.run(
-        plant(50), np.linspace(0.0, 1.0, 50), ilc.PType(0.5), max_trials=3, max_bytes=2**20
+        plant(50),
+        np.linspace(0.0, 1.0, 50),
+        ilc.PType(0.5),
+        max_trials=3,
+        stop="max",
+        max_bytes=2**20,
     )
     assert result.n_trials == 3
 
@@ -73,7 +78,7 @@ def test_a_run_within_the_budget_runs() -> None:
 )  # fmt: skip
 def test_a_bad_budget_is_named(max_bytes: object, message: str) -> None:
     with pytest.raises(ilc.ILCValueError, match=message) as info:
-        ilc.run(plant(5), np.zeros(5), ilc.PType(0.5), max_bytes=max_bytes)  # type: ignore[arg-type]
+        ilc.run(plant(5), np.zeros(5), ilc.PType(0.5), stop="max", max_bytes=max_bytes)  # type: ignore[arg-type]
     assert info.value.argument == "max_bytes"
 
 
