@@ -11,7 +11,13 @@ Imported only when a cluster is asked for: ``distributed`` is the optional extra
   given by path travels with the task (its bytes, :func:`shipped_files`) and is written once
   per content into the worker's temporary directory when the path does not hold the same file
   there (:func:`call_with_files`).
-- A sweep keeps :attr:`DaskExecutor.window` runs in flight, a few per worker thread.
+- A sweep keeps :attr:`DaskExecutor.window` tasks in flight, a few per worker thread, and
+  short runs travel several per task (:meth:`DaskExecutor.submit_batch`,
+  :meth:`DaskExecutor.batch_size`): about :data:`BATCH_TARGET_S` of work each, measured from
+  the runs so far, and never so many that fewer than :data:`TAIL_TASKS` tasks per worker
+  thread remain (the last runs spread over every worker). Each run of a batch settles on its
+  own: one that raises is failed alone; a batch whose worker keeps dying is split into
+  single runs, so only the culprit is failed.
 - A worker that dies costs only its runs: the scheduler gives them to the other workers (it
   gives up on a run after ``distributed.scheduler.allowed-failures`` deaths, 3 by default, which
   the run then reports as failed: :data:`KILLED_HINT`).
@@ -23,12 +29,17 @@ Imported only when a cluster is asked for: ``distributed`` is the optional extra
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import os
+import pickle
+import statistics
 import tempfile
+import threading
 import time
 import uuid
-from collections.abc import Callable, Iterator, Mapping
+from collections import deque
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor, Future
 from dataclasses import replace
 from pathlib import Path
@@ -37,21 +48,36 @@ from typing import Any
 from twolink_pin.exceptions import ExecutorLost, InputError
 
 __all__ = [
+    "BATCH_TARGET_S",
     "CONNECT_TIMEOUT_S",
     "KILLED_HINT",
+    "MAX_BATCH",
     "NO_PROFILER",
     "PER_THREAD",
+    "TAIL_TASKS",
     "THREADS_REFRESH_S",
     "DaskExecutor",
     "call_with_files",
     "dask_executor",
+    "run_batch",
     "shipped_files",
 ]
 
 #: how long :func:`dask_executor` waits for a scheduler to answer [s]
 CONNECT_TIMEOUT_S = 10.0
-#: runs in flight per worker thread (:attr:`DaskExecutor.window`)
+#: tasks in flight per worker thread (:attr:`DaskExecutor.window`)
 PER_THREAD = 4
+#: the work one task of :meth:`DaskExecutor.submit_batch` should carry [s] (a task costs the
+#: scheduler and client ~10 ms of CPU on a loopback cluster: docs/sweeps.md; Dask's docs advise
+#: tasks of 100 ms or more)
+BATCH_TARGET_S = 0.4
+#: the fewest tasks per worker thread the runs not submitted yet are split into
+#: (:meth:`DaskExecutor.batch_size`): the sweep's end stays balanced over the workers
+TAIL_TASKS = 2
+#: the most runs one task carries
+MAX_BATCH = 64
+#: run times the batch size is worked out from (the median of the last ones)
+_TIMES_KEPT = 32
 #: how long :attr:`DaskExecutor.threads` trusts its last count of worker threads [s] (asking
 #: the scheduler is a round trip: asked before every submission it took a third of a sweep's
 #: time on a loopback cluster, docs/sweeps.md)
@@ -121,6 +147,33 @@ def call_with_files(
     return fn(*args, **kwargs)
 
 
+def _picklable(exc: Exception) -> Exception:
+    """``exc``, or a ``RuntimeError`` holding its ``repr`` if it cannot travel back pickled."""
+    try:
+        pickle.dumps(exc)
+    except Exception:
+        return RuntimeError(repr(exc))
+    return exc
+
+
+def run_batch(
+    fn: Callable[..., Any], files: Mapping[str, bytes], calls: Sequence[tuple[Any, ...]]
+) -> list[tuple[bool, Any, float]]:
+    """The task of :meth:`DaskExecutor.submit_batch`: ``(ok, result or exception, seconds)`` of
+    ``fn(*args)`` for each ``args`` of ``calls``, each run apart (one that raises does not stop
+    the others), with the files :func:`call_with_files` relocates."""
+    out: list[tuple[bool, Any, float]] = []
+    for args in calls:
+        start = time.perf_counter()
+        try:
+            value = call_with_files(fn, files, args, {})
+        except Exception as exc:  # this run's own error, the next runs go on
+            out.append((False, _picklable(exc), time.perf_counter() - start))
+        else:
+            out.append((True, value, time.perf_counter() - start))
+    return out
+
+
 def _relocated(arg: Any, local: Mapping[str, str]) -> Any:
     """``arg`` with its file fields that ``local`` maps moved to their local copies."""
     from twolink_pin.experiments.setup import ILCSetup
@@ -151,6 +204,8 @@ class DaskExecutor(Executor):
         self.address = str(client.scheduler.address)
         self._pending: set[Any] = set()
         self._threads: tuple[float, int] | None = None  # (when counted, count)
+        self._times: deque[float] = deque(maxlen=_TIMES_KEPT)  # the last runs' times [s]
+        self._lock = threading.Lock()  # _times: appended on the client's callback thread
 
     @property
     def threads(self) -> int:
@@ -165,10 +220,108 @@ class DaskExecutor(Executor):
 
     @property
     def window(self) -> int:
-        """Runs a sweep keeps in flight: :data:`PER_THREAD` per worker thread, so a worker
-        always has the next run queued while a result travels back (the scheduler holds
+        """Tasks a sweep keeps in flight: :data:`PER_THREAD` per worker thread, so a worker
+        always has the next task queued while a result travels back (the scheduler holds
         those its workers cannot take yet, and gives them to any worker that frees up)."""
         return PER_THREAD * self.threads
+
+    @property
+    def run_time(self) -> float | None:
+        """The median time of the last runs of :meth:`submit_batch` inside their workers [s]
+        (``None`` before the first one finished)."""
+        with self._lock:
+            times = list(self._times)
+        return statistics.median(times) if times else None
+
+    def batch_size(self, remaining: int) -> int:
+        """Runs the next task should carry, ``remaining`` runs not submitted yet: about
+        :data:`BATCH_TARGET_S` of measured work (1 until a run was measured, and for runs
+        that long: a UR5's), at most :data:`MAX_BATCH`, and at most
+        ``remaining / (TAIL_TASKS * threads)`` so the last tasks are spread over all workers."""
+        run = self.run_time
+        if run is None:
+            return 1
+        by_time = int(BATCH_TARGET_S / max(run, 1e-6))
+        by_tail = int(remaining) // (TAIL_TASKS * self.threads)
+        return max(1, min(by_time, by_tail, MAX_BATCH))
+
+    def submit_batch(
+        self, fn: Callable[..., Any], calls: Sequence[tuple[Any, ...]]
+    ) -> list[Future[Any]]:
+        """Run ``fn(*args)`` for every ``args`` of ``calls`` in one task (:func:`run_batch`):
+        one future per call, settling with its result or its own exception when the task
+        ends. A killed worker's task is run again by Dask; a task Dask gives up on
+        (``KilledWorker``) is submitted again one call per task, so only the call that kills
+        its worker is failed (:data:`KILLED_HINT`).
+
+        Raises:
+            ExecutorLost: the client is no longer connected to the scheduler.
+        """
+        if self._client.status != "running":
+            raise self._lost()
+        calls = [tuple(args) for args in calls]
+        files: dict[str, bytes] = {}
+        for args in calls:
+            files.update(shipped_files(args))
+        key = f"{getattr(fn, '__name__', 'task')}-x{len(calls)}-{uuid.uuid4().hex}"
+        task = self._client.submit(run_batch, fn, files, calls, key=key, pure=False)
+        futures: list[Future[Any]] = []
+        for _ in calls:
+            future: Future[Any] = Future()
+            future.set_running_or_notify_cancel()
+            futures.append(future)
+        self._pending.add(task)
+        task.add_done_callback(lambda t: self._settle_batch(t, fn, calls, futures))
+        return futures
+
+    def _settle_batch(self, task: Any, fn: Callable[..., Any], calls: list[tuple[Any, ...]],
+                      futures: list[Future[Any]]) -> None:  # fmt: skip
+        """Settle each future of a batch as ``task`` ended (on the client's callback thread;
+        never raises)."""
+        from distributed.scheduler import KilledWorker
+
+        self._pending.discard(task)
+        try:
+            results = task.result()
+        except BaseException as exc:
+            if isinstance(exc, KilledWorker) and len(calls) > 1 and self._split(fn, calls, futures):
+                return
+            error = self._task_error(exc)
+            for future in futures:
+                if not future.done():
+                    future.set_exception(error)
+            return
+        with self._lock:
+            self._times.extend(seconds for _, _, seconds in results)
+        for (ok, value, _), future in zip(results, futures, strict=True):
+            if ok:
+                future.set_result(value)
+            else:
+                future.set_exception(value)
+
+    def _split(self, fn: Callable[..., Any], calls: list[tuple[Any, ...]],
+               futures: list[Future[Any]]) -> bool:  # fmt: skip
+        """Submit each call of a batch Dask gave up on as a task of its own, settling
+        ``futures`` as those do; whether that could be done (the scheduler still there)."""
+        try:
+            for args, future in zip(calls, futures, strict=True):
+                single = self.submit_batch(fn, [args])[0]
+                single.add_done_callback(functools.partial(_copy, target=future))
+        except ExecutorLost:
+            return False
+        return True
+
+    def _task_error(self, exc: BaseException) -> BaseException:
+        """What the futures of a task that ended with ``exc`` (not a run's own error) hold."""
+        from distributed.client import FutureCancelledError
+        from distributed.scheduler import KilledWorker
+
+        if isinstance(exc, FutureCancelledError):
+            lost = exc.reason == "scheduler-connection-lost" or self._client.status != "running"
+            return self._lost() if lost else exc
+        if isinstance(exc, KilledWorker):
+            return RuntimeError(KILLED_HINT.format(n=int(exc.args[2]) + 1))
+        return self._lost() if self._connection_lost(exc) else exc
 
     def _lost(self) -> ExecutorLost:
         return ExecutorLost(f"lost the Dask scheduler at {self.address}")
@@ -194,20 +347,14 @@ class DaskExecutor(Executor):
     def _settle(self, task: Any, done: Future[Any]) -> None:
         """Settle ``done`` as ``task`` ended (on the client's callback thread; never raises:
         a future left unsettled would stall the sweep)."""
-        from distributed.client import FutureCancelledError
-        from distributed.scheduler import KilledWorker
-
         self._pending.discard(task)
         try:
-            done.set_result(task.result())
-        except FutureCancelledError as exc:
-            lost = exc.reason == "scheduler-connection-lost" or self._client.status != "running"
-            done.set_exception(self._lost() if lost else exc)
-        except KilledWorker as exc:
-            done.set_exception(RuntimeError(KILLED_HINT.format(n=int(exc.args[2]) + 1)))
-        except BaseException as exc:  # the run's own error, as a local pool gives it
-            if not done.done():  # unless the connection went (the run never ended: resume it)
-                done.set_exception(self._lost() if self._connection_lost(exc) else exc)
+            result = task.result()
+        except BaseException as exc:  # the run's own error, as a local pool gives it, or
+            if not done.done():  # the connection gone (the run never ended: resume it)
+                done.set_exception(self._task_error(exc))
+        else:
+            done.set_result(result)
 
     def _connection_lost(self, exc: BaseException) -> bool:
         """Whether ``exc`` of a task says the scheduler went, not the run failed."""
@@ -219,6 +366,15 @@ class DaskExecutor(Executor):
         """Cancel the tasks not finished if ``cancel_futures``; the client stays open."""
         if cancel_futures and self._pending and self._client.status == "running":
             self._client.cancel(list(self._pending))
+
+
+def _copy(source: Future[Any], target: Future[Any]) -> None:
+    """Settle ``target`` as ``source`` settled."""
+    exc = source.exception()
+    if exc is not None:
+        target.set_exception(exc)
+    else:
+        target.set_result(source.result())
 
 
 def _address(spec: str) -> tuple[str | None, int]:

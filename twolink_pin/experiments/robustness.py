@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterable, Sequence
-from concurrent.futures import Executor, Future
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
@@ -29,6 +29,7 @@ from twolink_pin._validation import as_int, as_scalar
 from twolink_pin.exceptions import ExecutorLost, InputError
 from twolink_pin.experiments.law_spec import LAWS
 from twolink_pin.experiments.robustness_report import CaseOutcome
+from twolink_pin.experiments.run_stream import stream_runs
 from twolink_pin.experiments.setup import ILCSetup
 
 #: the effects of the study, in table order
@@ -253,30 +254,30 @@ def robustness(
     ]
     own = executor is None
     pool = default_executor() if executor is None else executor
-    futures: list[tuple[Future[CaseOutcome], tuple[Any, ...]]] = []
-    outcomes: list[CaseOutcome] = []
+    found: dict[int, CaseOutcome] = {}
+
+    def args_of(k: int) -> tuple[Any, ...]:
+        s, case, i, scale, rseed = tasks[k]
+        return (s, case, chosen, levels, i, scale, rseed, tuple(limit.tolist()))
+
     try:
-        for task in tasks:
-            s, case, i, scale, rseed = task
-            args = (s, case, chosen, levels, i, scale, rseed, tuple(limit.tolist()))
-            futures.append((pool.submit(run_case, *args), task))
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=len(futures), desc="robustness", unit="run", disable=not progress)
+        bar = tqdm(total=len(tasks), desc="robustness", unit="run", disable=not progress)
         with bar:
-            for future, (s, case, i, scale, _) in futures:
+            for k, future in stream_runs(pool, run_case, range(len(tasks)), args_of):
                 try:
-                    outcomes.append(future.result())
+                    found[k] = future.result()
                 except ExecutorLost:
                     raise
                 except Exception as exc:  # a failed run is reported, the others go on
-                    failed = CaseOutcome(s.law.name, case, i, scale, "failed", error=repr(exc))
-                    outcomes.append(failed)
+                    s, case, i, scale, _ = tasks[k]
+                    found[k] = CaseOutcome(s.law.name, case, i, scale, "failed", error=repr(exc))
                 bar.update(1)
     finally:
         if own:
             pool.shutdown(wait=True, cancel_futures=True)
     return RobustnessResult(
         setup=setup, laws=names, cases=cases, samples=samples, seed=seed,
-        levels=asdict(levels), limit=limit.tolist(), outcomes=outcomes,
+        levels=asdict(levels), limit=limit.tolist(), outcomes=[found[k] for k in sorted(found)],
     )  # fmt: skip

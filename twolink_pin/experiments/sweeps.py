@@ -8,7 +8,8 @@ tolerance and the final RMS error (:class:`SweepResult`: a table, JSON, a plot).
 Runs go through any :class:`concurrent.futures.Executor`: by default a process pool over the
 local cores (forked on Linux, so a plain script works; its workers exit if this process dies:
 :mod:`~twolink_pin.experiments.sweep_pool`); a Dask cluster's ``client.get_executor()`` works the
-same and gives the same numbers. At most a few runs per worker are submitted at a time. A run
+same and gives the same numbers. At most a few runs per worker are submitted at a time, several
+per task on a cluster (:mod:`~twolink_pin.experiments.run_stream`). A run
 that raises is reported as ``status="failed"`` with its law, parameters and error while the
 others complete; each finished run is appended to a ``journal`` as it arrives
 (:mod:`~twolink_pin.experiments.sweep_journal`), so a stopped sweep loses only the runs in flight
@@ -22,7 +23,7 @@ import math
 import os
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -32,6 +33,7 @@ import numpy as np
 from twolink_pin._io import atomic_write_text
 from twolink_pin._validation import as_int, as_seed
 from twolink_pin.exceptions import ExecutorLost, InputError
+from twolink_pin.experiments.run_stream import stream_runs
 from twolink_pin.experiments.setup import ILCSetup, LawSpec
 from twolink_pin.experiments.sweep_journal import Journal, sweep_key
 from twolink_pin.experiments.sweep_pool import (
@@ -222,17 +224,6 @@ def _specs(laws: Iterable[str | LawSpec]) -> dict[str, LawSpec]:
     return specs
 
 
-def _window(pool: Executor) -> int:
-    """Runs in flight at a time: the executor's ``window`` if it has one (a cluster's:
-    :class:`~twolink_pin.experiments.dask_executor.DaskExecutor`), else two per worker of a
-    process pool, else 64."""
-    window = getattr(pool, "window", None)
-    if isinstance(window, int) and window > 0:
-        return window
-    workers = getattr(pool, "_max_workers", None)
-    return 2 * workers if isinstance(workers, int) and workers > 0 else 64
-
-
 def sweep(
     setup: ILCSetup,
     ranges: Mapping[str, Sequence[float]],
@@ -305,55 +296,36 @@ def sweep(
         else:
             sink = Journal.start(journal, key)
     done = {(o.law, o.index) for o in outcomes}
-    tasks = (
+    todo = [
         (spec, i, p)
         for spec in specs.values()
         for i, p in enumerate(arms)
         if (spec.name, i) not in done
-    )
+    ]
+
+    def args_of(task: tuple[LawSpec, int, dict[str, float]]) -> tuple[ILCSetup, int]:
+        return replace(setup, law=task[0]).with_true(task[2]), task[1]
+
     own = executor is None
     if own:
         check_not_bootstrapping()
     pool = default_executor() if executor is None else executor
     fresh: list[Outcome] = []
-    pending: dict[Future[Outcome], tuple[LawSpec, int, dict[str, float]]] = {}
     total = len(specs) * samples
     try:
         with tqdm(total=total, initial=len(done), desc="sweep", unit="run",
                   disable=not progress) as bar:  # fmt: skip
-
-            def record(outcome: Outcome) -> None:
+            for (spec, i, params), future in stream_runs(pool, run_one, todo, args_of):
+                try:
+                    outcome = future.result()
+                except ExecutorLost:  # nothing more can run: the journal keeps the others
+                    raise
+                except Exception as exc:  # a failed run is reported, the others go on
+                    outcome = Outcome(spec.name, i, dict(params), "failed", error=repr(exc))
                 fresh.append(outcome)
                 if sink is not None:
                     sink.append({**asdict(outcome), "seed": seed})
                 bar.update(1)
-
-            def fill() -> None:
-                for spec, i, params in tasks:
-                    try:
-                        future = pool.submit(run_one, replace(setup, law=spec).with_true(params), i)
-                    except ExecutorLost:
-                        raise
-                    except Exception as exc:  # e.g. a broken pool: report the run, go on
-                        record(Outcome(spec.name, i, dict(params), "failed", error=repr(exc)))
-                        continue
-                    pending[future] = (spec, i, params)
-                    if len(pending) >= _window(pool):
-                        return
-
-            fill()
-            while pending:
-                finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
-                for future in finished:
-                    spec, i, params = pending.pop(future)
-                    try:
-                        outcome = future.result()
-                    except ExecutorLost:  # nothing more can run: the journal keeps the others
-                        raise
-                    except Exception as exc:  # a failed run is reported, the others go on
-                        outcome = Outcome(spec.name, i, dict(params), "failed", error=repr(exc))
-                    record(outcome)
-                fill()
     finally:
         if sink is not None:
             sink.close()
