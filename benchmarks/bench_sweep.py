@@ -11,8 +11,10 @@ package and load the compiled kernels on their first task; the pool's forked wor
 them), then the same sweep (the paper arm, ``model-based`` and ``pd``, seeded draw) runs
 ``--repeats`` times on each, interleaved; the best time of each counts. The per-task overhead
 is ``(t_cluster - t_local) * workers / runs``, and, separately, the round trip of an empty task
-(``os.getpid``) submitted one at a time on each. The cluster's workers run without Dask's
-statistical profiler, as ``--dask local:N`` starts them (``--profiler`` keeps it).
+(``os.getpid``) submitted one at a time on each. The cluster's workers run as ``--dask local:N``
+starts them: without Dask's statistical profiler (``--profiler`` keeps it) and without its
+``MALLOC_TRIM_THRESHOLD_`` (``--malloc-trim`` keeps it); short runs travel several per task
+(``--no-batch``: one per task).
 """
 
 from __future__ import annotations
@@ -22,6 +24,9 @@ import os
 import time
 import warnings
 from concurrent.futures import Executor
+from typing import Any
+
+from twolink_pin.experiments.dask_executor import DaskExecutor
 
 
 def _sweep(executor: Executor, samples: int) -> tuple[float, float, float]:
@@ -49,6 +54,21 @@ def _round_trip(executor: Executor, count: int) -> float:
     return (time.perf_counter() - start) / count
 
 
+class _Counted(DaskExecutor):
+    """A :class:`DaskExecutor` counting the tasks it submits (one run each unless ``batch``)."""
+
+    def __init__(self, client: Any, batch: bool) -> None:
+        super().__init__(client)
+        self.batch, self.tasks = batch, 0
+
+    def batch_size(self, remaining: int) -> int:
+        return super().batch_size(remaining) if self.batch else 1
+
+    def submit_batch(self, fn: Any, calls: Any) -> Any:
+        self.tasks += 1
+        return super().submit_batch(fn, calls)
+
+
 def main() -> None:
     """Run the benchmark and print its figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -57,18 +77,25 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--profiler", action="store_true",
                         help="keep the workers' statistical profiler (Dask's default)")  # fmt: skip
+    parser.add_argument("--malloc-trim", action="store_true",
+                        help="keep Dask's MALLOC_TRIM_THRESHOLD_=65536 in the workers")  # fmt: skip
+    parser.add_argument("--no-batch", action="store_true",
+                        help="one run per task on the cluster (as before batching)")  # fmt: skip
     args = parser.parse_args()
     warnings.filterwarnings("ignore", "Couldn't detect a suitable IP address")
 
     import dask
     import distributed
 
-    from twolink_pin.experiments.dask_executor import NO_PROFILER, DaskExecutor
+    from twolink_pin.experiments.dask_executor import NO_MALLOC_TRIM, NO_PROFILER
     from twolink_pin.experiments.sweep_pool import process_pool
 
     runs = 2 * args.samples
     pool = process_pool(args.workers)
-    config = {} if args.profiler else NO_PROFILER
+    config = {
+        **({} if args.profiler else NO_PROFILER),
+        **({} if args.malloc_trim else NO_MALLOC_TRIM),
+    }
     with (
         dask.config.set(config),
         distributed.LocalCluster(
@@ -77,10 +104,11 @@ def main() -> None:
         ) as cluster,
         distributed.Client(cluster) as client,
     ):  # fmt: skip
-        dask = DaskExecutor(client)
+        dask = _Counted(client, batch=not args.no_batch)
         pools: dict[str, Executor] = {"local": pool, "cluster": dask}
         for executor in pools.values():  # warm: imports, kernels, first tasks
             _sweep(executor, args.workers)
+        warm = dask.tasks
         times: dict[str, list[float]] = {name: [] for name in pools}
         inside: dict[str, list[float]] = {name: [] for name in pools}
         here: dict[str, list[float]] = {name: [] for name in pools}
@@ -90,14 +118,17 @@ def main() -> None:
                 times[name].append(elapsed)
                 inside[name].append(run)
                 here[name].append(cpu)
+        tasks = (dask.tasks - warm) / args.repeats
         trips = {name: _round_trip(executor, 50) for name, executor in pools.items()}
     pool.shutdown()
     best = {name: min(t) for name, t in times.items()}
     rate = {name: runs / t for name, t in best.items()}
     profiler = "on" if args.profiler else "off"
+    trim = "Dask's 65536" if args.malloc_trim else "glibc's default"
     print(
         f"sweep: {runs} runs (paper arm, model-based + pd, 1 s at 2 ms, 4 trials), "
-        f"{args.workers} workers, best of {args.repeats}, workers' profiler {profiler}"
+        f"{args.workers} workers, best of {args.repeats}, workers' profiler {profiler}, "
+        f"workers' malloc trim threshold {trim}, {tasks:.0f} cluster tasks per sweep"
     )
     for name in pools:
         shown = ", ".join(f"{t:.2f}" for t in times[name])
