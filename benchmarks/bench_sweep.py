@@ -11,10 +11,9 @@ package and load the compiled kernels on their first task; the pool's forked wor
 them), then the same sweep (the paper arm, ``model-based`` and ``pd``, seeded draw) runs
 ``--repeats`` times on each, interleaved; the best time of each counts. The per-task overhead
 is ``(t_cluster - t_local) * workers / runs``, and, separately, the round trip of an empty task
-(``os.getpid``) submitted one at a time on each. The cluster's workers run as ``--dask local:N``
-starts them: without Dask's statistical profiler (``--profiler`` keeps it) and without its
-``MALLOC_TRIM_THRESHOLD_`` (``--malloc-trim`` keeps it); short runs travel several per task
-(``--no-batch``: one per task).
+(``os.getpid``) submitted one at a time on each. The cluster's workers run without Dask's
+statistical profiler, as ``--dask local:N`` starts them (``--profiler`` keeps it); short runs
+travel several per task, as in a sweep (``--no-batch``: one per task, as before batching).
 """
 
 from __future__ import annotations
@@ -77,8 +76,6 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--profiler", action="store_true",
                         help="keep the workers' statistical profiler (Dask's default)")  # fmt: skip
-    parser.add_argument("--malloc-trim", action="store_true",
-                        help="keep Dask's MALLOC_TRIM_THRESHOLD_=65536 in the workers")  # fmt: skip
     parser.add_argument("--no-batch", action="store_true",
                         help="one run per task on the cluster (as before batching)")  # fmt: skip
     args = parser.parse_args()
@@ -87,15 +84,12 @@ def main() -> None:
     import dask
     import distributed
 
-    from twolink_pin.experiments.dask_executor import NO_MALLOC_TRIM, NO_PROFILER
+    from twolink_pin.experiments.dask_executor import NO_PROFILER
     from twolink_pin.experiments.sweep_pool import process_pool
 
     runs = 2 * args.samples
     pool = process_pool(args.workers)
-    config = {
-        **({} if args.profiler else NO_PROFILER),
-        **({} if args.malloc_trim else NO_MALLOC_TRIM),
-    }
+    config = {} if args.profiler else NO_PROFILER
     with (
         dask.config.set(config),
         distributed.LocalCluster(
@@ -124,11 +118,10 @@ def main() -> None:
     best = {name: min(t) for name, t in times.items()}
     rate = {name: runs / t for name, t in best.items()}
     profiler = "on" if args.profiler else "off"
-    trim = "Dask's 65536" if args.malloc_trim else "glibc's default"
     print(
         f"sweep: {runs} runs (paper arm, model-based + pd, 1 s at 2 ms, 4 trials), "
         f"{args.workers} workers, best of {args.repeats}, workers' profiler {profiler}, "
-        f"workers' malloc trim threshold {trim}, {tasks:.0f} cluster tasks per sweep"
+        f"{tasks:.0f} cluster tasks per sweep"
     )
     for name in pools:
         shown = ", ".join(f"{t:.2f}" for t in times[name])

@@ -8,7 +8,8 @@ group that the fixture kills in a ``finally``. Against them:
 - a worker killed with ``SIGKILL`` in mid-sweep (while it runs a task) costs only its runs;
 - a scheduler killed in mid-sweep ends the sweep with one line, and ``--resume`` on another
   cluster completes the journal to the local ``sweep.json``;
-- a run that raises on a worker is failed with its message, as locally; a run that kills its
+- a run that raises on a worker is failed with its message, as locally, alone when it travels
+  in a batch of several runs; a run that kills its
   worker every time is failed with :data:`~twolink_pin.experiments.dask_executor.KILLED_HINT`
   (the scheduler here gives up after a second death);
 - ``robustness --dask`` gives the runs and summary of a local study.
@@ -29,6 +30,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -345,6 +347,38 @@ def test_a_run_that_raises_on_a_worker_fails_with_its_message_as_locally(cluster
     assert [o.status for o in remote.outcomes] == ["failed", "failed"]
     assert [o.error for o in remote.outcomes] == [o.error for o in local.outcomes]
     assert re.search(r"ModelError\(.*payload.*expected a value >= 0", str(remote.outcomes[0].error))
+
+
+def test_a_run_that_raises_in_a_batch_is_failed_alone(cluster: Any) -> None:
+    from twolink_pin.experiments.dask_executor import DaskExecutor
+    from twolink_pin.experiments.setup import ILCSetup
+    from twolink_pin.experiments.sweeps import sweep
+
+    sizes: list[int] = []
+
+    class FourPerTask(DaskExecutor):  # the batch size fixed: the adaptive rule is unit-tested
+        def batch_size(self, remaining: int) -> int:
+            return min(4, remaining)
+
+        def submit_batch(self, fn: Any, calls: Any) -> Any:
+            sizes.append(len(calls))
+            return super().submit_batch(fn, calls)
+
+    _, client = cluster
+    setup = ILCSetup(horizon=0.2, dt=4e-3, trials=1, tol=1e-4)
+    kwargs: Any = {"laws": ["pd"], "samples": 12, "seed": 7, "progress": False}
+    ranges = {"payload": (-0.2, 0.4)}  # a negative payload: that run raises on its worker
+    executor = FourPerTask(client)
+    remote = sweep(setup, ranges, executor=executor, **kwargs)
+    with ThreadPoolExecutor(1) as pool:
+        local = sweep(setup, ranges, executor=pool, **kwargs)
+    assert sizes == [4, 4, 4]
+    failed = [o.index for o in remote.failures()]
+    assert 0 < len(failed) < 12 and failed == [o.index for o in local.failures()]
+    assert all(re.search(r"ModelError\(.*payload.*expected a value >= 0", str(o.error))
+               for o in remote.failures())  # fmt: skip
+    here = [{**asdict(o), "wall_time_s": 0.0} for o in local.outcomes]
+    _same([{**asdict(o), "wall_time_s": 0.0} for o in remote.outcomes], here, "outcomes")
 
 
 def test_a_run_that_kills_its_worker_every_time_is_failed(cluster: Any) -> None:

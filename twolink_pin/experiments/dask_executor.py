@@ -52,12 +52,10 @@ __all__ = [
     "CONNECT_TIMEOUT_S",
     "KILLED_HINT",
     "MAX_BATCH",
-    "NO_MALLOC_TRIM",
     "NO_PROFILER",
     "PER_THREAD",
     "TAIL_TASKS",
     "THREADS_REFRESH_S",
-    "WORKER_CONFIG",
     "DaskExecutor",
     "call_with_files",
     "dask_executor",
@@ -92,13 +90,6 @@ KILLED_HINT = (
 #: the Dask config of the workers ``local:N`` starts: no statistical profiler (sampling every
 #: thread's stack every 10 ms, it slowed runs of the paper arm 1.2-1.7x: docs/sweeps.md)
 NO_PROFILER = {"distributed.worker.profile.enabled": False}
-#: the Dask config of the nannies ``local:N`` starts: their worker processes without Dask's
-#: ``MALLOC_TRIM_THRESHOLD_=65536`` (set explicitly, it switches off glibc's dynamic mmap
-#: threshold: every large array of a run is then mmap-ed afresh and page-faulted in, which made
-#: runs of the paper arm ~1.2-1.3x slower in a worker than in the local pool: docs/sweeps.md)
-NO_MALLOC_TRIM = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
-#: everything ``local:N`` sets for its workers
-WORKER_CONFIG = {**NO_PROFILER, **NO_MALLOC_TRIM}
 _INSTALL = "pip install 'twolink-ilc[dask]'"
 
 
@@ -429,7 +420,7 @@ def dask_executor(spec: str, say: Callable[[str], None] = print) -> Iterator[Das
         if address is None:
             import dask
 
-            with dask.config.set(WORKER_CONFIG):  # its workers copy the config as they start
+            with dask.config.set(NO_PROFILER):  # its workers copy the config as they start
                 local = distributed.LocalCluster(
                     n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                     dashboard_address="127.0.0.1:0",
