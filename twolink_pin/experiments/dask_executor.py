@@ -13,11 +13,11 @@ Imported only when a cluster is asked for: ``distributed`` is the optional extra
   there (:func:`call_with_files`).
 - A sweep keeps :attr:`DaskExecutor.window` tasks in flight, a few per worker thread, and
   short runs travel several per task (:meth:`DaskExecutor.submit_batch`,
-  :meth:`DaskExecutor.batch_size`): about :data:`BATCH_TARGET_S` of work each, measured from
-  the runs so far, and never so many that fewer than :data:`TAIL_TASKS` tasks per worker
-  thread remain (the last runs spread over every worker). Each run of a batch settles on its
-  own: one that raises is failed alone; a batch whose worker keeps dying is split into
-  single runs, so only the culprit is failed.
+  :meth:`DaskExecutor.batch_size`): about :data:`BATCH_TARGET_S` of work each (CPU time,
+  measured from the runs so far), and never so many that fewer than :data:`TAIL_TASKS` tasks
+  per worker thread remain (the last runs spread over every worker). Each run of a batch
+  settles on its own: one that raises is failed alone; a batch whose worker keeps dying is
+  split into single runs, so only the culprit is failed.
 - A worker that dies costs only its runs: the scheduler gives them to the other workers (it
   gives up on a run after ``distributed.scheduler.allowed-failures`` deaths, 3 by default, which
   the run then reports as failed: :data:`KILLED_HINT`).
@@ -159,18 +159,22 @@ def _picklable(exc: Exception) -> Exception:
 def run_batch(
     fn: Callable[..., Any], files: Mapping[str, bytes], calls: Sequence[tuple[Any, ...]]
 ) -> list[tuple[bool, Any, float]]:
-    """The task of :meth:`DaskExecutor.submit_batch`: ``(ok, result or exception, seconds)`` of
-    ``fn(*args)`` for each ``args`` of ``calls``, each run apart (one that raises does not stop
-    the others), with the files :func:`call_with_files` relocates."""
+    """The task of :meth:`DaskExecutor.submit_batch`: ``(ok, result or exception, CPU
+    seconds)`` of ``fn(*args)`` for each ``args`` of ``calls``, each run apart (one that raises
+    does not stop the others), with the files :func:`call_with_files` relocates.
+
+    The time is the CPU time of the worker's thread (``time.thread_time``): the run's work. Its
+    wall time is not, on a loaded machine: there a paper-arm run took ~45 ms of CPU in ~280 ms
+    of wall time, waiting for a core (docs/sweeps.md)."""
     out: list[tuple[bool, Any, float]] = []
     for args in calls:
-        start = time.perf_counter()
+        start = time.thread_time()
         try:
             value = call_with_files(fn, files, args, {})
         except Exception as exc:  # this run's own error, the next runs go on
-            out.append((False, _picklable(exc), time.perf_counter() - start))
+            out.append((False, _picklable(exc), time.thread_time() - start))
         else:
-            out.append((True, value, time.perf_counter() - start))
+            out.append((True, value, time.thread_time() - start))
     return out
 
 
@@ -204,7 +208,7 @@ class DaskExecutor(Executor):
         self.address = str(client.scheduler.address)
         self._pending: set[Any] = set()
         self._threads: tuple[float, int] | None = None  # (when counted, count)
-        self._times: deque[float] = deque(maxlen=_TIMES_KEPT)  # the last runs' times [s]
+        self._times: deque[float] = deque(maxlen=_TIMES_KEPT)  # the last runs' CPU times [s]
         self._lock = threading.Lock()  # _times: appended on the client's callback thread
 
     @property
@@ -227,16 +231,16 @@ class DaskExecutor(Executor):
 
     @property
     def run_time(self) -> float | None:
-        """The median time of the last runs of :meth:`submit_batch` inside their workers [s]
-        (``None`` before the first one finished)."""
+        """The median CPU time of the last runs of :meth:`submit_batch` inside their workers
+        [s] (:func:`run_batch`; ``None`` before the first one finished)."""
         with self._lock:
             times = list(self._times)
         return statistics.median(times) if times else None
 
     def batch_size(self, remaining: int) -> int:
         """Runs the next task should carry, ``remaining`` runs not submitted yet: about
-        :data:`BATCH_TARGET_S` of measured work (1 until a run was measured, and for runs
-        that long: a UR5's), at most :data:`MAX_BATCH`, and at most
+        :data:`BATCH_TARGET_S` of measured work (:attr:`run_time`; 1 until a run was
+        measured, and for runs that long: a UR5's), at most :data:`MAX_BATCH`, and at most
         ``remaining / (TAIL_TASKS * threads)`` so the last tasks are spread over all workers."""
         run = self.run_time
         if run is None:
