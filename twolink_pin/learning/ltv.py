@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ilc.optimal_step import lifted_matrix
 from twolink_pin._validation import as_choice, as_int, as_matrix, as_scalar
 from twolink_pin.exceptions import InputError
 from twolink_pin.model.arm_like import ArmOrModel, arm_parts
@@ -73,14 +74,14 @@ def _packed(model: Any, damping: FloatArray, method: Method) -> Any:
 @dataclass(frozen=True)
 class LTVModel:
     r"""A discrete LTV model of one trial: :math:`x_{t+1} = A_t x_t + B_t u_t`,
-    :math:`y_t = C x_t`, :math:`x_0 = 0`.
+    :math:`y_t = C x_t` (or :math:`C_t x_t`), :math:`x_0 = 0`.
 
     The model maps input *deviations* (changes of the feedforward) to output deviations.
 
     Attributes:
         A: state matrices, shape ``(N, nx, nx)``.
         B: input matrices, shape ``(N, nx, nu)``.
-        C: output matrix, shape ``(ny, nx)``.
+        C: output matrix, shape ``(ny, nx)``, or one per sample ``(N, ny, nx)``.
         dt: sample time [s].
     """
 
@@ -107,7 +108,7 @@ class LTVModel:
     @property
     def ny(self) -> int:
         """Output dimension."""
-        return int(self.C.shape[0])
+        return int(self.C.shape[-2])
 
     def response(self, du: ArrayLike) -> FloatArray:
         """The output deviation caused by an input deviation, from :math:`x_0 = 0`.
@@ -124,6 +125,8 @@ class LTVModel:
         for t in range(self.n_samples):
             states[t] = x
             x = self.A[t] @ x + self.B[t] @ du[t]
+        if self.C.ndim == 3:
+            return np.einsum("tij,tj->ti", self.C, states)
         return states @ self.C.T
 
     def lifted(self) -> FloatArray:
@@ -134,24 +137,16 @@ class LTVModel:
         :math:`O(N^2)`: meant for short horizons and tests; long horizons use the Riccati path
         (:func:`twolink_pin.learning.model_based.ltv_norm_optimal_step`).
 
-        :meth:`ilc.LinearPlant.lifted` builds the same matrix for a time-*invariant* model (it
-        is block Toeplitz there, filled from the Markov parameters); here every block depends on
-        its sample, and :mod:`ilc` cannot take an LTV model (nor import this package), so the
-        two constructions stay separate. A test holds them equal for constant matrices.
+        It is :func:`ilc.optimal_step.lifted_matrix` of the model (the lifted back end of
+        :func:`ilc.norm_optimal_step`); :meth:`ilc.LinearPlant.lifted` builds the same matrix for
+        a time-*invariant* model from its Markov parameters (a test holds them equal for
+        constant matrices).
 
         Returns:
             Shape ``(N * ny, N * nu)``.
         """
-        n, nx, nu, ny = self.n_samples, self.nx, self.nu, self.ny
-        # Column block j holds the propagated effect of input j; stepping all blocks at once
-        # costs one (nx, nx) @ (nx, N nu) product per sample.
-        prop = np.zeros((nx, n * nu))
-        g = np.zeros((n * ny, n * nu))
-        for t in range(n):
-            g[t * ny : (t + 1) * ny] = self.C @ prop
-            prop = self.A[t] @ prop
-            prop[:, t * nu : (t + 1) * nu] = self.B[t]
-        return g
+        c = np.broadcast_to(self.C, (self.n_samples, *self.C.shape[-2:]))
+        return lifted_matrix(self.A, self.B, c)
 
 
 def _gain_vector(name: str, value: ArrayLike, n: int) -> FloatArray:

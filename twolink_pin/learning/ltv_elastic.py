@@ -17,11 +17,13 @@ discretised as the simulation's RK4 does (:func:`~twolink_pin.learning.ltv.discr
 the PD loop acts on the motor states :math:`(\theta, \omega)` (sampled: after discretisation;
 continuous: before). The output is the motor encoders :math:`C = [0\;0\;I\;0]`.
 
+Compiled (``method="numba"``, the default) in one pass per trial
+(:mod:`twolink_pin.sim._kernels.elastic_ltv_numba`: the rigid derivatives, these matrices, RK4's
+map and the sampled PD loop, sample by sample).
+
 Tool position as output (:func:`tool_output`): :math:`\delta y_t = J_t\,\delta q_t`, the link
-side's frame Jacobian (position rows, world-aligned) at the sample. The compiled norm-optimal
-step takes a constant :math:`C`, so the output joins the state one step ahead, exactly:
-:math:`y_{t+1} = J_{t+1} S (A_t x_t + B_t u_t)` (:math:`S` picks :math:`q`), and
-:math:`\tilde C = [0\; I_3]`; :math:`y_0 = 0` as :math:`x_0 = 0`.
+side's frame Jacobian (position rows, world-aligned) at the sample, a per-sample output matrix
+:math:`C_t = [J_t\; 0]` on the same state (the compiled norm-optimal step takes one per sample).
 """
 
 from __future__ import annotations
@@ -32,7 +34,13 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from twolink_pin.learning.ltv import LTVModel, discretize_rk4, linearize_along
+from twolink_pin.learning.ltv import (
+    LTVModel,
+    _packed,
+    _trajectory,
+    discretize_rk4,
+    linearize_along,
+)
 from twolink_pin.sim.effects import JointElasticity, per_joint
 from twolink_pin.sim.records import FeedbackMode
 
@@ -67,18 +75,45 @@ def elastic_ltv(
         feedback_mode: ``"sampled"`` or ``"continuous"``.
         damping: the link side's viscous damping; default the arm's.
         substeps: RK4 steps per sample.
-        method: ``"numba"`` (the compiled, structured discretisation of
-            :mod:`twolink_pin.sim._kernels.elastic_ltv_numba`; sampled feedback or none) or
-            ``"numpy"`` (the dense series of :func:`~twolink_pin.learning.ltv.discretize_rk4`).
+        method: ``"numba"`` (the compiled one-pass linearisation and discretisation of
+            :mod:`twolink_pin.sim._kernels.elastic_ltv_numba`, for sampled feedback or none and
+            a model the compiled kernels take; else the dense series) or ``"numpy"`` (the
+            derivatives, then the dense series of
+            :func:`~twolink_pin.learning.ltv.discretize_rk4`).
 
     Returns:
         The :class:`~twolink_pin.learning.ltv.LTVModel` with ``nx = 4 nv``.
     """
-    a_r, b_r = linearize_along(model, q, v, tau, damping)
-    n, nx2, nv = b_r.shape
+    qs, vs, taus, pin_model, d = _trajectory(model, q, v, tau, damping)
+    n, nv = qs.shape
     k = per_joint("elasticity.stiffness", elasticity.stiffness, nv, positive=True)
     de = per_joint("elasticity.damping", elasticity.damping, nv)
     binv = 1.0 / per_joint("elasticity.motor_inertia", elasticity.motor_inertia, nv, positive=True)
+    packed = None
+    if method == "numba" and (feedback is None or feedback_mode == "sampled"):
+        packed = _packed(pin_model, d, "auto")
+    if packed is None:
+        return _dense(pin_model, qs, vs, taus, dt, k, de, binv, feedback, feedback_mode, d,
+                      substeps)  # fmt: skip
+    from twolink_pin.sim._kernels.elastic_ltv_numba import elastic_along
+
+    fb = np.zeros((nv, 2 * nv)) if feedback is None else np.ascontiguousarray(feedback)
+    ad, bd = np.empty((n, 4 * nv, 4 * nv)), np.empty((n, 4 * nv, nv))
+    elastic_along(packed.ints, packed.params, qs, vs, taus, d, k, de, binv, fb, float(dt),
+                  int(substeps), ad, bd)  # fmt: skip
+    c = np.zeros((nv, 4 * nv))
+    c[:, 2 * nv : 3 * nv] = np.eye(nv)
+    return LTVModel(A=ad, B=bd, C=c, dt=float(dt))
+
+
+def _dense(
+    model: Any, q: FloatArray, v: FloatArray, tau: FloatArray, dt: float, k: FloatArray,
+    de: FloatArray, binv: FloatArray, feedback: FloatArray | None, feedback_mode: FeedbackMode,
+    damping: FloatArray, substeps: int,
+) -> LTVModel:  # fmt: skip
+    """The module's matrices formed densely and discretised by the series."""
+    a_r, b_r = linearize_along(model, q, v, tau, damping)
+    n, nx2, nv = b_r.shape
     minv = b_r[:, nv:, :]
     c = np.zeros((nv, 4 * nv))
     c[:, nx2:nx2 + nv] = np.eye(nv)  # fmt: skip
@@ -86,16 +121,6 @@ def elastic_ltv(
     if feedback is not None:
         fb = np.zeros((nv, 4 * nv))
         fb[:, nx2:] = feedback
-    if method == "numba" and (fb is None or feedback_mode == "sampled"):
-        from twolink_pin.sim._kernels.elastic_ltv_numba import discrete_elastic
-
-        ad, bd = np.empty((n, 4 * nv, 4 * nv)), np.empty((n, 4 * nv, nv))
-        f = np.ascontiguousarray
-        discrete_elastic(f(a_r[:, nv:, :]), f(minv), k, de, binv, dt / substeps, int(substeps),
-                         ad, bd)  # fmt: skip
-        if fb is not None:
-            ad -= bd @ fb
-        return LTVModel(A=ad, B=bd, C=c, dt=float(dt))
     a = np.zeros((n, 4 * nv, 4 * nv))
     a[:, :nx2, :nx2] = a_r
     a[:, nv:nx2, :nv] -= minv * k  # - M^-1 K (columns scaled)
@@ -119,12 +144,16 @@ def elastic_ltv(
 
 
 def frame_jacobians(model: Any, frame: str, q: ArrayLike) -> FloatArray:
-    """The frame's position Jacobians ``(T, 3, nv)`` (world-aligned) at ``q`` ``(T, nq)``."""
-    from twolink_pin.task.ik import frame_id
+    """The frame's position Jacobians ``(T, 3, nv)`` (world-aligned) at ``q`` ``(T, nq)``
+    (compiled for the models the compiled kernels take, Pinocchio otherwise)."""
+    from twolink_pin.task.ik import frame_along, frame_id
 
     fid = frame_id(model, frame)
-    data = model.createData()
     qs = np.asarray(q, dtype=float)
+    compiled = frame_along(model, fid, qs, jacobians=True)
+    if compiled is not None:
+        return compiled[1]
+    data = model.createData()
     out = np.empty((qs.shape[0], 3, model.nv))
     for t, qt in enumerate(qs):
         out[t] = pin.computeFrameJacobian(model, data, qt, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
@@ -132,26 +161,18 @@ def frame_jacobians(model: Any, frame: str, q: ArrayLike) -> FloatArray:
 
 
 def tool_output(ltv: LTVModel, jacobians: ArrayLike) -> LTVModel:
-    """``ltv`` with the tool position as its output (the module's augmentation).
+    """``ltv`` with the tool position as its output (the module's per-sample output matrix).
 
     Args:
         ltv: a model whose state starts with the link positions ``q`` (``nv`` of them).
-        jacobians: the tool's position Jacobians at the samples ``(N, 3, nv)`` (or ``N + 1``).
+        jacobians: the tool's position Jacobians at the samples ``(N, 3, nv)`` (or more
+            samples: the first ``N`` are used).
 
     Returns:
-        The model with state ``(x, y)``, ``nx + 3``, and ``C = [0 I_3]`` [m].
+        The model with the same state and ``C_t = [J_t 0]`` ``(N, 3, nx)`` [m].
     """
     jac = np.asarray(jacobians, dtype=float)
-    n, nx = ltv.n_samples, ltv.nx
-    nv = jac.shape[2]
-    nxt = nx + 3
-    nxt_j = np.minimum(np.arange(n) + 1, jac.shape[0] - 1)
-    a = np.zeros((n, nxt, nxt))
-    a[:, :nx, :nx] = ltv.A
-    a[:, nx:, :nx] = jac[nxt_j] @ ltv.A[:, :nv, :]
-    b = np.zeros((n, nxt, ltv.nu))
-    b[:, :nx] = ltv.B
-    b[:, nx:] = jac[nxt_j] @ ltv.B[:, :nv, :]
-    c = np.zeros((3, nxt))
-    c[:, nx:] = np.eye(3)
-    return LTVModel(A=a, B=b, C=c, dt=ltv.dt)
+    n, nv = ltv.n_samples, jac.shape[2]
+    c = np.zeros((n, 3, ltv.nx))
+    c[:, :, :nv] = jac[:n]
+    return LTVModel(A=ltv.A, B=ltv.B, C=c, dt=ltv.dt)

@@ -1,61 +1,34 @@
-r"""A compiled (numba) twin of :func:`ilc.riccati.norm_optimal_step` for LTV models.
+r"""The compiled (numba) back end of :func:`ilc.norm_optimal_step` (``method="numba"``).
 
-The same backward Riccati recursion and forward pass (see :mod:`ilc.riccati` for the
-equations), with the masked output weight of
-:func:`twolink_pin.learning.model_based.ltv_norm_optimal_step`:
-output sample ``t`` enters the cost through ``C_t = D_t C``, ``D_t = diag(mask_t)``. The Python
-loop costs tens of microseconds per sample in NumPy call overhead; compiled with explicit loops
-and a small Cholesky solve (``S_t`` is symmetric positive definite), a sample of the two-link
-arm costs well under a microsecond, so the step no longer dominates a model-based update.
-Beyond the two-link arm's state (``nx > 4``) the backward pass's matrix products go to BLAS
-(``np.dot`` inside numba: 3-4x faster than loops at 6-7 joints) in an equivalent form with fewer
-products, :math:`\tilde P = P - P B L`, :math:`P \leftarrow C_t^T Q C_t + A^T \tilde P A`, with
-:math:`L = S^{-1} (P B)^T` applied to :math:`A z` (:math:`K = L A`). Imported lazily (numba is
-loaded on the first call; the kernel is cached on disk). Tests hold it equal to
-:func:`ilc.riccati.norm_optimal_step` and to the lifted solution.
+The backward Riccati recursion and forward pass of :mod:`ilc.riccati` (see it for the
+equations), with a masked output weight: output sample ``t`` enters the cost through ``D_t C_t``,
+``D_t = diag(mask_t)``, ``C_t`` one output matrix or one per sample. The NumPy loop costs tens
+of microseconds per sample in call overhead; compiled with explicit loops and the shared small
+Cholesky solve (:mod:`ilc._cholesky_numba`; ``S_t`` is symmetric positive definite), a sample
+of the two-link arm costs well under a microsecond, so the step no longer dominates a
+model-based update. Beyond the two-link arm's state (``nx > 4``) the backward pass's matrix
+products go to BLAS (``np.dot`` inside numba: 3-4x faster than loops at 6-7 joints) in an
+equivalent form with fewer products,
+:math:`\tilde P = P - P B L`, :math:`P \leftarrow C_t^T Q C_t + A^T \tilde P A`, with :math:`L =
+S^{-1} (P B)^T` applied to :math:`A z` (:math:`K = L A`). Imported lazily by
+:mod:`ilc.optimal_step` (numba is loaded on the first call; the kernel is cached on disk). It
+checks nothing: the entry point does.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True)
-def _cholesky_solve(s: Any, x: Any, factor: Any) -> None:  # pragma: no cover - compiled
-    """``x`` overwritten by ``s^-1 x`` for a small SPD ``s`` (its Cholesky factor in ``factor``);
-    row-oriented, so the inner loops run along the rows of ``x``."""
-    m, cols = s.shape[0], x.shape[1]
-    for i in range(m):
-        for k in range(i + 1):
-            acc = s[i, k]
-            for p in range(k):
-                acc -= factor[i, p] * factor[k, p]
-            factor[i, k] = math.sqrt(acc) if i == k else acc / factor[k, k]
-    for i in range(m):  # forward: L y = x
-        for p in range(i):
-            f = factor[i, p]
-            for c in range(cols):
-                x[i, c] -= f * x[p, c]
-        d = 1.0 / factor[i, i]
-        for c in range(cols):
-            x[i, c] *= d
-    for i in range(m - 1, -1, -1):  # backward: L^T z = y
-        for p in range(i + 1, m):
-            f = factor[p, i]
-            for c in range(cols):
-                x[i, c] -= f * x[p, c]
-        d = 1.0 / factor[i, i]
-        for c in range(cols):
-            x[i, c] *= d
+from ilc._cholesky_numba import cholesky, solve
 
 
 @njit(cache=True)
 def _output_weight(c: Any, mask_j: Any, q: Any, cq: Any, cqc: Any) -> None:  # pragma: no cover
-    """``cq = C_j^T Q`` and ``cqc = C_j^T Q C_j`` for ``C_j = D_j C``, ``D_j = diag(mask_j)``."""
+    """``cq = C_j^T Q`` and ``cqc = C_j^T Q C_j`` for ``C_j = D_j C``, ``D_j = diag(mask_j)``
+    (``c`` the sample's output matrix)."""
     ny, nx = c.shape
     for i in range(nx):
         for k in range(ny):
@@ -83,14 +56,13 @@ def _backward_loops(
 ) -> None:  # pragma: no cover - compiled
     """The backward pass in loops: ``gains[j] = K_j = S^-1 B^T P A`` (the gain on ``z_j``)."""
     n, nx = a.shape[0], a.shape[1]
-    nu, ny = b.shape[2], c.shape[0]
+    nu, ny = b.shape[2], c.shape[1]
     p = np.zeros((nx, nx))
     s = np.zeros(nx)
     pb = np.empty((nx, nu))
     sm = np.empty((nu, nu))
     rhs = np.empty((nu, nx + 1))
     sol = np.empty((nu, nx + 1))
-    chol = np.zeros((nu, nu))
     acl = np.empty((nx, nx))
     t = np.empty((nx, nx))
     s_new = np.empty(nx)
@@ -120,7 +92,8 @@ def _backward_loops(
                 acc += bj[m, i] * s[m]
             rhs[i, nx] = acc
         sol[:, :] = rhs
-        _cholesky_solve(sm, sol, chol)
+        cholesky(sm)
+        solve(sm, sol, 0, nx + 1)
         for i in range(nu):
             for k in range(nx):
                 gains[j, i, k] = sol[i, k]
@@ -133,7 +106,7 @@ def _backward_loops(
                 acl[i, k] = acc
         for i in range(ny):  # C_j = D_j C; cq = C_j^T Q
             for k in range(nx):
-                cj[i, k] = c[i, k] if mask[j, i] else 0.0
+                cj[i, k] = c[j if c.shape[0] > 1 else 0, i, k] if mask[j, i] else 0.0
         for i in range(nx):
             for k in range(ny):
                 acc = 0.0
@@ -176,13 +149,13 @@ def _backward_blas(
     """The backward pass with BLAS products: ``gains[j] = L_j = S^-1 (P B)^T`` (the gain on
     ``A_j z_j``: ``K_j = L_j A_j``), ``P~ = P - P B L``, ``P = C_j^T Q C_j + A^T P~ A``."""
     n, nx = a.shape[0], a.shape[1]
-    nu, ny = b.shape[2], c.shape[0]
+    nu, ny = b.shape[2], c.shape[1]
+    per_sample = c.shape[0] > 1
     p = np.zeros((nx, nx))
     s = np.zeros(nx)
     sol = np.empty((nu, nx + 1))  # [(P B)^T | B^T s], then S^-1 of it: [L | ff]
     pbt = np.empty((nu, nx))  # (P B)^T = B^T P
     sm = np.empty((nu, nu))
-    chol = np.zeros((nu, nu))
     t = np.empty((nx, nx))
     corr = np.empty((nx, nx))
     s_t = np.empty(nx)
@@ -190,7 +163,7 @@ def _backward_blas(
     cqc_all = np.empty((nx, nx))
     cq = np.empty((nx, ny))
     cqc = np.empty((nx, nx))
-    _output_weight(c, np.ones(ny, dtype=np.bool_), q, cq_all, cqc_all)
+    _output_weight(c[0], np.ones(ny, dtype=np.bool_), q, cq_all, cqc_all)
     for j in range(n - 1, -1, -1):
         aj, bj = a[j], b[j]
         np.dot(bj.T, p, pbt)  # (P B)^T = B^T P, P symmetric
@@ -204,7 +177,8 @@ def _backward_blas(
                 sm[i, k] += r[i, k]
             for k in range(nx):
                 sol[i, k] = pbt[i, k]
-        _cholesky_solve(sm, sol, chol)
+        cholesky(sm)
+        solve(sm, sol, 0, nx + 1)
         for i in range(nu):
             for k in range(nx):
                 gains[j, i, k] = sol[i, k]
@@ -222,10 +196,10 @@ def _backward_blas(
         full = True
         for i in range(ny):
             full = full and mask[j, i]
-        if full:
+        if full and not per_sample:
             cq_j, cqc_j = cq_all, cqc_all
         else:
-            _output_weight(c, mask[j], q, cq, cqc)
+            _output_weight(c[j if per_sample else 0], mask[j], q, cq, cqc)
             cq_j, cqc_j = cq, cqc
         for i in range(nx):
             for k in range(i + 1):
@@ -293,7 +267,7 @@ def masked_riccati_step(
     Args:
         a: ``(N, nx, nx)`` state matrices.
         b: ``(N, nx, nu)`` input matrices.
-        c: ``(ny, nx)`` output matrix.
+        c: ``(ny, nx)`` output matrix, or one per sample ``(N, ny, nx)``.
         mask: ``(N, ny)`` bool, the output samples in the cost.
         q: ``(ny, ny)`` error weight (PSD).
         r: ``(nu, nu)`` input-change weight (PD).
@@ -303,6 +277,7 @@ def masked_riccati_step(
         ``du`` of shape ``(N, nu)``.
     """
     f = np.ascontiguousarray
+    c = c[None] if np.ndim(c) == 2 else c
     return np.asarray(
         _step(f(a, float), f(b, float), f(c, float), f(mask, bool), f(q, float), f(r, float),
               f(e, float))
