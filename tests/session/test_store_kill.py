@@ -20,10 +20,11 @@ REPO = Path(__file__).resolve().parents[2]
 FILES = ("measured.csv", "aligned.npz", "next.csv")
 
 #: commits trials in a loop and now and then rolls back one or two (a seeded choice), printing
-#: "do <op> <target>" before each step and "state <last>" after it; file contents depend only on
-#: (trial, name), so the parent can check every byte
+#: "do <op> <target>" before each step and "state <last>" after it, each line one write(2) (a
+#: print under PYTHONUNBUFFERED=1 writes its words one by one, and a kill between them left a
+#: bare "state"); file contents depend only on (trial, name), so the parent can check every byte
 WRITER = r"""
-import hashlib, random, sys
+import hashlib, os, random, sys
 from twolink_pin.exceptions import SessionStoreError
 from twolink_pin.session.store import SessionStore
 
@@ -32,22 +33,25 @@ def content(k, name):
     size = 1 + int.from_bytes(seed[:3], "big") % 150_000
     return (seed * (size // 32 + 1))[:size]
 
+def say(*words):
+    os.write(1, (" ".join(map(str, words)) + "\n").encode())
+
 directory, rng = sys.argv[1], random.Random(int(sys.argv[2]))
 try:
     store = SessionStore.open(directory)
 except SessionStoreError:  # not created yet
     store = SessionStore.create(directory, {"seed": 1}, {"u0.csv": content(0, "u0.csv")})
-print("state", store.last, flush=True)
+say("state", store.last)
 while True:
     if store.last >= 3 and rng.random() < 0.15:
         target = store.last - rng.randint(1, 2)
-        print("do rollback", target, flush=True)
+        say("do rollback", target)
         store.rollback(target)
     else:
         k = store.last + 1
-        print("do commit", k, flush=True)
+        say("do commit", k)
         store.commit_trial({n: content(k, n) for n in ("measured.csv", "aligned.npz", "next.csv")})
-    print("state", store.last, flush=True)
+    say("state", store.last)
 """
 
 
@@ -95,7 +99,8 @@ def test_sigkill_at_random_instants_leaves_the_last_complete_trial(tmp_path: Pat
             rest = proc.stdout.read()  # through the same buffer as readline: no line is lost
             proc.stdout.close()
             assert proc.wait(timeout=30) == -signal.SIGKILL
-        lines = [ready.strip(), *rest.splitlines()]
+        # whole lines only (a line is one write, but keep the parse honest all the same)
+        lines = [ready.strip(), *rest.splitlines()[: rest.count("\n")]]
         ops += sum(line.startswith("do") for line in lines)
 
         with SessionStore.open(directory) as store:  # cleans what the kill left
