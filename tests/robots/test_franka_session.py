@@ -53,6 +53,32 @@ def cli(*args: object) -> subprocess.CompletedProcess[str]:
     return out
 
 
+#: attempts of ``session run`` that may end in a trial refused for lost samples
+ATTEMPTS = 3
+
+
+def run_trials(d: object, trials: int) -> list[tuple[str, ...]]:
+    """The trial lines of ``session run d --trials trials``, run again (as an operator would) for
+    the trials left when one was refused for lost samples: franky-sim is not real time, and a
+    client kept off the CPU for more than ``ROBOT_MAX_GAP`` cycles (a busy machine: 91 ms once)
+    loses samples; that trial is refused, nothing is learnt from it, the session keeps the
+    trials before it. Any other failure fails the test."""
+    lines: list[tuple[str, ...]] = []
+    for _ in range(ATTEMPTS):
+        left = trials - len(lines)
+        cmd = [sys.executable, "-m", "twolink_pin.cli", "session", "run", str(d), "--franka",
+               HOST, "--realtime", "ignore", "--trials", str(left)]  # fmt: skip
+        out = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ),
+                             timeout=3600)  # fmt: skip
+        lines += LINE.findall(out.stdout)
+        if out.returncode == 0:
+            return lines
+        assert re.search(
+            r"more than max_gap=50 sample periods .*: samples were lost", out.stderr
+        ), out.stderr[-3000:]
+    raise AssertionError(f"{ATTEMPTS} attempts of session run each lost samples")
+
+
 def test_ten_trials_on_franky_sim_cut_the_error_50x_to_the_repeatability_floor(
     franky_server: str, tmp_path
 ) -> None:
@@ -64,9 +90,8 @@ def test_ten_trials_on_franky_sim_cut_the_error_50x_to_the_repeatability_floor(
         "--q-goal", numbers(goal), "--horizon", 3, "--dt", 0.001, "--fb-kp", numbers(KP),
         "--fb-kd", numbers(KD), "--r-weight", 1e-7, "--model", ROTORS,
     )  # fmt: skip
-    run = cli("session", "run", d, "--franka", HOST, "--realtime", "ignore", "--trials", TRIALS)
-    lines = LINE.findall(run.stdout)
-    assert [int(x[0]) for x in lines] == list(range(1, TRIALS + 1)), run.stdout
+    lines = run_trials(d, TRIALS)
+    assert [int(x[0]) for x in lines] == list(range(1, TRIALS + 1)), lines
     rms = np.array([float(x[1]) for x in lines])
     with LearningSession.open(d, writable=False) as session:
         plan = session.plan
