@@ -95,6 +95,7 @@ def test_left_out_the_defaults_hold(
 @pytest.mark.parametrize(
     ("flags", "message"),
     [
+        (["--retries", "-1"], r"--retries: expected an integer >= 0, got -1"),
         (["--tracking-bound", "0"], r"--tracking-bound: expected a finite number > 0, got 0"),
         (["--tracking-bound", "nan"], r"--tracking-bound: expected a finite number > 0, got nan"),
         (["--torque-rate", "-5"], r"--torque-rate: expected a finite number > 0, got -5"),

@@ -17,13 +17,16 @@ import os
 import re
 import subprocess
 import sys
+from typing import Any
 
 import numpy as np
 import pytest
 from conftest import FINGERS, HOST, fr3_urdf
 from test_franka_runner import ARMATURE, KD, KP, Q_START
 
+from twolink_pin.exceptions import TrialLogError
 from twolink_pin.robots.franka import FrankaRunner
+from twolink_pin.robots.session_run import ROBOT_MAX_GAP
 from twolink_pin.session.learning_session import LearningSession
 from twolink_pin.session.resample import align_trial
 
@@ -53,30 +56,32 @@ def cli(*args: object) -> subprocess.CompletedProcess[str]:
     return out
 
 
-#: attempts of ``session run`` that may end in a trial refused for lost samples
-ATTEMPTS = 3
+#: times a trial that lost samples is run again (franky-sim is not real time: a client kept off
+#: the CPU for more than ``ROBOT_MAX_GAP`` cycles, 91 ms once on a busy machine, loses samples)
+RETRIES = 3
 
 
 def run_trials(d: object, trials: int) -> list[tuple[str, ...]]:
-    """The trial lines of ``session run d --trials trials``, run again (as an operator would) for
-    the trials left when one was refused for lost samples: franky-sim is not real time, and a
-    client kept off the CPU for more than ``ROBOT_MAX_GAP`` cycles (a busy machine: 91 ms once)
-    loses samples; that trial is refused, nothing is learnt from it, the session keeps the
-    trials before it. Any other failure fails the test."""
-    lines: list[tuple[str, ...]] = []
-    for _ in range(ATTEMPTS):
-        left = trials - len(lines)
-        cmd = [sys.executable, "-m", "twolink_pin.cli", "session", "run", str(d), "--franka",
-               HOST, "--realtime", "ignore", "--trials", str(left)]  # fmt: skip
-        out = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ),
-                             timeout=3600)  # fmt: skip
-        lines += LINE.findall(out.stdout)
-        if out.returncode == 0:
-            return lines
-        assert re.search(
-            r"more than max_gap=50 sample periods .*: samples were lost", out.stderr
-        ), out.stderr[-3000:]
-    raise AssertionError(f"{ATTEMPTS} attempts of session run each lost samples")
+    """The trial lines of ``session run d --trials trials --retries RETRIES``."""
+    out = cli("session", "run", d, "--franka", HOST, "--realtime", "ignore", "--trials", trials,
+              "--retries", RETRIES)  # fmt: skip
+    return LINE.findall(out.stdout)
+
+
+def run_aligned(runner: FrankaRunner, ff: Any, plan: Any) -> np.ndarray:
+    """The angles of ``ff`` run once on the grid, homed first; run again (as ``session run``
+    does) when the log lost samples."""
+    for _ in range(RETRIES + 1):
+        runner.home(ff.q_ref[0])
+        measured = runner.run(ff)
+        try:
+            trial = align_trial(measured, plan.dt, plan.n_samples, plan.joint_names,
+                                max_gap=ROBOT_MAX_GAP)  # fmt: skip
+        except TrialLogError as exc:
+            assert "samples were lost" in str(exc), exc
+            continue
+        return np.asarray(trial.q)
+    raise AssertionError(f"{RETRIES + 1} runs of the last input each lost samples")
 
 
 def test_ten_trials_on_franky_sim_cut_the_error_50x_to_the_repeatability_floor(
@@ -101,12 +106,8 @@ def test_ten_trials_on_franky_sim_cut_the_error_50x_to_the_repeatability_floor(
             HOST, realtime="ignore", kp=plan.gains[0], kd=plan.gains[1],
             joint_names=plan.joint_names,
         )  # fmt: skip
-        q = []
         try:
-            for _ in range(2):
-                runner.home(ff.q_ref[0])
-                trial = align_trial(runner.run(ff), plan.dt, plan.n_samples, plan.joint_names)
-                q.append(trial.q)
+            q = [run_aligned(runner, ff, plan) for _ in range(2)]
         finally:
             runner.close()
         mask = plan.mask

@@ -2,7 +2,8 @@
 
 ::
 
-    twolink-ilc session run DIR --franka HOST [--trials K] [--realtime enforce|ignore]
+    twolink-ilc session run DIR --franka HOST [--trials K] [--retries N]
+        [--realtime enforce|ignore]
         [--tracking-bound RAD] [--torque-limit NM,...] [--torque-rate NM_S]
         [--collision-torque NM,... --collision-force N,...]
         [--homing-kp KP,...] [--homing-kd KD,...] [--homing-speed RAD_S]
@@ -11,7 +12,9 @@
 
 Each trial: the next input, homing to its start, the trial through the robot's client
 (:class:`~twolink_pin.robots.franka.FrankaRunner`), recorded; one line per trial (RMS, max
-error, missed cycles, clipped samples). An aborted trial prints one line naming the cause and
+error, missed cycles, clipped samples). A trial that lost samples (more than 50 control cycles in
+a row without one) is run again, up to ``--retries`` times, with one line saying so. An aborted
+trial prints one line naming the cause and
 the sample, is not recorded, and ends the command with status 1; the session stays at its last
 committed trial (also after a kill at any instant). Every limit and homing flag left out keeps
 the safe default of :class:`~twolink_pin.robots.runner.SafetyLimits` and
@@ -55,6 +58,10 @@ def add_run_parser(sub: Any) -> None:
                      help="a Franka (FR3, Panda) through libfranka at this address (the FCI's, "
                      "or 127.0.0.1 for franky-sim)")  # fmt: skip
     run.add_argument("--trials", type=int, default=1, help="how many trials (default 1)")
+    run.add_argument("--retries", type=int, default=None, metavar="N",
+                     help="run a trial that lost samples (more than 50 control cycles in a "
+                     "row) again, up to N times (default 1); each is noted in "
+                     "robot_aborts.json")  # fmt: skip
     run.add_argument("--realtime", choices=("enforce", "ignore"), default="enforce",
                      help="libfranka's real-time check: enforce (a real robot, a real-time "
                      "kernel; default) or ignore (a simulator)")  # fmt: skip
@@ -166,8 +173,11 @@ def run_run(args: argparse.Namespace) -> int:
     """``session run``: ``--trials`` trials on the robot."""
     from twolink_pin.cli._session_open import open_session
     from twolink_pin.robots.franka import FrankaRunner
-    from twolink_pin.robots.session_run import run_session_trials
+    from twolink_pin.robots.session_run import RETRIES, run_session_trials
 
+    retries = RETRIES if args.retries is None else args.retries
+    if retries < 0:
+        raise InputError(f"--retries: expected an integer >= 0, got {retries}", "--retries")
     with open_session(args.dir, writable=True) as session:
         limits, homing, collision = robot_options(args, len(session.joint_names))
         kp, kd = session.plan.gains
@@ -177,7 +187,10 @@ def run_run(args: argparse.Namespace) -> int:
             collision_thresholds=collision,
         )  # fmt: skip
         try:
-            run_session_trials(session, runner, args.trials, lambda line: print(line, flush=True))
+            run_session_trials(
+                session, runner, args.trials, lambda line: print(line, flush=True),
+                retries=retries,
+            )  # fmt: skip
         finally:
             runner.close()
     return 0

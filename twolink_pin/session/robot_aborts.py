@@ -7,7 +7,9 @@ worth knowing, so :func:`append_abort` adds one entry per abort to this file (wr
 atomically, under the session's writer lock), and ``twolink-ilc session status`` lists them.
 An entry: ``before_trial`` (the trial it was to be), ``stage`` (``"homing"`` or ``"trial"``),
 ``cause``, ``sample``, ``message`` and, for an abort during a trial, ``robot`` (its robot log's
-figures: cycles, missed cycles, clipped samples, the homing residual).
+figures: cycles, missed cycles, clipped samples, the homing residual). A trial that ran to its
+end but lost samples, and was run again, is noted the same way with the cause
+``"lost-samples"`` (:mod:`~twolink_pin.robots.session_run`).
 """
 
 from __future__ import annotations
