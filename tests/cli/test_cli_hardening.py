@@ -373,6 +373,10 @@ SETUP_CALLS = [
     (lambda: LawSpec("pd", gain=True), "gain", r"^gain: expected a finite number >= 0, got True"),
     (lambda: LawSpec("model-based-constrained", u_max="5"), "u_max",
      r"^u_max: expected finite numbers > 0 \[N m\], got '5'"),
+    (lambda: LawSpec("model-based-task", task_model="x"), "task_model",
+     r"^task_model: expected 'auto', 'elastic' or 'rigid', got 'x'"),
+    (lambda: LawSpec("model-based", task_model="rigid"), "task_model",
+     r"^task_model: only the law 'model-based-task' takes a model choice, got law 'model-based'"),
 ]  # fmt: skip
 
 

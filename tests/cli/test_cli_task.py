@@ -52,6 +52,34 @@ def test_a_joint_space_law_on_a_tool_path_reports_the_tool_error(tmp_path: Path)
     assert len(data["tool_rms_mm"]) == 2 and data["tool_rms_mm"][-1] < data["tool_rms_mm"][0]
 
 
+def test_the_task_model_is_chosen_and_recorded(tmp_path: Path) -> None:
+    """``--task-model rigid`` learns with the rigid arm on elastic joints (and still learns);
+    ``auto`` takes the effects' joints; results.json records a choice only when made."""
+    from twolink_pin import ILCSetup, LawSpec
+
+    elastic = "elasticity=2e4,gear_damping=10"
+    laws = {}
+    for choice in ("auto", "rigid"):
+        setup = ILCSetup(law=LawSpec("model-based-task", task_model=choice), robot="ur5_robot",
+                         q_start=(0, -1.2, 1.5, -1.9, -1.57, 0), tool="tool0",
+                         path=CIRCLE[1], horizon=1.1, effects=elastic)  # fmt: skip
+        laws[choice] = setup.resolve().law
+    assert laws["auto"].elasticity is not None and laws["rigid"].elasticity is None
+    out = tmp_path / "rigid"
+    rc = main(["run", "--law", "model-based-task", *UR5, *CIRCLE, "--effects", elastic,
+               "--task-model", "rigid", "--u0", "model", "--trials", "3", "--out",
+               str(out)])  # fmt: skip
+    assert rc == 0
+    data = json.loads((out / "results.json").read_text())
+    assert data["parameters"]["law"]["task_model"] == "rigid"
+    assert data["tool_rms_mm"][-1] < 0.2 * data["tool_rms_mm"][0]
+    rc = main(["run", "--law", "model-based-task", *UR5, *CIRCLE, "--trials", "1", "--out",
+               str(tmp_path / "auto")])  # fmt: skip
+    assert rc == 0
+    data = json.loads((tmp_path / "auto" / "results.json").read_text())
+    assert "task_model" not in data["parameters"]["law"]
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
@@ -66,6 +94,11 @@ def test_a_joint_space_law_on_a_tool_path_reports_the_tool_error(tmp_path: Path)
          r"--path: path: sample \d+ \(t = .* s\) at \(.*\) m is out of reach of 'tool0'"),
         (["--law", "pd", *UR5, *CIRCLE, "--q-goal=0,0,0,0,0,0"], r"--path: path: the tool path "
          r"is the reference; give it without"),
+        (["--law", "pd", *UR5, *CIRCLE, "--task-model", "rigid"], r"--task-model: task_model: "
+         r"only the law 'model-based-task' takes a model choice, got law 'pd'"),
+        (["--law", "model-based-task", *UR5, *CIRCLE, "--task-model", "elastic"],
+         r"--task-model: task_model: 'elastic' learns with the elastic joints of the effects, "
+         r"but the effects '' hold none"),
     ],
 )  # fmt: skip
 def test_bad_task_options_exit_1_naming_the_flag(

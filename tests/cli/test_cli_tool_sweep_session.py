@@ -157,3 +157,18 @@ def test_bad_tool_options_of_session_new_exit_1_and_create_nothing(
     assert rc == 1 and len(err.splitlines()) == 1, err
     assert re.search(message, err), err
     assert not (session / "config.json").exists()
+
+
+def test_a_sweep_takes_the_task_model_for_its_task_law_only(tmp_path: Path) -> None:
+    """``--task-model rigid`` reaches ``model-based-task`` and no other law of the sweep (which
+    would refuse it); the journal's key records it for that law alone."""
+    out = tmp_path / "sweep"
+    rc = main(["sweep", "--laws", "model-based-task,inverse-jacobian", "--m1", "1.0:1.4",
+               "--samples", "1", "--trials", "2", "--workers", "1", "--no-progress", *TOOL,
+               "--effects", "elasticity=2e3", "--task-model", "rigid", "--out", str(out)])  # fmt: skip
+    assert rc == 0
+    data = json.loads((out / "sweep.json").read_text())
+    assert set(data["summary"]) == {"model-based-task", "inverse-jacobian"}
+    laws = json.loads((out / "runs.jsonl").read_text().splitlines()[0])["sweep"]["laws"]
+    assert laws["model-based-task"]["task_model"] == "rigid"
+    assert "task_model" not in laws["inverse-jacobian"]

@@ -57,7 +57,7 @@ FLAGS = {
     "trials": "--trials", "tol": "--tol", "u0": "--u0", "plant": "--plant",
     "reference": "--reference", "samples": "--samples", "workers": "--workers",
     "adapt": "--adapt", "effects": "--effects", "tool": "--tool", "path": "--path",
-    "sensor": "--sensor",
+    "sensor": "--sensor", "task_model": "--task-model",
 }  # fmt: skip
 
 
@@ -175,6 +175,7 @@ def check_out_file(path: Path, option: str = "--html") -> Path:
 
 def add_setup_arguments(p: argparse.ArgumentParser) -> None:
     """The options that describe an experiment (plant, reference, feedback, law options)."""
+    from twolink_pin.experiments.law_spec import TASK_MODELS
     from twolink_pin.experiments.setup import PLANTS
 
     g = p.add_argument_group("experiment")
@@ -254,6 +255,11 @@ def add_setup_arguments(p: argparse.ArgumentParser) -> None:
                      "every trial and learn with the identified arm: payload@FRAME, links, "
                      "links:LINK,..., friction, viscous, coulomb, armature or all; repeat the "
                      "flag for several (default: a fixed model)")  # fmt: skip
+    law.add_argument("--task-model", choices=TASK_MODELS, default="auto",
+                     help="model-based-task: the model it learns with: auto (default: the "
+                     "elastic joints of --effects, the rigid arm without), elastic (those "
+                     "joints, required) or rigid (the rigid arm: half the cost of a trial on "
+                     "an elastic arm, a few more trials)")  # fmt: skip
 
 
 def add_effects_argument(p: argparse.ArgumentParser) -> None:
@@ -305,6 +311,7 @@ def setup_from_args(args: argparse.Namespace, law: str, true: dict[str, float]) 
         spec = LawSpec(
             name=law, gain=args.gain, kp=args.kp, kd=args.kd, q_cutoff=args.q_cutoff,
             q_order=args.q_order, lead=args.lead, r_weight=args.r_weight, adapt=_adapt(args),
+            task_model=getattr(args, "task_model", "auto"),
         )  # fmt: skip
         return ILCSetup(
             law=spec, plant=args.plant, true_params=true,

@@ -181,7 +181,8 @@ def run(args: argparse.Namespace) -> int:
     if not ranges:
         ranges = dict(DEFAULT_RANGES)
         flags = {k: f"--{k}" for k in ranges}
-    laws = [LawSpec(**{**vars(base.law), "name": name}) for name in names]
+    laws = [LawSpec(**{**vars(base.law), "name": name, "task_model": base.law.task_model
+                       if name == "model-based-task" else "auto"}) for name in names]  # fmt: skip
     for spec in laws:
         spec.check_plant(base.plant)  # a law the plant cannot run fails here, before any run
     check_names(base.robot, list(ranges), base.locked_joints, "--vary")

@@ -420,7 +420,8 @@ def build_law(
     """``setup.law`` built on ``model`` from the reference and gains already worked out (the
     set-up is asked for nothing it would compute again)."""
     if setup.law.name in TASK_LAWS:
-        return build_task_law(setup, model, setup.law.name, setup.law.r_weight)
+        return build_task_law(setup, model, setup.law.name, setup.law.r_weight,
+                              setup.law.task_model)  # fmt: skip
     start = np.asarray(reference.q[0], dtype=np.float64)
     context = _Context(setup.plant, setup.dt, setup.n_samples, start, gains, setup.feedback)
     return setup.law.build(context, model)

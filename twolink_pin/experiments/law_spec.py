@@ -52,6 +52,9 @@ LAWS = (
 LIMITED = ("model-based-constrained", "model-based-clipped")
 #: laws that relinearise the model arm along each trial (nonlinear plant only)
 MODEL_BASED = tuple(name for name in LAWS if name.startswith("model-based"))
+#: the model ``model-based-task`` learns with: ``"auto"`` the elastic joints of the set-up's
+#: effects (the rigid arm without), ``"elastic"`` (those joints, required), ``"rigid"``
+TASK_MODELS = ("auto", "elastic", "rigid")
 #: Default ``gain`` per model-free law (tuned on the default set-up, docs/nonlinear-ilc.md).
 DEFAULT_GAINS = {"p": 1.0, "d": 2.0, "pd": 1.0}
 
@@ -101,6 +104,10 @@ class LawSpec:
         adapt: model-based only: the model arm's unknowns to re-identify after every trial
             (:func:`twolink_pin.identify`'s words, e.g. ``("payload@tool0",)``); ``None``: a
             fixed model (:class:`~twolink_pin.learning.adaptive.AdaptiveModel`).
+        task_model: ``model-based-task`` only: the model it linearises, one of
+            :data:`TASK_MODELS`; ``"rigid"`` learns with the rigid arm on an arm with elastic
+            joints (14 states instead of 28 on 7 joints: a trial costs about half, it takes a
+            few more trials; ``docs/task-space.md``).
     """
 
     name: str = "model-based"
@@ -116,9 +123,17 @@ class LawSpec:
     gamma_delay: int = 3
     average: int = 3
     adapt: tuple[str, ...] | None = None
+    task_model: str = "auto"
 
     def __post_init__(self) -> None:
         as_choice("law", self.name, LAWS)
+        as_choice("task_model", self.task_model, TASK_MODELS)
+        if self.task_model != "auto" and self.name != "model-based-task":
+            raise InputError(
+                f"task_model: only the law 'model-based-task' takes a model choice, got law "
+                f"{self.name!r} with task_model {self.task_model!r}",
+                "task_model",
+            )
         if self.adapt is not None:
             from twolink_pin.learning.adaptive import as_parameters
 
@@ -223,7 +238,7 @@ class LawSpec:
         if self.name in ("model-based-task", "inverse-jacobian"):
             from twolink_pin.experiments.task_setup import build_task_law
 
-            return build_task_law(setup, model_arm, self.name, self.r_weight)
+            return build_task_law(setup, model_arm, self.name, self.r_weight, self.task_model)
         if self.name == "model-based":
             from twolink_pin.learning.model_based import ModelBasedILC
 

@@ -253,6 +253,8 @@ class ILCSetup:
         out["true_params"], out["model_params"] = dict(self.true_params), dict(self.model_params)
         if out["law"].get("adapt") is None:  # a fixed-model law: as before adapt existed
             out["law"].pop("adapt", None)
+        if out["law"].get("task_model") == "auto":  # as before the option existed
+            out["law"].pop("task_model", None)
         if not self.gravity_compensated:  # as before the option existed
             out.pop("gravity_compensated")
         out = {k: v for k, v in out.items() if k not in ("effects", "tool", "path", "sensor") or v}

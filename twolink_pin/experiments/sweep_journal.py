@@ -60,13 +60,21 @@ def sweep_key(
     base.pop("law", None)
     key = {
         "setup": base,
-        "laws": {name: asdict(spec) for name, spec in laws.items()},
+        "laws": {name: _law_key(spec) for name, spec in laws.items()},
         "ranges": {k: list(v) for k, v in ranges.items()},
         "samples": samples,
         "seed": seed,
     }
     normalised: dict[str, Any] = json.loads(json.dumps(key))
     return normalised
+
+
+def _law_key(spec: Any) -> dict[str, Any]:
+    """A law's options in the key; ``task_model`` only when chosen (as before it existed)."""
+    out = asdict(spec)
+    if out.get("task_model") == "auto":
+        out.pop("task_model")
+    return out
 
 
 def _differences(old: Any, new: Any, path: str = "") -> list[str]:

@@ -23,6 +23,7 @@ from twolink_pin.exceptions import InputError
 if TYPE_CHECKING:  # pragma: no cover
     import ilc
     from twolink_pin.model.arm import Arm
+    from twolink_pin.sim.effects import JointElasticity
     from twolink_pin.sim.references import Reference
     from twolink_pin.task.paths import ToolPath
     from twolink_pin.task.sensor import ToolSensor
@@ -54,6 +55,8 @@ def check_task_fields(setup: Any) -> None:
             "(--tool FRAME --path circle:radius=R,speed=V)",
             "law",
         )
+    if setup.law.task_model == "elastic":
+        task_elasticity(setup, "elastic")
     sensor = getattr(setup, "sensor", "")
     if not isinstance(sensor, str):
         raise InputError(f"sensor: expected text rate=HZ,latency=S,noise=M, got {sensor!r}",
@@ -154,16 +157,40 @@ def tool_plant(setup: Any, arm_plant: Any) -> tuple[ilc.Plant, FloatArray]:
     return plant, sensor.seen(tool_path(setup).position[: setup.n_samples], setup.dt)
 
 
-def build_task_law(setup: Any, model_arm: Arm, name: str, r_weight: float | None) -> Any:
-    """The task-space law ``name`` on ``model_arm``; ``model-based-task`` assumes the elastic
-    joints of the set-up's effects (the rigid model without)."""
+def task_elasticity(setup: Any, task_model: str = "auto") -> JointElasticity | None:
+    """The elastic joints ``model-based-task`` learns with: those of the set-up's effects
+    (``task_model`` ``"auto"``: ``None`` without them; ``"elastic"``: required) or none
+    (``"rigid"``).
+
+    Raises:
+        InputError: ``task_model="elastic"`` with no elastic joints in the effects.
+    """
     from twolink_pin.sim.effects_spec import parse_effects
+
+    if task_model == "rigid":
+        return None
+    effects = parse_effects(setup.effects, "effects")
+    elasticity = None if effects is None else effects.elasticity
+    if task_model == "elastic" and elasticity is None:
+        raise InputError(
+            f"task_model: 'elastic' learns with the elastic joints of the effects, but the "
+            f"effects {setup.effects!r} hold none (add elasticity=N_M_RAD, or use 'auto' or "
+            "'rigid')",
+            "task_model",
+        )
+    return elasticity
+
+
+def build_task_law(
+    setup: Any, model_arm: Arm, name: str, r_weight: float | None, task_model: str = "auto"
+) -> Any:
+    """The task-space law ``name`` on ``model_arm``; ``model-based-task`` learns with the
+    model :func:`task_elasticity` gives for ``task_model``."""
     from twolink_pin.task.laws import InverseJacobianILC, TaskSpaceILC
 
     if name == "inverse-jacobian":
         return InverseJacobianILC(model_arm, setup.tool)
-    effects = parse_effects(setup.effects, "effects")
-    elasticity = None if effects is None else effects.elasticity
+    elasticity = task_elasticity(setup, task_model)
     r = TASK_R_WEIGHT if r_weight is None else r_weight
     return TaskSpaceILC(model_arm, setup.tool, elasticity=elasticity, r_weight=r)
 
