@@ -165,7 +165,8 @@ def test_a_sweep_takes_the_task_model_for_its_task_law_only(tmp_path: Path) -> N
     out = tmp_path / "sweep"
     rc = main(["sweep", "--laws", "model-based-task,inverse-jacobian", "--m1", "1.0:1.4",
                "--samples", "1", "--trials", "2", "--workers", "1", "--no-progress", *TOOL,
-               "--effects", "elasticity=2e3", "--task-model", "rigid", "--out", str(out)])  # fmt: skip
+               "--effects", "elasticity=2e3", "--task-model", "rigid",
+               "--out", str(out)])  # fmt: skip
     assert rc == 0
     data = json.loads((out / "sweep.json").read_text())
     assert set(data["summary"]) == {"model-based-task", "inverse-jacobian"}
