@@ -1,21 +1,20 @@
 """The exported HTML replay in a real browser: headless Chromium opens the file (no server, no
 network), renders it with WebGL, and the screenshot shows both link colours.
 
-Skipped when no Chromium is installed (CI installs Debian's ``chromium``); set
-``TWOLINK_CHROMIUM`` to the browser's path to use another binary.
+Skipped when no Chromium is installed (``headless_chromium``: CI installs Debian's
+``chromium``; ``TWOLINK_CHROMIUM`` names another binary).
 """
 
 from __future__ import annotations
 
 import colorsys
-import os
 import re
-import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
+from headless_chromium import SIZE, requires_chromium, run_chromium
 
 from twolink_pin import Arm
 from twolink_pin.model.urdf_template import LINK1_RGBA, LINK2_RGBA
@@ -23,55 +22,11 @@ from twolink_pin.viewer import Replay
 
 pytestmark = pytest.mark.browser
 
-_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable", "chrome")
-_SIZE = (800, 600)
-
-
-def _chromium() -> str | None:
-    explicit = os.environ.get("TWOLINK_CHROMIUM")
-    if explicit:
-        return explicit
-    for name in _NAMES:
-        found = shutil.which(name)
-        if found:
-            return found
-    return None
-
-
-CHROMIUM = _chromium()
-if CHROMIUM is None and os.environ.get("CI"):
-    # CI installs Chromium (.ci/run): a missing one there is a failure, never a silent skip
-    raise RuntimeError("CI is set but no Chromium was found: .ci/run should have installed it")
-requires_chromium = pytest.mark.skipif(
-    CHROMIUM is None,
-    reason=f"no Chromium found (looked for {', '.join(_NAMES)} on PATH and $TWOLINK_CHROMIUM); "
-    "install Debian's chromium (apt-get install chromium) to run the browser test",
-)
-
 
 def _run(
     html: Path, tmp: Path, *extra: str, budget_ms: int = 3000, fragment: str = ""
 ) -> subprocess.CompletedProcess[str]:
-    assert CHROMIUM is not None
-    args = [
-        CHROMIUM,
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--enable-unsafe-swiftshader",  # software WebGL, needed without a GPU
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--disable-extensions",
-        "--no-first-run",
-        "--hide-scrollbars",
-        f"--user-data-dir={tmp / 'profile'}",
-        f"--window-size={_SIZE[0]},{_SIZE[1]}",
-        f"--virtual-time-budget={budget_ms}",
-        *extra,
-        html.as_uri() + fragment,
-    ]
-    return subprocess.run(args, capture_output=True, text=True, timeout=180, check=False)
+    return run_chromium(html.as_uri() + fragment, tmp / "profile", *extra, budget_ms=budget_ms)
 
 
 @pytest.fixture(scope="module")
@@ -118,16 +73,16 @@ def test_screenshot_shows_both_link_colours(replay_file: Path, tmp_path: Path) -
         rgb = np.asarray(Image.open(png).convert("RGB"))
         if all(_hue_mask(rgb, c).sum() >= 150 for c in (LINK1_RGBA, LINK2_RGBA)):
             break
-    assert rgb.shape[:2] == (_SIZE[1], _SIZE[0])
+    assert rgb.shape[:2] == (SIZE[1], SIZE[0])
     for name, rgba in (("link 1", LINK1_RGBA), ("link 2", LINK2_RGBA)):
         mask = _hue_mask(rgb, rgba)
         assert mask.sum() >= 150, f"{name} colour {rgba} covers only {mask.sum()} pixels"
         rows = np.flatnonzero(mask.any(axis=1))
         # the arm is framed: inside the view, not at the border, and not a speck
-        assert rows.min() > 5 and rows.max() < _SIZE[1] - 5
+        assert rows.min() > 5 and rows.max() < SIZE[1] - 5
     both = _hue_mask(rgb, LINK1_RGBA) | _hue_mask(rgb, LINK2_RGBA)
     rows = np.flatnonzero(both.any(axis=1))
-    assert rows.max() - rows.min() > 0.15 * _SIZE[1]
+    assert rows.max() - rows.min() > 0.15 * SIZE[1]
     # the rest is the plain grey background (no blue sky gradient of meshcat's default)
     grey = (rgb.max(axis=2).astype(int) - rgb.min(axis=2)) < 12
     assert grey.mean() > 0.8

@@ -9,13 +9,11 @@ Skipped when no Chromium is installed (set ``TWOLINK_CHROMIUM`` to use another b
 from __future__ import annotations
 
 import colorsys
-import os
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
+from headless_chromium import SIZE, requires_chromium, run_chromium
 
 from twolink_pin import Arm
 from twolink_pin.model.example_robots import example_robot_urdf
@@ -24,13 +22,6 @@ from twolink_pin.viewer import Replay
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]  # two browser runs: ~20-40 s
 
-_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable", "chrome")
-_SIZE = (800, 600)
-CHROMIUM = os.environ.get("TWOLINK_CHROMIUM") or next(
-    (found for found in map(shutil.which, _NAMES) if found), None
-)
-requires_chromium = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium found")
-
 #: the UR5 reaching forward, its flange turned towards the camera
 Q_UR5 = np.array([0.3, -1.2, 1.4, -0.6, -1.5, 0.0])
 
@@ -38,16 +29,9 @@ Q_UR5 = np.array([0.3, -1.2, 1.4, -0.6, -1.5, 0.0])
 def _screenshot(html: Path, png: Path, budget_ms: int) -> np.ndarray:
     from PIL import Image
 
-    assert CHROMIUM is not None
     png.unlink(missing_ok=True)
-    args = [
-        CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        "--disable-extensions", "--no-first-run", "--hide-scrollbars",
-        f"--user-data-dir={png.parent / 'profile'}", f"--window-size={_SIZE[0]},{_SIZE[1]}",
-        f"--virtual-time-budget={budget_ms}", f"--screenshot={png}", html.as_uri(),
-    ]  # fmt: skip
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=180, check=False)
+    proc = run_chromium(html.as_uri(), png.parent / "profile", f"--screenshot={png}",
+                        budget_ms=budget_ms)  # fmt: skip
     assert png.exists() and png.stat().st_size > 0, proc.stderr[-2000:]
     return np.asarray(Image.open(png).convert("RGB"))
 
@@ -92,9 +76,9 @@ def test_ur5_replay_shows_the_payload(tmp_path: Path) -> None:
     assert mask.sum() >= 150, f"the payload covers {mask.sum()} pixels"
     rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
     # one compact blob inside the view (a sphere), not a colour cast over the image
-    assert rows.min() > 5 and rows.max() < _SIZE[1] - 5
-    assert cols.min() > 5 and cols.max() < _SIZE[0] - 5
-    assert np.ptp(rows) < 0.3 * _SIZE[1] and np.ptp(cols) < 0.3 * _SIZE[0]
+    assert rows.min() > 5 and rows.max() < SIZE[1] - 5
+    assert cols.min() > 5 and cols.max() < SIZE[0] - 5
+    assert np.ptp(rows) < 0.3 * SIZE[1] and np.ptp(cols) < 0.3 * SIZE[0]
     # the arm without the payload: drawn, in the same place, and nowhere magenta
     without = _screenshot(bare, tmp_path / "bare.png", budget)
     assert _payload_pixels(without).sum() == 0
