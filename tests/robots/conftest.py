@@ -4,15 +4,22 @@ its own process, bound to 127.0.0.1 only, started and stopped here.
 A client in the same process as the server deadlocks (the binding holds the GIL while it
 connects), so the server is always a subprocess. One server per test module (its fixture is
 module-scoped); a test that kills its server starts its own with :func:`start_server`.
+
+A fault injected in mid-trial (:func:`in_motion`) waits for the motion to begin, not for a time
+after the call: on a busy machine the call can take longer to reach its loop than any fixed
+delay (a SIGTERM sent 50 ms after the call once arrived before the runner's handler and ended
+the whole test run).
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
+import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -79,3 +86,27 @@ def franky_server() -> Iterator[str]:
         yield HOST
     finally:
         stop_server(proc)
+
+
+def in_motion(
+    action: Callable[[], object], delay: float, timeout: float = 120.0
+) -> threading.Thread:
+    """A started thread that calls ``action`` ``delay`` s after a runner's motion has begun, if
+    it is still running then. A runner installs its own SIGTERM handler only while a motion
+    runs (``robots.loop_runner.Interrupts``), so the handler tells; call this after any homing,
+    just before the run, and join the thread after it."""
+    before = signal.getsignal(signal.SIGTERM)
+
+    def go() -> None:
+        deadline = time.monotonic() + timeout
+        while signal.getsignal(signal.SIGTERM) is before:
+            if time.monotonic() > deadline:
+                return
+            time.sleep(0.001)
+        time.sleep(delay)
+        if signal.getsignal(signal.SIGTERM) is not before:
+            action()
+
+    thread = threading.Thread(target=go, daemon=True)
+    thread.start()
+    return thread

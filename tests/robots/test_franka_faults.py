@@ -5,11 +5,9 @@ not simulate)."""
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 import pytest
-from conftest import HOST, start_server, stop_server
+from conftest import HOST, in_motion, start_server, stop_server
 from test_franka_runner import KD, KP, fr3_setup
 
 from twolink_pin.exceptions import TrialAborted
@@ -37,8 +35,7 @@ def test_the_server_killed_mid_trial_is_a_network_abort_and_the_session_is_uncha
             run_session_trials(session, runner, 1)
             manifest = (session.directory / "manifest.json").read_bytes()
             runner.home(session.next_input().q_ref[0])
-            killer = threading.Timer(1.0, proc.kill)  # the trial runs >= 3 s of robot time
-            killer.start()
+            killer = in_motion(proc.kill, 1.5)  # into the trial: >= 3 s of robot time
             try:
                 with pytest.raises(
                     TrialAborted, match=r"^trial aborted: network error at cycle \d+: "

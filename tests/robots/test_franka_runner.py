@@ -8,11 +8,10 @@ import os
 import re
 import signal
 import sys
-import threading
 
 import numpy as np
 import pytest
-from conftest import FINGERS, fr3_urdf
+from conftest import FINGERS, fr3_urdf, in_motion
 
 from twolink_pin import Arm, ILCSetup, LawSpec
 from twolink_pin.exceptions import RobotError, TrialAborted
@@ -159,26 +158,30 @@ def test_sigterm_in_mid_trial_stops_the_robot_and_aborts(
     else:
         arm = Arm.from_urdf(fr3_urdf(), locked_joints=list(FINGERS)).with_armature(ARMATURE)
         runner = SimulatedRunner(arm, KP, KD, q0=Q_START)
+    stray: list[int] = []  # a SIGTERM outside the motion is recorded, never the run's end
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: stray.append(signum))
     before = signal.getsignal(signal.SIGTERM)
     try:
         with LearningSession.create(tmp_path / "s", setup) as session:
             ff = session.next_input()
             runner.home(ff.q_ref[0])
-            delay = 1.0 if kind == "franka" else 0.05  # the trial lasts >= 3 s, >= 0.15 s
-            timer = threading.Timer(delay, os.kill, (os.getpid(), signal.SIGTERM))
-            timer.start()
+            # into the motion: the trial lasts >= 3 s (franky-sim), >= 0.15 s (simulated)
+            delay = 1.5 if kind == "franka" else 0.05
+            sender = in_motion(lambda: os.kill(os.getpid(), signal.SIGTERM), delay)
             try:
                 with pytest.raises(
                     TrialAborted, match=r"^trial aborted: interrupted by SIGTERM at sample \d+$"
                 ) as info:
                     runner.run(ff)
             finally:
-                timer.join()
+                sender.join()
             assert info.value.cause == "interrupted"
             log = runner.last_log
             assert log is not None and log.aborted == "interrupted"
             assert log.n_cycles < session.plan.n_samples
             assert session.n_trials == 0
         assert signal.getsignal(signal.SIGTERM) is before  # the handler is given back
+        assert not stray
     finally:
+        signal.signal(signal.SIGTERM, previous)
         runner.close()
