@@ -115,6 +115,19 @@ def _group_gone(pgid: int, seconds: float = 15.0) -> bool:
     return not _group_alive(pgid)
 
 
+def _wait_for_file(file: Path, proc: subprocess.Popen[bytes], log: Path) -> None:
+    """Wait until the scheduler ``proc`` has written its ``file`` (at most 120 s)."""
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        with contextlib.suppress(OSError, ValueError, KeyError):
+            if json.loads(file.read_text())["address"]:
+                return
+        if proc.poll() is not None:
+            break
+        time.sleep(0.1)
+    pytest.fail(f"the scheduler wrote no {file.name} (exit {proc.poll()}): {log.read_text()}")
+
+
 @contextlib.contextmanager
 def _cluster(where: Path, workers: int) -> Iterator[tuple[Path, Any]]:
     """``(scheduler file, client)`` of a scheduler and ``workers`` workers on 127.0.0.1."""
@@ -140,9 +153,7 @@ def _cluster(where: Path, workers: int) -> Iterator[tuple[Path, Any]]:
     ]
     client = None
     try:
-        deadline = time.monotonic() + 60
-        while not file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
+        _wait_for_file(file, procs[0], where / "scheduler.log")
         procs.append(
             _start(
                 [
@@ -164,7 +175,9 @@ def _cluster(where: Path, workers: int) -> Iterator[tuple[Path, Any]]:
                 where / "workers.log",
             )
         )
-        client = distributed.Client(scheduler_file=str(file), timeout="60s")
+        # by address, not by file: a client given a scheduler file waits for it without bound
+        address = json.loads(file.read_text())["address"]
+        client = distributed.Client(address, timeout="60s")
         client.wait_for_workers(workers, timeout=180)
         client.run(importlib.import_module, "twolink_pin.experiments.sweeps")  # warm workers
         yield file, client

@@ -23,7 +23,14 @@ Imported only when a cluster is asked for: ``distributed`` is the optional extra
   the run then reports as failed: :data:`KILLED_HINT`).
 - A scheduler that goes away cancels every task: each future then raises
   :class:`~twolink_pin.exceptions.ExecutorLost`, which ends the sweep (the journal keeps the
-  finished runs, ``--resume`` runs the others).
+  finished runs, ``--resume`` runs the others). Should a future be left unsettled all the same,
+  the sweep's loop asks :meth:`DaskExecutor.raise_if_lost` while it waits, which raises once
+  the client has been disconnected for :data:`LOST_GRACE_S`.
+- A task's end is handled on Dask's one callback thread of the process: that handler never
+  waits on the client's event loop once the client is no longer connected, and never more than
+  :data:`RESULT_POLL_S` at a time (:meth:`DaskExecutor.task_result`). A wait on a client whose
+  loop stopped as it closed would hold that thread for ever, and with it the callbacks of every
+  later client in the process: a sweep resumed in the same process would never end.
 """
 
 from __future__ import annotations
@@ -51,9 +58,11 @@ __all__ = [
     "BATCH_TARGET_S",
     "CONNECT_TIMEOUT_S",
     "KILLED_HINT",
+    "LOST_GRACE_S",
     "MAX_BATCH",
     "NO_PROFILER",
     "PER_THREAD",
+    "RESULT_POLL_S",
     "TAIL_TASKS",
     "THREADS_REFRESH_S",
     "DaskExecutor",
@@ -82,6 +91,13 @@ _TIMES_KEPT = 32
 #: the scheduler is a round trip: asked before every submission it took a third of a sweep's
 #: time on a loopback cluster, docs/sweeps.md)
 THREADS_REFRESH_S = 1.0
+#: the longest a task's handler waits on the client's event loop at a time for the task's
+#: result [s] (:meth:`DaskExecutor.task_result`: asked again while the client is connected)
+RESULT_POLL_S = 5.0
+#: how long the client may be disconnected, with futures of a sweep still unsettled, before
+#: :meth:`DaskExecutor.raise_if_lost` ends the sweep [s] (the client gives up reconnecting
+#: after :data:`CONNECT_TIMEOUT_S`; every task is cancelled at the moment of the loss anyway)
+LOST_GRACE_S = 5.0
 #: the error of a run whose workers kept dying (Dask's ``KilledWorker``)
 KILLED_HINT = (
     "the worker running it died {n} times (more than distributed.scheduler.allowed-failures); "
@@ -210,17 +226,20 @@ class DaskExecutor(Executor):
         self._threads: tuple[float, int] | None = None  # (when counted, count)
         self._times: deque[float] = deque(maxlen=_TIMES_KEPT)  # the last runs' CPU times [s]
         self._lock = threading.Lock()  # _times: appended on the client's callback thread
+        self._lost_since: float | None = None  # when raise_if_lost first saw no connection
 
     @property
     def threads(self) -> int:
         """Threads of the cluster's workers (at least 1), counted at most every
         :data:`THREADS_REFRESH_S` (a worker that joins mid-sweep is used from then on)."""
         now = time.monotonic()
-        if self._threads is None or now - self._threads[0] > THREADS_REFRESH_S:
+        last = self._threads
+        stale = last is None or now - last[0] > THREADS_REFRESH_S
+        if last is None or (stale and self._client.status == "running"):  # never ask a lost one
             workers = self._client.scheduler_info().get("workers", {})
-            count = max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
-            self._threads = (now, count)
-        return self._threads[1]
+            last = (now, max(1, sum(int(w.get("nthreads", 1)) for w in workers.values())))
+            self._threads = last
+        return last[1]
 
     @property
     def window(self) -> int:
@@ -286,7 +305,7 @@ class DaskExecutor(Executor):
 
         self._pending.discard(task)
         try:
-            results = task.result()
+            results = self.task_result(task)
         except BaseException as exc:
             if isinstance(exc, KilledWorker) and len(calls) > 1 and self._split(fn, calls, futures):
                 return
@@ -314,6 +333,45 @@ class DaskExecutor(Executor):
         except ExecutorLost:
             return False
         return True
+
+    def task_result(self, task: Any) -> Any:
+        """The result of ``task``, a ``distributed.Future`` that has ended, or its exception
+        raised; :class:`~twolink_pin.exceptions.ExecutorLost` as soon as the client is no
+        longer connected.
+
+        It is called on Dask's callback thread, which serves every client of the process, so it
+        never waits on the client's event loop once the client is not connected (a loop that
+        stopped as the client closed would never answer), and waits at most
+        :data:`RESULT_POLL_S` at a time (a result still on its way, e.g. recomputed after the
+        worker holding it died, is asked for again while the client is connected).
+        """
+        while True:
+            if self._client.status != "running":
+                raise self._lost()
+            try:
+                return task.result(timeout=RESULT_POLL_S)
+            except TimeoutError:
+                if task.status in ("error", "cancelled"):  # the run's own TimeoutError, or
+                    raise  # ended meanwhile: _task_error tells which
+                # the result is still on its way: ask again, the connection checked first
+
+    def raise_if_lost(self) -> None:
+        """Raise :class:`~twolink_pin.exceptions.ExecutorLost` once the client has not been
+        connected for :data:`LOST_GRACE_S`: the tasks still in flight will not end.
+
+        A backstop for the loop that waits on this executor's futures
+        (:func:`~twolink_pin.experiments.run_stream.stream_runs` asks it while it waits):
+        the futures of a lost scheduler's tasks are normally failed with ``ExecutorLost`` as
+        the connection goes.
+        """
+        if self._client.status == "running":
+            self._lost_since = None
+            return
+        now = time.monotonic()
+        if self._lost_since is None:
+            self._lost_since = now
+        if now - self._lost_since >= LOST_GRACE_S:
+            raise self._lost()
 
     def _task_error(self, exc: BaseException) -> BaseException:
         """What the futures of a task that ended with ``exc`` (not a run's own error) hold."""
@@ -353,7 +411,7 @@ class DaskExecutor(Executor):
         a future left unsettled would stall the sweep)."""
         self._pending.discard(task)
         try:
-            result = task.result()
+            result = self.task_result(task)
         except BaseException as exc:  # the run's own error, as a local pool gives it, or
             if not done.done():  # the connection gone (the run never ended: resume it)
                 done.set_exception(self._task_error(exc))
@@ -433,11 +491,12 @@ def dask_executor(spec: str, say: Callable[[str], None] = print) -> Iterator[Das
             target: Any = cluster
         else:
             target = address
-        kwargs: dict[str, Any] = {"timeout": f"{CONNECT_TIMEOUT_S}s"}
         if address is not None and Path(address).is_file():
-            kwargs, target = {**kwargs, "scheduler_file": address}, None
-        try:
-            client = stack.enter_context(distributed.Client(target, **kwargs))
+            target = _scheduler_file_address(address)  # a Client given the file waits for
+        try:  # ever for one that holds no address
+            client = stack.enter_context(
+                distributed.Client(target, timeout=f"{CONNECT_TIMEOUT_S}s")
+            )
         except (OSError, TimeoutError) as exc:
             raise InputError(
                 f"--dask: no Dask scheduler answered at {spec!r} within "
@@ -452,6 +511,32 @@ def dask_executor(spec: str, say: Callable[[str], None] = print) -> Iterator[Das
             f"dashboard {link}")  # fmt: skip
         yield executor
         executor.shutdown(cancel_futures=True)
+
+
+def _scheduler_file_address(path: str) -> str:
+    """The scheduler address that the scheduler file ``path`` holds.
+
+    Raises:
+        InputError: ``argument="--dask"``: the file is not a scheduler file (JSON with an
+            ``address``).
+    """
+    import json
+
+    try:
+        address = json.loads(Path(path).read_text(encoding="utf-8"))["address"]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(
+            f"--dask: {path!r} is not a scheduler file (expected the JSON with an 'address' "
+            f"that dask scheduler --scheduler-file writes): {exc!r}",
+            "--dask",
+        ) from None
+    if not isinstance(address, str) or not address:
+        raise InputError(
+            f"--dask: {path!r} is not a scheduler file: its 'address' is {address!r}, expected "
+            "a scheduler address such as tcp://127.0.0.1:8786",
+            "--dask",
+        )
+    return address
 
 
 def _has_dashboard() -> bool:

@@ -12,6 +12,9 @@ loop :func:`~twolink_pin.experiments.sweeps.sweep` and
 - A run whose arguments cannot be built, or whose submission fails (a broken pool), comes out
   as a future holding that exception, like a run that raised; only
   :class:`~twolink_pin.exceptions.ExecutorLost` (nothing more can run) propagates.
+- While it waits for runs to finish, the loop asks an executor that can tell
+  (``raise_if_lost()``, e.g. a cluster's, which raises ``ExecutorLost`` once its scheduler is
+  gone) every :data:`POLL_S`: a future its executor can no longer settle never stalls the loop.
 """
 
 from __future__ import annotations
@@ -22,9 +25,11 @@ from typing import Any, Protocol, TypeVar, runtime_checkable
 
 from twolink_pin.exceptions import ExecutorLost
 
-__all__ = ["BatchingExecutor", "stream_runs", "window"]
+__all__ = ["POLL_S", "BatchingExecutor", "stream_runs", "window"]
 
 T = TypeVar("T")
+#: how often the loop of :func:`stream_runs` asks its executor whether it is lost [s]
+POLL_S = 1.0
 
 
 @runtime_checkable
@@ -72,8 +77,10 @@ def stream_runs(
         args_of: the run's arguments from its tag, built when it is submitted.
 
     Raises:
-        ExecutorLost: the executor can run nothing more (from a submission or a run).
+        ExecutorLost: the executor can run nothing more (from a submission, a run, or its
+            ``raise_if_lost()`` while the loop waits).
     """
+    lost: Callable[[], None] | None = getattr(pool, "raise_if_lost", None)
     batcher = pool if isinstance(pool, BatchingExecutor) else None
     pending: dict[Future[Any], tuple[T, int]] = {}  # a run's future: its tag, its task
     unsettled: dict[int, int] = {}  # runs of each task in flight not settled yet
@@ -120,7 +127,9 @@ def stream_runs(
         if not pending:
             fill()
             continue
-        finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+        finished, _ = wait(list(pending), timeout=POLL_S, return_when=FIRST_COMPLETED)
+        if not finished and lost is not None:
+            lost()
         for future in finished:
             tag, task = pending.pop(future)
             unsettled[task] -= 1
