@@ -198,8 +198,10 @@ def test_a_sweep_whose_futures_never_settle_ends_once_the_client_is_disconnected
 
     thread = threading.Thread(target=drain, daemon=True)
     thread.start()
-    time.sleep(0.3)
-    assert thread.is_alive() and client.tasks  # waiting on tasks that never end
+    deadline = time.monotonic() + 30
+    while not client.tasks and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert client.tasks and thread.is_alive()  # waiting on tasks that never end
     client.status = "closed"  # the scheduler gone; no callback ever comes
     thread.join(timeout=10)
     assert not thread.is_alive(), "the sweep's loop stalled on futures nobody settles"
