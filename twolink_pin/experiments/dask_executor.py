@@ -492,8 +492,9 @@ def dask_executor(spec: str, say: Callable[[str], None] = print) -> Iterator[Das
         else:
             target = address
         if address is not None and Path(address).is_file():
-            target = _scheduler_file_address(address)  # a Client given the file waits for
-        try:  # ever for one that holds no address
+            # read here: a Client given the file itself waits for ever on one with no address
+            target = _scheduler_file_address(address)
+        try:
             client = stack.enter_context(
                 distributed.Client(target, timeout=f"{CONNECT_TIMEOUT_S}s")
             )
