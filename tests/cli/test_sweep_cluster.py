@@ -115,13 +115,14 @@ def _group_gone(pgid: int, seconds: float = 15.0) -> bool:
     return not _group_alive(pgid)
 
 
-def _wait_for_file(file: Path, proc: subprocess.Popen[bytes], log: Path) -> None:
-    """Wait until the scheduler ``proc`` has written its ``file`` (at most 120 s)."""
+def _scheduler_address(file: Path, proc: subprocess.Popen[bytes], log: Path) -> str:
+    """The address the scheduler ``proc`` writes into its ``file``, once it has (at most 120 s)."""
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         with contextlib.suppress(OSError, ValueError, KeyError):
-            if json.loads(file.read_text())["address"]:
-                return
+            address = json.loads(file.read_text())["address"]
+            if address:
+                return str(address)
         if proc.poll() is not None:
             break
         time.sleep(0.1)
@@ -153,7 +154,9 @@ def _cluster(where: Path, workers: int) -> Iterator[tuple[Path, Any]]:
     ]
     client = None
     try:
-        _wait_for_file(file, procs[0], where / "scheduler.log")
+        # connected by address, not by file: a client given a scheduler file waits for it
+        # without bound
+        address = _scheduler_address(file, procs[0], where / "scheduler.log")
         procs.append(
             _start(
                 [
@@ -175,8 +178,6 @@ def _cluster(where: Path, workers: int) -> Iterator[tuple[Path, Any]]:
                 where / "workers.log",
             )
         )
-        # by address, not by file: a client given a scheduler file waits for it without bound
-        address = json.loads(file.read_text())["address"]
         client = distributed.Client(address, timeout="60s")
         client.wait_for_workers(workers, timeout=180)
         client.run(importlib.import_module, "twolink_pin.experiments.sweeps")  # warm workers

@@ -229,13 +229,18 @@ class DaskExecutor(Executor):
         self._lost_since: float | None = None  # when raise_if_lost first saw no connection
 
     @property
+    def connected(self) -> bool:
+        """Whether the client is connected to its scheduler (``status == "running"``)."""
+        return bool(self._client.status == "running")
+
+    @property
     def threads(self) -> int:
         """Threads of the cluster's workers (at least 1), counted at most every
         :data:`THREADS_REFRESH_S` (a worker that joins mid-sweep is used from then on)."""
         now = time.monotonic()
         last = self._threads
         stale = last is None or now - last[0] > THREADS_REFRESH_S
-        if last is None or (stale and self._client.status == "running"):  # never ask a lost one
+        if last is None or (stale and self.connected):  # never ask a lost one
             workers = self._client.scheduler_info().get("workers", {})
             last = (now, max(1, sum(int(w.get("nthreads", 1)) for w in workers.values())))
             self._threads = last
@@ -280,7 +285,7 @@ class DaskExecutor(Executor):
         Raises:
             ExecutorLost: the client is no longer connected to the scheduler.
         """
-        if self._client.status != "running":
+        if not self.connected:
             raise self._lost()
         calls = [tuple(args) for args in calls]
         files: dict[str, bytes] = {}
@@ -346,7 +351,7 @@ class DaskExecutor(Executor):
         worker holding it died, is asked for again while the client is connected).
         """
         while True:
-            if self._client.status != "running":
+            if not self.connected:
                 raise self._lost()
             try:
                 return task.result(timeout=RESULT_POLL_S)
@@ -364,7 +369,7 @@ class DaskExecutor(Executor):
         the futures of a lost scheduler's tasks are normally failed with ``ExecutorLost`` as
         the connection goes.
         """
-        if self._client.status == "running":
+        if self.connected:
             self._lost_since = None
             return
         now = time.monotonic()
@@ -379,7 +384,7 @@ class DaskExecutor(Executor):
         from distributed.scheduler import KilledWorker
 
         if isinstance(exc, FutureCancelledError):
-            lost = exc.reason == "scheduler-connection-lost" or self._client.status != "running"
+            lost = exc.reason == "scheduler-connection-lost" or not self.connected
             return self._lost() if lost else exc
         if isinstance(exc, KilledWorker):
             return RuntimeError(KILLED_HINT.format(n=int(exc.args[2]) + 1))
@@ -394,7 +399,7 @@ class DaskExecutor(Executor):
         Raises:
             ExecutorLost: the client is no longer connected to the scheduler.
         """
-        if self._client.status != "running":
+        if not self.connected:
             raise self._lost()
         key = f"{getattr(fn, '__name__', 'task')}-{uuid.uuid4().hex}"
         task = self._client.submit(
@@ -422,11 +427,11 @@ class DaskExecutor(Executor):
         """Whether ``exc`` of a task says the scheduler went, not the run failed."""
         from distributed.comm.core import CommClosedError
 
-        return isinstance(exc, CommClosedError) or self._client.status != "running"
+        return isinstance(exc, CommClosedError) or not self.connected
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         """Cancel the tasks not finished if ``cancel_futures``; the client stays open."""
-        if cancel_futures and self._pending and self._client.status == "running":
+        if cancel_futures and self._pending and self.connected:
             self._client.cancel(list(self._pending))
 
 
